@@ -1,0 +1,94 @@
+// Shared prelude of every orient kernel: precision, element layouts,
+// push constants, broadcasting and the status bits.
+//
+// Each kernel is compiled twice from the same source: once as is (f32) and
+// once with ORIENT_F64 defined (f64). Elements are structs of scalars so that
+// std430 packs them tightly (a point is 3 scalars, a quaternion 4, a matrix 9
+// in row-major order) and so that build.rs can reflect each binding's
+// element width from the SPIR-V array stride.
+#ifndef ORIENT_COMMON_GLSL
+#define ORIENT_COMMON_GLSL
+
+#extension GL_EXT_control_flow_attributes : enable
+
+#ifdef ORIENT_F64
+#define REAL double
+#define VEC3 dvec3
+#define VEC4 dvec4
+#define MAT3 dmat3
+#else
+#define REAL float
+#define VEC3 vec3
+#define VEC4 vec4
+#define MAT3 mat3
+#endif
+
+// One workgroup size for every kernel; the host reads it back from the SPIR-V.
+layout(local_size_x = 256, local_size_y = 1, local_size_z = 1) in;
+
+// count: elements in this chunk; bcast: bit k set when binding k holds one
+// element shared by all; flags: kernel-specific options; pad keeps 16 bytes.
+layout(push_constant) uniform Push {
+    uint count;
+    uint bcast;
+    uint flags;
+    uint pad;
+} pc;
+
+struct Vec3Elem { REAL v[3]; };
+struct QuatElem { REAL v[4]; };
+struct Mat3Elem { REAL v[9]; };
+struct RealElem { REAL v[1]; };
+
+#define INPUT(B, T, NAME) layout(std430, binding = B) readonly buffer Input##B { T NAME[]; };
+#define OUTPUT(B, T, NAME) layout(std430, binding = B) buffer Output##B { T NAME[]; };
+#define STATUS(B) layout(std430, binding = B) buffer StatusBuffer { uint status_out[]; };
+
+// Index into binding k for element i (0 when k is broadcast).
+uint at(uint k, uint i) { return ((pc.bcast >> k) & 1u) != 0u ? 0u : i; }
+
+#define LOAD3(BUF, J) VEC3(BUF[J].v[0], BUF[J].v[1], BUF[J].v[2])
+#define LOAD4(BUF, J) VEC4(BUF[J].v[0], BUF[J].v[1], BUF[J].v[2], BUF[J].v[3])
+#define STORE3(BUF, J, X) { VEC3 s_ = (X); BUF[J].v[0] = s_.x; BUF[J].v[1] = s_.y; BUF[J].v[2] = s_.z; }
+#define STORE4(BUF, J, X) { VEC4 s_ = (X); BUF[J].v[0] = s_.x; BUF[J].v[1] = s_.y; BUF[J].v[2] = s_.z; BUF[J].v[3] = s_.w; }
+
+// Status bits: the same values as `orient::status` on the host.
+const uint ST_NONFINITE = 1u;
+const uint ST_ZERO_NORM = 2u;
+const uint ST_NON_UNIT = 4u;
+const uint ST_NON_ORTHOGONAL = 8u;
+const uint ST_REFLECTION = 16u;
+const uint ST_SINGULAR = 32u;
+const uint ST_GIMBAL_LOCK = 64u;
+const uint ST_DEGENERATE = 128u;
+const uint ST_INVALID = ST_NONFINITE | ST_ZERO_NORM | ST_REFLECTION | ST_SINGULAR | 256u;
+
+// Thresholds, mirrored in src/status.rs. A quaternion is zero-norm when
+// |q|^2 < ZERO_NORM2 and non-unit when | |q|^2 - 1 | > UNIT_TOL. A matrix is
+// singular when |det| < SINGULAR_TOL, a reflection when det < 0, and
+// non-orthogonal when max |(M^T M - I)_ij| > ORTHO_TOL.
+const REAL ZERO_NORM2 = REAL(1e-24);
+const REAL SINGULAR_TOL = REAL(1e-6);
+#ifdef ORIENT_F64
+const REAL UNIT_TOL = REAL(1e-12);
+const REAL ORTHO_TOL = REAL(1e-9);
+#else
+const REAL UNIT_TOL = REAL(1e-5);
+const REAL ORTHO_TOL = REAL(1e-4);
+#endif
+
+// NaN is built at run time (from a push constant that is always 0):
+// glslang would fold a constant NaN into a literal, which naga rejects.
+#ifdef ORIENT_F64
+REAL real_nan() { return double(uintBitsToFloat(0x7fc00000u | (pc.pad & 0u))); }
+bool nonfinite(REAL x) { return isnan(x) || isinf(x); }
+#else
+REAL real_nan() { return uintBitsToFloat(0x7fc00000u | (pc.pad & 0u)); }
+bool nonfinite(REAL x) { return isnan(x) || isinf(x); }
+#endif
+VEC3 nan3() { REAL n = real_nan(); return VEC3(n, n, n); }
+VEC4 nan4() { REAL n = real_nan(); return VEC4(n, n, n, n); }
+bool nonfinite3(VEC3 v) { return nonfinite(v.x) || nonfinite(v.y) || nonfinite(v.z); }
+bool nonfinite4(VEC4 v) { return nonfinite(v.x) || nonfinite(v.y) || nonfinite(v.z) || nonfinite(v.w); }
+
+#endif

@@ -1,0 +1,53 @@
+// Quaternion helpers. Storage order x,y,z,w (w is the scalar part); Hamilton
+// product; a point rotates as v' = q v q*. See src/cpu/ for the glam twins.
+#ifndef ORIENT_QUAT_GLSL
+#define ORIENT_QUAT_GLSL
+#include "common.glsl"
+
+// Hamilton product a*b (b applied first).
+VEC4 quat_mul(VEC4 a, VEC4 b) {
+    return VEC4(a.w * b.xyz + b.w * a.xyz + cross(a.xyz, b.xyz),
+                a.w * b.w - dot(a.xyz, b.xyz));
+}
+
+VEC4 quat_conj(VEC4 q) { return VEC4(-q.xyz, q.w); }
+
+// Rotate v by the unit quaternion q: v + 2w(u x v) + 2u x (u x v), the
+// expansion of q v q* with u = q.xyz (two cross products, no matrix).
+VEC3 quat_rotate(VEC4 q, VEC3 v) {
+    VEC3 t = REAL(2) * cross(q.xyz, v);
+    return v + q.w * t + cross(q.xyz, t);
+}
+
+// Checks a quaternion read as a rotation and returns its status bits;
+// `unit` receives the normalized quaternion (NaN when invalid).
+uint quat_check(VEC4 q, out VEC4 unit) {
+    if (nonfinite4(q)) { unit = nan4(); return ST_NONFINITE; }
+    REAL n2 = dot(q, q);
+    if (n2 < ZERO_NORM2) { unit = nan4(); return ST_ZERO_NORM; }
+    uint st = abs(n2 - REAL(1)) > UNIT_TOL ? ST_NON_UNIT : 0u;
+    unit = st != 0u ? q / sqrt(n2) : q;
+    return st;
+}
+
+// Canonical sign: w > 0, or at w == 0 the first nonzero of x, y, z positive.
+VEC4 quat_canonical(VEC4 q) {
+    bool flip = q.w < REAL(0) ||
+        (q.w == REAL(0) && (q.x < REAL(0) || (q.x == REAL(0) && (q.y < REAL(0) ||
+        (q.y == REAL(0) && q.z < REAL(0))))));
+    return flip ? -q : q;
+}
+
+// Unit quaternion to the rotation matrix, returned as three rows.
+void quat_to_rows(VEC4 q, out VEC3 r0, out VEC3 r1, out VEC3 r2) {
+    REAL x = q.x, y = q.y, z = q.z, w = q.w;
+    REAL x2 = x + x, y2 = y + y, z2 = z + z;
+    REAL xx = x * x2, yy = y * y2, zz = z * z2;
+    REAL xy = x * y2, xz = x * z2, yz = y * z2;
+    REAL wx = w * x2, wy = w * y2, wz = w * z2;
+    r0 = VEC3(REAL(1) - (yy + zz), xy - wz, xz + wy);
+    r1 = VEC3(xy + wz, REAL(1) - (xx + zz), yz - wx);
+    r2 = VEC3(xz - wy, yz + wx, REAL(1) - (xx + yy));
+}
+
+#endif

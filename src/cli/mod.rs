@@ -1,0 +1,139 @@
+//! Command dispatch, argument parsing and exit codes.
+//!
+//! Exit codes: 0 success, 2 usage error, 3 invalid input, 4 device, runtime
+//! or write failure.
+
+mod demo;
+mod info;
+mod json;
+pub mod rng;
+
+use orient::Error;
+
+const USAGE: &str = "\
+orient: batch 3D rotations on Vulkan compute (lavapipe or a GPU), checked against glam
+
+usage: orient <command> [options]
+
+commands:
+  info [--json]        list Vulkan devices, their limits and the chosen one
+  demo [--n N]         run every kernel on the GPU and the glam reference on N random
+                       elements (default 4194304) and print max error and throughput
+
+environment:
+  ORIENT_DEVICE        device index (as `orient info` lists them) or name substring
+  ORIENT_VALIDATION=1  enable the Khronos validation layer
+
+conventions: quaternions x,y,z,w (Hamilton, active, v' = q v q*); matrices row-major,
+acting on column vectors; angles in radians.
+
+exit codes: 0 success, 2 usage error, 3 invalid input, 4 device or runtime failure
+
+examples:
+  orient info --json
+  orient demo --n 1000000
+";
+
+/// A failure with its exit code.
+pub struct Failure {
+    pub code: i32,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn usage(message: impl Into<String>) -> Self {
+        Failure {
+            code: 2,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        let code = match e {
+            Error::LengthMismatch { .. } | Error::InvalidElement { .. } => 3,
+            Error::Config(_) => 2,
+            _ => 4,
+        };
+        Failure {
+            code,
+            message: e.to_string(),
+        }
+    }
+}
+
+/// A tiny flag parser: `--name value`, `--name=value` and bare `--flag`.
+pub struct Args {
+    items: Vec<String>,
+}
+
+impl Args {
+    pub fn new(items: Vec<String>) -> Self {
+        Args { items }
+    }
+
+    /// Removes `--name` and returns whether it was present.
+    pub fn flag(&mut self, name: &str) -> bool {
+        let before = self.items.len();
+        self.items.retain(|a| a != name);
+        before != self.items.len()
+    }
+
+    /// Removes `--name V` / `--name=V` and returns V.
+    pub fn value(&mut self, name: &str) -> Result<Option<String>, Failure> {
+        let prefix = format!("{name}=");
+        if let Some(i) = self.items.iter().position(|a| a.starts_with(&prefix)) {
+            let v = self.items.remove(i)[prefix.len()..].to_string();
+            return Ok(Some(v));
+        }
+        if let Some(i) = self.items.iter().position(|a| a == name) {
+            if i + 1 >= self.items.len() {
+                return Err(Failure::usage(format!("{name} needs a value")));
+            }
+            self.items.remove(i);
+            return Ok(Some(self.items.remove(i)));
+        }
+        Ok(None)
+    }
+
+    /// Fails on anything left over.
+    pub fn finish(self) -> Result<(), Failure> {
+        match self.items.first() {
+            None => Ok(()),
+            Some(a) => Err(Failure::usage(format!(
+                "unexpected argument {a:?} (see `orient --help`)"
+            ))),
+        }
+    }
+}
+
+pub fn main(argv: Vec<String>) -> i32 {
+    let Some((cmd, rest)) = argv.split_first() else {
+        eprint!("{USAGE}");
+        return 2;
+    };
+    let args = Args::new(rest.to_vec());
+    let result = match cmd.as_str() {
+        "-h" | "--help" | "help" => {
+            print!("{USAGE}");
+            Ok(())
+        }
+        "-V" | "--version" => {
+            println!("orient {}", env!("CARGO_PKG_VERSION"));
+            Ok(())
+        }
+        "info" => info::run(args),
+        "demo" => demo::run(args),
+        other => Err(Failure::usage(format!(
+            "unknown command {other:?} (see `orient --help`)"
+        ))),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(f) => {
+            eprintln!("orient: {}", f.message);
+            f.code
+        }
+    }
+}

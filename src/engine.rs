@@ -1,0 +1,536 @@
+//! [`Engine`]: one entry point that runs any kernel on the chosen backend.
+
+use std::time::Duration;
+
+use crate::cpu::{self, Arg};
+use crate::kernel::{Elem, Kernel};
+use crate::status::Status;
+use crate::{Error, Real, Result};
+
+/// Where a job runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Backend {
+    /// The GPU when a Vulkan device exists, else the CPU (with a notice,
+    /// see [`Engine::notice`]).
+    #[default]
+    Auto,
+    /// The Vulkan device (lavapipe or a real GPU); an error if there is none.
+    Gpu,
+    /// The CPU twins on every core.
+    Cpu,
+    /// The scalar glam oracle on one thread: what every test diffs against.
+    Reference,
+}
+
+impl Backend {
+    /// Parses `auto`, `gpu`, `cpu` or `reference`.
+    pub fn parse(s: &str) -> Option<Backend> {
+        match s {
+            "auto" => Some(Backend::Auto),
+            "gpu" => Some(Backend::Gpu),
+            "cpu" => Some(Backend::Cpu),
+            "reference" => Some(Backend::Reference),
+            _ => None,
+        }
+    }
+
+    /// The name `parse` accepts.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Gpu => "gpu",
+            Backend::Cpu => "cpu",
+            Backend::Reference => "reference",
+        }
+    }
+}
+
+/// How an [`Engine`] is built. Every field has a working default.
+#[derive(Debug, Clone, Default)]
+pub struct EngineConfig {
+    /// Enable the Khronos validation layer and collect its messages (see
+    /// [`Engine::validation_messages`]). Also on when `ORIENT_VALIDATION=1`.
+    pub validation: bool,
+    /// Device selector: an index in `orient info`'s order or a name
+    /// substring. Defaults to the `ORIENT_DEVICE` environment variable.
+    pub device: Option<String>,
+    /// Lower the per-binding byte limit (default: the device's
+    /// maxStorageBufferRange). For tests of the chunking.
+    pub max_storage_buffer_range: Option<u64>,
+    /// Lower the workgroups per dispatch (default: maxComputeWorkGroupCount[0]).
+    pub max_workgroup_count: Option<u32>,
+    /// Bytes of device memory one job may hold (default: half the heap).
+    pub memory_budget: Option<u64>,
+    /// Threads for [`Backend::Cpu`] (default: all cores).
+    pub threads: Option<usize>,
+}
+
+/// A Vulkan device as `orient info` reports it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeviceInfo {
+    /// Position in the loader's enumeration (what `ORIENT_DEVICE` takes).
+    pub index: usize,
+    /// The device name, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)`.
+    pub name: String,
+    /// Discrete, integrated, virtual or CPU.
+    pub kind: DeviceKind,
+    /// The Vulkan version the device supports.
+    pub api_version: String,
+    /// Driver name and version.
+    pub driver: String,
+    /// Whether the device supports f64 in shaders.
+    pub shader_f64: bool,
+    /// Whether it has a compute-capable queue.
+    pub compute_queue: bool,
+    /// maxStorageBufferRange in bytes.
+    pub max_storage_buffer_range: u64,
+    /// maxComputeWorkGroupCount.
+    pub max_workgroup_count: [u32; 3],
+    /// maxComputeWorkGroupInvocations.
+    pub max_workgroup_invocations: u32,
+    /// maxPushConstantsSize in bytes.
+    pub max_push_constants_size: u32,
+    /// Nanoseconds per timestamp tick.
+    pub timestamp_period_ns: f32,
+    /// Size of each memory heap in bytes.
+    pub heaps: Vec<u64>,
+}
+
+/// The kind of a Vulkan device, in the order orient prefers them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeviceKind {
+    /// A discrete GPU.
+    DiscreteGpu,
+    /// A GPU integrated with the CPU.
+    IntegratedGpu,
+    /// A virtualized GPU.
+    VirtualGpu,
+    /// A software implementation on the CPU, such as lavapipe.
+    Cpu,
+    /// Anything else.
+    Other,
+}
+
+impl DeviceKind {
+    /// Lower is preferred.
+    pub fn preference(self) -> u8 {
+        self as u8
+    }
+
+    /// Lower-case name for display.
+    pub fn name(self) -> &'static str {
+        match self {
+            DeviceKind::DiscreteGpu => "discrete-gpu",
+            DeviceKind::IntegratedGpu => "integrated-gpu",
+            DeviceKind::VirtualGpu => "virtual-gpu",
+            DeviceKind::Cpu => "cpu",
+            DeviceKind::Other => "other",
+        }
+    }
+}
+
+/// Lists the Vulkan devices the loader offers, in `ORIENT_DEVICE`'s order.
+///
+/// Errors with [`Error::NoLoader`] when there is no Vulkan loader and
+/// [`Error::GpuNotBuilt`] without the `gpu` feature.
+pub fn devices() -> Result<Vec<DeviceInfo>> {
+    #[cfg(feature = "gpu")]
+    {
+        crate::vk::list_devices()
+    }
+    #[cfg(not(feature = "gpu"))]
+    {
+        Err(Error::GpuNotBuilt)
+    }
+}
+
+/// What one [`Engine::run`] did besides writing its outputs.
+#[derive(Debug, Clone, Default)]
+pub struct RunInfo {
+    /// Per-element status bits.
+    pub status: Status,
+    /// GPU kernel time from timestamp queries, summed over chunks (GPU only).
+    pub kernel_time: Option<Duration>,
+    /// Number of chunks (dispatches) the job was split into (GPU only).
+    pub chunks: usize,
+    /// The backend that actually ran the job.
+    pub backend: Backend,
+}
+
+/// Runs orient's kernels on one backend.
+///
+/// `Engine` is `Send + Sync`: share it between threads by reference or
+/// `Arc`. GPU jobs from several threads are serialized on the one queue
+/// (each job holds the engine's command state while it runs); CPU jobs run
+/// concurrently.
+///
+/// ```
+/// use orient::{Backend, Engine};
+/// // The reference backend needs no GPU; `Backend::Auto` picks the GPU when
+/// // there is one.
+/// let engine = Engine::new(Backend::Reference)?;
+/// let half = std::f32::consts::FRAC_1_SQRT_2;
+/// // 90 degrees about z, stored x, y, z, w.
+/// let (out, status) = engine.rotate_vec(&[[1.0f32, 0.0, 0.0]], &[[0.0, 0.0, half, half]])?;
+/// status.check()?;
+/// assert!((out[0][0] - 0.0).abs() < 1e-6 && (out[0][1] - 1.0).abs() < 1e-6);
+/// # Ok::<(), orient::Error>(())
+/// ```
+pub struct Engine {
+    backend: Backend,
+    threads: usize,
+    notice: Option<String>,
+    #[cfg(feature = "gpu")]
+    gpu: Option<crate::vk::Gpu>,
+}
+
+impl std::fmt::Debug for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Engine")
+            .field("backend", &self.backend)
+            .field("device", &self.device().map(|d| d.name.clone()))
+            .finish()
+    }
+}
+
+impl Engine {
+    /// An engine on `backend` with the default [`EngineConfig`].
+    pub fn new(backend: Backend) -> Result<Engine> {
+        Engine::with_config(backend, EngineConfig::default())
+    }
+
+    /// An engine on `backend` with `config`.
+    ///
+    /// [`Backend::Gpu`] fails with [`Error::NoLoader`] or [`Error::NoDevice`]
+    /// when there is no Vulkan device; [`Backend::Auto`] then falls back to
+    /// [`Backend::Cpu`] and says so in [`Engine::notice`].
+    pub fn with_config(backend: Backend, config: EngineConfig) -> Result<Engine> {
+        let threads = config
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .max(1);
+        let mut config = config;
+        if std::env::var("ORIENT_VALIDATION").is_ok_and(|v| v == "1") {
+            config.validation = true;
+        }
+        let mut engine = Engine {
+            backend,
+            threads,
+            notice: None,
+            #[cfg(feature = "gpu")]
+            gpu: None,
+        };
+        match backend {
+            Backend::Cpu | Backend::Reference => {}
+            Backend::Gpu => engine.attach_gpu(&config)?,
+            Backend::Auto => {
+                if let Err(e) = engine.attach_gpu(&config) {
+                    engine.backend = Backend::Cpu;
+                    engine.notice = Some(format!("no GPU backend ({e}); using the CPU"));
+                } else {
+                    engine.backend = Backend::Gpu;
+                }
+            }
+        }
+        Ok(engine)
+    }
+
+    #[cfg(feature = "gpu")]
+    fn attach_gpu(&mut self, config: &EngineConfig) -> Result<()> {
+        self.gpu = Some(crate::vk::Gpu::new(config)?);
+        Ok(())
+    }
+
+    #[cfg(not(feature = "gpu"))]
+    fn attach_gpu(&mut self, _config: &EngineConfig) -> Result<()> {
+        Err(Error::GpuNotBuilt)
+    }
+
+    /// The backend jobs run on (`Auto` resolved to `Gpu` or `Cpu`).
+    pub fn backend(&self) -> Backend {
+        self.backend
+    }
+
+    /// Why `Auto` fell back to the CPU, if it did.
+    pub fn notice(&self) -> Option<&str> {
+        self.notice.as_deref()
+    }
+
+    /// The Vulkan device in use, if any.
+    pub fn device(&self) -> Option<&DeviceInfo> {
+        #[cfg(feature = "gpu")]
+        {
+            self.gpu.as_ref().map(|g| g.info())
+        }
+        #[cfg(not(feature = "gpu"))]
+        {
+            None
+        }
+    }
+
+    /// Takes the validation-layer messages collected so far (empty unless
+    /// validation is on). Tests fail on any.
+    pub fn validation_messages(&self) -> Vec<String> {
+        #[cfg(feature = "gpu")]
+        {
+            self.gpu.as_ref().map(|g| g.take_messages()).unwrap_or_default()
+        }
+        #[cfg(not(feature = "gpu"))]
+        {
+            Vec::new()
+        }
+    }
+
+    /// Elements per GPU dispatch for `kernel` at precision `R` (None
+    /// without a GPU): what the chunking limits allow.
+    pub fn chunk_elements<R: Real>(&self, kernel: Kernel) -> Option<usize> {
+        #[cfg(feature = "gpu")]
+        {
+            let spec = kernel.spec();
+            let size = std::mem::size_of::<R>() as u64;
+            let bytes: Vec<u64> = spec
+                .inputs
+                .iter()
+                .chain(spec.outputs)
+                .map(|e| e.width() as u64 * size)
+                .chain([4])
+                .collect();
+            let wg = kernel.reflected().workgroup_size[0];
+            self.gpu
+                .as_ref()
+                .map(|g| g.chunk_elements(&bytes, wg) as usize)
+        }
+        #[cfg(not(feature = "gpu"))]
+        {
+            let _ = kernel;
+            None
+        }
+    }
+
+    /// Runs any kernel on flat scalar slices: `inputs[k]` holds input k's
+    /// elements back to back (`width` scalars each, see
+    /// [`Kernel::spec`]), and has `n` elements or 1 (broadcast); each
+    /// `outputs[k]` must hold exactly `n` elements. The typed methods
+    /// ([`Engine::rotate`] and friends) are thin wrappers over this.
+    pub fn run<R: Real>(
+        &self,
+        kernel: Kernel,
+        inputs: &[&[R]],
+        outputs: &mut [&mut [R]],
+    ) -> Result<RunInfo> {
+        const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
+        const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
+        let spec = kernel.spec();
+        if inputs.len() != spec.inputs.len() || outputs.len() != spec.outputs.len() {
+            return Err(Error::Config(format!(
+                "kernel {} takes {} inputs and {} outputs, got {} and {}",
+                spec.name,
+                spec.inputs.len(),
+                spec.outputs.len(),
+                inputs.len(),
+                outputs.len()
+            )));
+        }
+        let mut lens = Vec::with_capacity(inputs.len());
+        for (k, (data, elem)) in inputs.iter().zip(spec.inputs).enumerate() {
+            if data.len() % elem.width() != 0 {
+                return Err(Error::Config(format!(
+                    "{} of {}: {} scalars is not a whole number of {}-scalar elements",
+                    NAMES[k],
+                    spec.name,
+                    data.len(),
+                    elem.width()
+                )));
+            }
+            lens.push(data.len() / elem.width());
+        }
+        let n = broadcast_len(&lens, &NAMES)?;
+        for (k, (out, elem)) in outputs.iter().zip(spec.outputs).enumerate() {
+            if out.len() != n * elem.width() {
+                return Err(Error::OutputLength {
+                    name: ONAMES[k],
+                    expected: n,
+                    found: out.len() / elem.width(),
+                });
+            }
+        }
+        let broadcast: Vec<bool> = lens.iter().map(|&l| l == 1 && n != 1).collect();
+        let mut status = vec![0u32; n];
+        match self.backend {
+            #[cfg(feature = "gpu")]
+            Backend::Gpu => {
+                let gpu = self.gpu.as_ref().ok_or(Error::GpuNotBuilt)?;
+                let args: Vec<_> = inputs
+                    .iter()
+                    .zip(&broadcast)
+                    .map(|(d, &b)| crate::vk::GpuArg { data: d, broadcast: b })
+                    .collect();
+                let r = gpu.run(kernel, n, &args, outputs, &mut status)?;
+                Ok(RunInfo {
+                    status: Status { bits: status },
+                    kernel_time: r.kernel_time,
+                    chunks: r.chunks,
+                    backend: Backend::Gpu,
+                })
+            }
+            backend => {
+                let threads = if backend == Backend::Cpu { self.threads } else { 1 };
+                let args: Vec<_> = inputs
+                    .iter()
+                    .zip(&broadcast)
+                    .map(|(d, &b)| Arg { data: d, broadcast: b })
+                    .collect();
+                cpu::run(spec, R::twin(kernel), &args, outputs, &mut status, threads);
+                Ok(RunInfo {
+                    status: Status { bits: status },
+                    kernel_time: None,
+                    chunks: usize::from(n > 0),
+                    backend: if backend == Backend::Reference {
+                        Backend::Reference
+                    } else {
+                        Backend::Cpu
+                    },
+                })
+            }
+        }
+    }
+
+    fn run_typed<R: Real>(
+        &self,
+        kernel: Kernel,
+        inputs: &[&[R]],
+        outputs: &mut [&mut [R]],
+    ) -> Result<Status> {
+        self.run(kernel, inputs, outputs).map(|r| r.status)
+    }
+}
+
+/// The common length of arguments that are `n` long or 1 long (broadcast).
+pub(crate) fn broadcast_len(lens: &[usize], names: &[&'static str]) -> Result<usize> {
+    let n = lens.iter().copied().find(|&l| l != 1).unwrap_or(1);
+    for (k, &l) in lens.iter().enumerate() {
+        if l != n && l != 1 {
+            return Err(Error::LengthMismatch {
+                name: names[k],
+                expected: n,
+                found: l,
+            });
+        }
+    }
+    Ok(n)
+}
+
+fn flat<const W: usize, R: Real>(s: &[[R; W]]) -> &[R] {
+    s.as_flattened()
+}
+
+fn flat_mut<const W: usize, R: Real>(s: &mut [[R; W]]) -> &mut [R] {
+    s.as_flattened_mut()
+}
+
+fn out_len(lens: &[usize], names: &[&'static str]) -> Result<usize> {
+    broadcast_len(lens, names)
+}
+
+/// Typed operations. Quaternions are `[x, y, z, w]`, matrices `[m00, m01,
+/// m02, m10, ..., m22]` (row-major, acting on column vectors), points
+/// `[x, y, z]`. Each argument has `n` elements or one (broadcast against
+/// all). Quaternions are normalized before use (status bit
+/// [`NON_UNIT`](crate::status::NON_UNIT)); invalid elements give NaN.
+impl Engine {
+    /// Rotates `points` by `rotations`: `out[i] = q p q*`. One rotation
+    /// broadcasts over all points.
+    pub fn rotate<R: Real>(
+        &self,
+        points: &[[R; 3]],
+        rotations: &[[R; 4]],
+        out: &mut [[R; 3]],
+    ) -> Result<Status> {
+        self.run_typed(Kernel::Rotate, &[flat(points), flat(rotations)], &mut [flat_mut(out)])
+    }
+
+    /// [`Engine::rotate`] into a new `Vec`.
+    pub fn rotate_vec<R: Real>(
+        &self,
+        points: &[[R; 3]],
+        rotations: &[[R; 4]],
+    ) -> Result<(Vec<[R; 3]>, Status)> {
+        let n = out_len(&[points.len(), rotations.len()], &["points", "rotations"])?;
+        let mut out = vec![[R::default(); 3]; n];
+        let st = self.rotate(points, rotations, &mut out)?;
+        Ok((out, st))
+    }
+
+    /// Rigid transform with quaternion rotations: `out[i] = R(q) p + t`.
+    pub fn rigid_quat<R: Real>(
+        &self,
+        points: &[[R; 3]],
+        rotations: &[[R; 4]],
+        translations: &[[R; 3]],
+        out: &mut [[R; 3]],
+    ) -> Result<Status> {
+        self.run_typed(
+            Kernel::RigidQuat,
+            &[flat(points), flat(rotations), flat(translations)],
+            &mut [flat_mut(out)],
+        )
+    }
+
+    /// Rigid transform with row-major matrices: `out[i] = M p + t`. The
+    /// matrix is applied as given; status flags non-orthogonal matrices
+    /// and rejects reflections and singular ones.
+    pub fn rigid_matrix<R: Real>(
+        &self,
+        points: &[[R; 3]],
+        matrices: &[[R; 9]],
+        translations: &[[R; 3]],
+        out: &mut [[R; 3]],
+    ) -> Result<Status> {
+        self.run_typed(
+            Kernel::RigidMatrix,
+            &[flat(points), flat(matrices), flat(translations)],
+            &mut [flat_mut(out)],
+        )
+    }
+
+    /// Composes rotations: `out[i] = a[i] * b[i]`, b applied first (as
+    /// scipy's `a * b`).
+    pub fn compose<R: Real>(&self, a: &[[R; 4]], b: &[[R; 4]], out: &mut [[R; 4]]) -> Result<Status> {
+        self.run_typed(Kernel::Compose, &[flat(a), flat(b)], &mut [flat_mut(out)])
+    }
+
+    /// Inverts rotations: the conjugate of each normalized quaternion.
+    pub fn invert<R: Real>(&self, q: &[[R; 4]], out: &mut [[R; 4]]) -> Result<Status> {
+        self.run_typed(Kernel::Invert, &[flat(q)], &mut [flat_mut(out)])
+    }
+
+    /// Normalizes quaternions to unit length, keeping their sign.
+    pub fn normalize<R: Real>(&self, q: &[[R; 4]], out: &mut [[R; 4]]) -> Result<Status> {
+        self.run_typed(Kernel::Normalize, &[flat(q)], &mut [flat_mut(out)])
+    }
+
+    /// Quaternions to row-major rotation matrices.
+    pub fn quat_to_matrix<R: Real>(&self, q: &[[R; 4]], out: &mut [[R; 9]]) -> Result<Status> {
+        self.run_typed(Kernel::QuatToMatrix, &[flat(q)], &mut [flat_mut(out)])
+    }
+
+    /// Row-major rotation matrices to canonical quaternions (w ≥ 0; at
+    /// w = 0 the first nonzero of x, y, z positive), by the largest-pivot
+    /// method, stable at 180°. A non-orthogonal matrix is flagged
+    /// ([`NON_ORTHOGONAL`](crate::status::NON_ORTHOGONAL)), not projected.
+    pub fn matrix_to_quat<R: Real>(&self, m: &[[R; 9]], out: &mut [[R; 4]]) -> Result<Status> {
+        self.run_typed(Kernel::MatrixToQuat, &[flat(m)], &mut [flat_mut(out)])
+    }
+
+    /// Rotation angles in radians, in [0, π].
+    pub fn magnitude<R: Real>(&self, q: &[[R; 4]], out: &mut [R]) -> Result<Status> {
+        self.run_typed(Kernel::Magnitude, &[flat(q)], &mut [out])
+    }
+}
+
+#[allow(dead_code)]
+fn _assert_send_sync() {
+    fn is<T: Send + Sync>() {}
+    is::<Engine>();
+    let _ = Elem::Real;
+}

@@ -1,0 +1,1028 @@
+//! The Vulkan backend: the only module of orient with `unsafe` code.
+//!
+//! Ownership follows wgpu-hal: [`Device`] holds an `Arc<Instance>`, and
+//! [`Gpu`] (pipelines, buffers, command state) holds an `Arc<Device>`, so
+//! Rust's drop order destroys the per-job objects, then the device, then the
+//! instance. Every `vk::Result` becomes an [`Error`] in [`map_err`] alone.
+//!
+//! Memory: each binding slot has one persistently mapped buffer in a
+//! HOST_VISIBLE | HOST_COHERENT memory type (DEVICE_LOCAL too where one
+//! exists: on lavapipe the single memory type is all of these, so the shader
+//! reads the very pages the host wrote). On a discrete GPU without such a
+//! type the shader reads host memory over the bus: correct, not fast; staging
+//! through device-local buffers is planned with the performance work.
+//!
+//! Jobs are split into chunks that respect maxStorageBufferRange,
+//! maxComputeWorkGroupCount[0] and a memory budget derived from the heap
+//! (each lowerable through [`EngineConfig`](crate::EngineConfig)).
+
+use std::collections::HashMap;
+use std::ffi::{c_void, CStr, CString};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use ash::vk;
+
+use crate::kernel::{Kernel, KernelSpec};
+use crate::{EngineConfig, Error, Real, Result};
+
+/// Maps a failed Vulkan call to orient's error, in one place.
+fn map_err(call: &'static str, r: vk::Result) -> Error {
+    match r {
+        vk::Result::ERROR_OUT_OF_HOST_MEMORY | vk::Result::ERROR_OUT_OF_DEVICE_MEMORY => {
+            Error::OutOfMemory(format!("{call} returned {r}"))
+        }
+        vk::Result::ERROR_DEVICE_LOST => Error::DeviceLost(format!("{call} returned {r}")),
+        _ => Error::Vulkan {
+            call,
+            result: format!("{r}"),
+        },
+    }
+}
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Messages from the validation layer, collected for tests to assert on.
+type MessageLog = Mutex<Vec<String>>;
+
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user: *mut c_void,
+) -> vk::Bool32 {
+    // SAFETY: the layer passes valid callback data for the duration of the
+    // call; `user` is the `MessageLog` boxed in `Instance`, which outlives
+    // the messenger (destroyed first in `Instance::drop`).
+    unsafe {
+        let text = data
+            .as_ref()
+            .and_then(|d| d.message_as_c_str())
+            .map(|m| m.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if let Some(log) = (user as *const MessageLog).as_ref() {
+            if let Ok(mut log) = log.lock() {
+                log.push(format!("[{severity:?}] {text}"));
+            }
+        }
+    }
+    vk::FALSE
+}
+
+/// The loader and a `VkInstance`, with the debug messenger when validating.
+pub(crate) struct Instance {
+    entry: ash::Entry,
+    raw: ash::Instance,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    messages: Box<MessageLog>,
+}
+
+impl Instance {
+    /// Loads the Vulkan loader and creates a Vulkan 1.3 instance, with the
+    /// Khronos validation layer and a message collector if `validation`.
+    pub(crate) fn new(validation: bool) -> Result<Arc<Self>> {
+        // SAFETY: loading the system's Vulkan loader runs its initializers;
+        // it is the documented way to use ash without linking libvulkan.
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoLoader(e.to_string()))?;
+        let app = vk::ApplicationInfo::default()
+            .application_name(c"orient")
+            .engine_name(c"orient")
+            .api_version(vk::API_VERSION_1_3);
+        let messages: Box<MessageLog> = Box::default();
+        let mut layers = Vec::new();
+        let mut extensions = Vec::new();
+        if validation {
+            // SAFETY: plain query on a loaded entry.
+            let available = unsafe { entry.enumerate_instance_layer_properties() }
+                .map_err(|r| map_err("vkEnumerateInstanceLayerProperties", r))?;
+            let found = available
+                .iter()
+                .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+            if !found {
+                return Err(Error::Unsupported(
+                    "the Khronos validation layer (install vulkan-validationlayers)".into(),
+                ));
+            }
+            layers.push(VALIDATION_LAYER.as_ptr());
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        let user = &*messages as *const MessageLog as *mut c_void;
+        let mut debug_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            )
+            .message_type(
+                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+            )
+            .pfn_user_callback(Some(debug_callback))
+            .user_data(user);
+        let mut info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        if validation {
+            info = info.push_next(&mut debug_info);
+        }
+        // SAFETY: every pointer in `info` (names, layers, the chained messenger
+        // info and its user data) lives until this call returns.
+        let raw = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                Error::NoDevice("no driver supports Vulkan 1.3".into())
+            }
+            r => map_err("vkCreateInstance", r),
+        })?;
+        let debug = if validation {
+            let du = ash::ext::debug_utils::Instance::new(&entry, &raw);
+            // SAFETY: the instance is alive and has the debug-utils extension;
+            // `messages` stays boxed in the returned Instance.
+            match unsafe { du.create_debug_utils_messenger(&debug_info, None) } {
+                Ok(m) => Some((du, m)),
+                Err(r) => {
+                    // SAFETY: nothing was created from this instance yet.
+                    unsafe { raw.destroy_instance(None) };
+                    return Err(map_err("vkCreateDebugUtilsMessengerEXT", r));
+                }
+            }
+        } else {
+            None
+        };
+        Ok(Arc::new(Instance {
+            entry,
+            raw,
+            debug,
+            messages,
+        }))
+    }
+
+    /// Takes the validation messages collected so far.
+    pub(crate) fn take_messages(&self) -> Vec<String> {
+        self.messages
+            .lock()
+            .map(|mut m| std::mem::take(&mut *m))
+            .unwrap_or_default()
+    }
+
+    /// Every physical device with what `orient info` shows of it.
+    pub(crate) fn devices(&self) -> Result<Vec<(vk::PhysicalDevice, crate::DeviceInfo)>> {
+        // SAFETY: plain query on a live instance.
+        let phys = unsafe { self.raw.enumerate_physical_devices() }
+            .map_err(|r| map_err("vkEnumeratePhysicalDevices", r))?;
+        Ok(phys
+            .into_iter()
+            .enumerate()
+            .map(|(index, p)| (p, self.describe(index, p)))
+            .collect())
+    }
+
+    fn describe(&self, index: usize, p: vk::PhysicalDevice) -> crate::DeviceInfo {
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: `p` came from this instance; the chained struct outlives the call.
+        unsafe { self.raw.get_physical_device_properties2(p, &mut props2) };
+        let props = props2.properties;
+        // SAFETY: as above.
+        let features = unsafe { self.raw.get_physical_device_features(p) };
+        // SAFETY: as above.
+        let mem = unsafe { self.raw.get_physical_device_memory_properties(p) };
+        // SAFETY: as above.
+        let families = unsafe { self.raw.get_physical_device_queue_family_properties(p) };
+        let lim = props.limits;
+        let cstr = |r: std::result::Result<&CStr, _>| {
+            r.map(|c: &CStr| c.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        };
+        let v = props.api_version;
+        crate::DeviceInfo {
+            index,
+            name: cstr(props.device_name_as_c_str()),
+            kind: match props.device_type {
+                vk::PhysicalDeviceType::DISCRETE_GPU => crate::DeviceKind::DiscreteGpu,
+                vk::PhysicalDeviceType::INTEGRATED_GPU => crate::DeviceKind::IntegratedGpu,
+                vk::PhysicalDeviceType::VIRTUAL_GPU => crate::DeviceKind::VirtualGpu,
+                vk::PhysicalDeviceType::CPU => crate::DeviceKind::Cpu,
+                _ => crate::DeviceKind::Other,
+            },
+            api_version: format!(
+                "{}.{}.{}",
+                vk::api_version_major(v),
+                vk::api_version_minor(v),
+                vk::api_version_patch(v)
+            ),
+            driver: format!(
+                "{} {}",
+                cstr(driver.driver_name_as_c_str()),
+                cstr(driver.driver_info_as_c_str())
+            )
+            .trim()
+            .to_string(),
+            shader_f64: features.shader_float64 == vk::TRUE,
+            compute_queue: families
+                .iter()
+                .any(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE)),
+            max_storage_buffer_range: u64::from(lim.max_storage_buffer_range),
+            max_workgroup_count: lim.max_compute_work_group_count,
+            max_workgroup_invocations: lim.max_compute_work_group_invocations,
+            max_push_constants_size: lim.max_push_constants_size,
+            timestamp_period_ns: lim.timestamp_period,
+            heaps: (0..mem.memory_heap_count as usize)
+                .map(|h| mem.memory_heaps[h].size)
+                .collect(),
+        }
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: every device created from this instance holds an Arc to it,
+        // so none is alive now; the messenger goes before the instance.
+        unsafe {
+            if let Some((du, m)) = self.debug.take() {
+                du.destroy_debug_utils_messenger(m, None);
+            }
+            self.raw.destroy_instance(None);
+        }
+        let _ = &self.entry;
+    }
+}
+
+/// A logical device with one compute queue.
+pub(crate) struct Device {
+    instance: Arc<Instance>,
+    raw: ash::Device,
+    info: crate::DeviceInfo,
+    queue: vk::Queue,
+    queue_family: u32,
+    memory_type: u32,
+    heap_size: u64,
+    max_allocation: u64,
+    timestamp_bits: u32,
+    lost: AtomicBool,
+}
+
+impl Device {
+    /// Picks a device (`selector` is an index in `orient info`'s order or a
+    /// name substring; else discrete > integrated > virtual > CPU) and
+    /// creates it with shaderFloat64 where supported.
+    pub(crate) fn new(instance: Arc<Instance>, selector: Option<&str>) -> Result<Arc<Self>> {
+        let devices = instance.devices()?;
+        let usable: Vec<_> = devices.iter().filter(|(_, d)| d.compute_queue).collect();
+        let chosen = match selector {
+            Some(sel) => {
+                let sel = sel.trim();
+                let hit = match sel.parse::<usize>() {
+                    Ok(i) => devices.iter().find(|(_, d)| d.index == i),
+                    Err(_) => devices
+                        .iter()
+                        .find(|(_, d)| d.name.to_lowercase().contains(&sel.to_lowercase())),
+                };
+                hit.ok_or_else(|| {
+                    Error::NoDevice(format!(
+                        "ORIENT_DEVICE={sel:?} matches none of {} device(s) (see `orient info`)",
+                        devices.len()
+                    ))
+                })?
+            }
+            None => usable
+                .iter()
+                .min_by_key(|(_, d)| d.kind.preference())
+                .copied()
+                .ok_or_else(|| Error::NoDevice("the Vulkan loader found no device".into()))?,
+        };
+        let (phys, info) = (chosen.0, chosen.1.clone());
+        let raw_i = &instance.raw;
+        // SAFETY: `phys` came from this instance.
+        let families = unsafe { raw_i.get_physical_device_queue_family_properties(phys) };
+        let queue_family = families
+            .iter()
+            .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
+            .ok_or_else(|| Error::NoDevice(format!("{} has no compute queue", info.name)))?
+            as u32;
+        let timestamp_bits = families[queue_family as usize].timestamp_valid_bits;
+        // SAFETY: as above.
+        let mem = unsafe { raw_i.get_physical_device_memory_properties(phys) };
+        let want = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
+        let types = &mem.memory_types[..mem.memory_type_count as usize];
+        let memory_type = types
+            .iter()
+            .position(|t| t.property_flags.contains(want | vk::MemoryPropertyFlags::DEVICE_LOCAL))
+            .or_else(|| types.iter().position(|t| t.property_flags.contains(want)))
+            .ok_or_else(|| Error::NoDevice("no host-visible coherent memory".into()))?
+            as u32;
+        let heap_size = mem.memory_heaps[types[memory_type as usize].heap_index as usize].size;
+        let mut maint3 = vk::PhysicalDeviceMaintenance3Properties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maint3);
+        // SAFETY: as above; the chained struct outlives the call.
+        unsafe { raw_i.get_physical_device_properties2(phys, &mut props2) };
+        let max_allocation = maint3.max_memory_allocation_size;
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let features = vk::PhysicalDeviceFeatures::default().shader_float64(info.shader_f64);
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&features);
+        // SAFETY: the create info and everything it points to live until
+        // the call returns; only features the device reports are enabled.
+        let raw = unsafe { raw_i.create_device(phys, &device_info, None) }
+            .map_err(|r| map_err("vkCreateDevice", r))?;
+        // SAFETY: family and index 0 were requested in `queue_info`.
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+        Ok(Arc::new(Device {
+            instance,
+            raw,
+            info,
+            queue,
+            queue_family,
+            memory_type,
+            heap_size,
+            max_allocation,
+            timestamp_bits,
+            lost: AtomicBool::new(false),
+        }))
+    }
+
+    fn check(&self, call: &'static str, r: vk::Result) -> Error {
+        let e = map_err(call, r);
+        if matches!(e, Error::DeviceLost(_)) {
+            self.lost.store(true, Ordering::SeqCst);
+        }
+        e
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: every object created from this device is owned by a `Gpu`,
+        // which holds an Arc to this device and is therefore gone; waiting
+        // for idle first covers work a failed job may have left queued.
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+            self.raw.destroy_device(None);
+        }
+        let _ = &self.instance;
+    }
+}
+
+/// A persistently mapped storage buffer.
+struct Buffer {
+    raw: vk::Buffer,
+    memory: vk::DeviceMemory,
+    ptr: *mut u8,
+    size: u64,
+}
+
+/// A compute pipeline with its layouts and its one descriptor set.
+struct Pipeline {
+    raw: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    workgroup: u32,
+}
+
+/// Command state, pipelines and buffers; used by one job at a time.
+struct State {
+    command_pool: vk::CommandPool,
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+    queries: vk::QueryPool,
+    pipelines: HashMap<(Kernel, bool), Pipeline>,
+    slots: Vec<Option<Buffer>>,
+}
+
+// SAFETY: the raw mapped pointers in `Buffer` are only dereferenced while
+// the `Mutex<State>` that owns them is locked, so moving `State` between
+// threads (or sharing the mutex) cannot race.
+unsafe impl Send for State {}
+
+/// The GPU backend of an [`Engine`](crate::Engine).
+pub(crate) struct Gpu {
+    state: Mutex<State>,
+    device: Arc<Device>,
+    limits: Limits,
+}
+
+/// The limits a job is chunked by (device limits, possibly lowered).
+#[derive(Debug, Clone, Copy)]
+struct Limits {
+    max_binding_bytes: u64,
+    max_workgroups: u32,
+    budget: u64,
+}
+
+/// The outcome of one GPU job.
+pub(crate) struct GpuRun {
+    pub kernel_time: Option<Duration>,
+    pub chunks: usize,
+}
+
+/// One argument of a GPU job: flat scalars, broadcast or one element each.
+pub(crate) struct GpuArg<'a, R> {
+    pub data: &'a [R],
+    pub broadcast: bool,
+}
+
+impl Gpu {
+    /// Creates the instance, device and command state.
+    pub(crate) fn new(config: &EngineConfig) -> Result<Self> {
+        let instance = Instance::new(config.validation)?;
+        let selector = config
+            .device
+            .clone()
+            .or_else(|| std::env::var("ORIENT_DEVICE").ok());
+        let device = Device::new(instance, selector.as_deref())?;
+        let d = &device.raw;
+        let lim = &device.info;
+        let max_binding_bytes = config
+            .max_storage_buffer_range
+            .unwrap_or(u64::MAX)
+            .min(lim.max_storage_buffer_range)
+            .min(device.max_allocation);
+        let max_workgroups = config
+            .max_workgroup_count
+            .unwrap_or(u32::MAX)
+            .min(lim.max_workgroup_count[0]);
+        let budget = config.memory_budget.unwrap_or(device.heap_size / 2);
+        if max_binding_bytes < 64 || max_workgroups == 0 || budget < 1024 {
+            return Err(Error::Config(format!(
+                "limits too small: binding {max_binding_bytes} B, {max_workgroups} workgroups, budget {budget} B"
+            )));
+        }
+        let limits = Limits {
+            max_binding_bytes,
+            max_workgroups,
+            budget,
+        };
+        // SAFETY (this block): `d` is a live device; each object is stored in
+        // `State` and destroyed in `Gpu::drop` before the device goes.
+        let state = unsafe {
+            let command_pool = d
+                .create_command_pool(
+                    &vk::CommandPoolCreateInfo::default()
+                        .queue_family_index(device.queue_family)
+                        .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+                    None,
+                )
+                .map_err(|r| map_err("vkCreateCommandPool", r))?;
+            let mut state = State {
+                command_pool,
+                cmd: vk::CommandBuffer::null(),
+                fence: vk::Fence::null(),
+                queries: vk::QueryPool::null(),
+                pipelines: HashMap::new(),
+                slots: Vec::new(),
+            };
+            let gpu_err = |s: State, e: Error| {
+                destroy_state(&device.raw, s);
+                e
+            };
+            match d.allocate_command_buffers(
+                &vk::CommandBufferAllocateInfo::default()
+                    .command_pool(command_pool)
+                    .level(vk::CommandBufferLevel::PRIMARY)
+                    .command_buffer_count(1),
+            ) {
+                Ok(c) => state.cmd = c[0],
+                Err(r) => return Err(gpu_err(state, map_err("vkAllocateCommandBuffers", r))),
+            }
+            match d.create_fence(&vk::FenceCreateInfo::default(), None) {
+                Ok(f) => state.fence = f,
+                Err(r) => return Err(gpu_err(state, map_err("vkCreateFence", r))),
+            }
+            if device.timestamp_bits > 0 {
+                match d.create_query_pool(
+                    &vk::QueryPoolCreateInfo::default()
+                        .query_type(vk::QueryType::TIMESTAMP)
+                        .query_count(2),
+                    None,
+                ) {
+                    Ok(q) => state.queries = q,
+                    Err(r) => return Err(gpu_err(state, map_err("vkCreateQueryPool", r))),
+                }
+            }
+            state
+        };
+        Ok(Gpu {
+            state: Mutex::new(state),
+            device,
+            limits,
+        })
+    }
+
+    /// The chosen device.
+    pub(crate) fn info(&self) -> &crate::DeviceInfo {
+        &self.device.info
+    }
+
+    /// Validation messages collected so far (taken).
+    pub(crate) fn take_messages(&self) -> Vec<String> {
+        self.device.instance.take_messages()
+    }
+
+    /// Elements per chunk for a kernel with these per-element byte sizes.
+    pub(crate) fn chunk_elements(&self, elem_bytes: &[u64], workgroup: u32) -> u64 {
+        let widest = elem_bytes.iter().copied().max().unwrap_or(1).max(1);
+        let total: u64 = elem_bytes.iter().sum::<u64>().max(1);
+        let by_range = self.limits.max_binding_bytes / widest;
+        let by_groups = u64::from(self.limits.max_workgroups) * u64::from(workgroup);
+        let by_budget = self.limits.budget / total;
+        by_range.min(by_groups).min(by_budget).max(1)
+    }
+
+    /// Creates (once) and returns the pipeline of `kernel` in one precision.
+    fn pipeline<'s>(&self, state: &'s mut State, kernel: Kernel, f64: bool) -> Result<&'s Pipeline> {
+        if state.pipelines.contains_key(&(kernel, f64)) {
+            return Ok(&state.pipelines[&(kernel, f64)]);
+        }
+        let r = kernel.reflected();
+        let d = &self.device.raw;
+        let words = if f64 { r.spirv_f64 } else { r.spirv_f32 };
+        let n = r.bindings.len() as u32;
+        let bindings: Vec<_> = (0..n)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let ranges = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            .size(r.push_constant_size)];
+        let entry = CString::new("main").expect("no NUL");
+        // SAFETY (this block): `d` is live; the SPIR-V was validated by naga
+        // in build.rs; every create-info outlives its call; partial objects
+        // are destroyed on the error paths, the rest in `destroy_state`.
+        unsafe {
+            let set_layout = d
+                .create_descriptor_set_layout(
+                    &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                    None,
+                )
+                .map_err(|e| self.device.check("vkCreateDescriptorSetLayout", e))?;
+            let layouts = [set_layout];
+            let layout = match d.create_pipeline_layout(
+                &vk::PipelineLayoutCreateInfo::default()
+                    .set_layouts(&layouts)
+                    .push_constant_ranges(&ranges),
+                None,
+            ) {
+                Ok(l) => l,
+                Err(e) => {
+                    d.destroy_descriptor_set_layout(set_layout, None);
+                    return Err(self.device.check("vkCreatePipelineLayout", e));
+                }
+            };
+            let cleanup = |module: Option<vk::ShaderModule>, pool: Option<vk::DescriptorPool>| {
+                if let Some(m) = module {
+                    d.destroy_shader_module(m, None);
+                }
+                if let Some(p) = pool {
+                    d.destroy_descriptor_pool(p, None);
+                }
+                d.destroy_pipeline_layout(layout, None);
+                d.destroy_descriptor_set_layout(set_layout, None);
+            };
+            let module =
+                match d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(words), None) {
+                    Ok(m) => m,
+                    Err(e) => {
+                        cleanup(None, None);
+                        return Err(self.device.check("vkCreateShaderModule", e));
+                    }
+                };
+            let stage = vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::COMPUTE)
+                .module(module)
+                .name(&entry);
+            let info = [vk::ComputePipelineCreateInfo::default()
+                .stage(stage)
+                .layout(layout)];
+            let raw = match d.create_compute_pipelines(vk::PipelineCache::null(), &info, None) {
+                Ok(p) => p[0],
+                Err((_, e)) => {
+                    cleanup(Some(module), None);
+                    return Err(self.device.check("vkCreateComputePipelines", e));
+                }
+            };
+            d.destroy_shader_module(module, None);
+            let sizes = [vk::DescriptorPoolSize::default()
+                .ty(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(n)];
+            let pool = match d.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(1)
+                    .pool_sizes(&sizes),
+                None,
+            ) {
+                Ok(p) => p,
+                Err(e) => {
+                    d.destroy_pipeline(raw, None);
+                    cleanup(None, None);
+                    return Err(self.device.check("vkCreateDescriptorPool", e));
+                }
+            };
+            let set = match d.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(pool)
+                    .set_layouts(&layouts),
+            ) {
+                Ok(s) => s[0],
+                Err(e) => {
+                    d.destroy_pipeline(raw, None);
+                    cleanup(None, Some(pool));
+                    return Err(self.device.check("vkAllocateDescriptorSets", e));
+                }
+            };
+            state.pipelines.insert(
+                (kernel, f64),
+                Pipeline {
+                    raw,
+                    layout,
+                    set_layout,
+                    pool,
+                    set,
+                    workgroup: r.workgroup_size[0],
+                },
+            );
+        }
+        Ok(&state.pipelines[&(kernel, f64)])
+    }
+
+    /// Makes slot `k` hold at least `size` bytes, reallocating if needed.
+    fn ensure_slot(&self, state: &mut State, k: usize, size: u64) -> Result<()> {
+        if state.slots.len() <= k {
+            state.slots.resize_with(k + 1, || None);
+        }
+        if state.slots[k].as_ref().is_some_and(|b| b.size >= size) {
+            return Ok(());
+        }
+        let d = &self.device.raw;
+        if let Some(old) = state.slots[k].take() {
+            // SAFETY: no submission is pending (each job waits for its fence),
+            // so the old buffer is not in use.
+            unsafe { destroy_buffer(d, old) };
+        }
+        let size = size.max(256);
+        // SAFETY (this block): `d` is live; the buffer is bound to memory of a
+        // host-visible coherent type chosen in `Device::new` and mapped whole;
+        // on failure every partial object is destroyed here.
+        unsafe {
+            let raw = d
+                .create_buffer(
+                    &vk::BufferCreateInfo::default()
+                        .size(size)
+                        .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+                        .sharing_mode(vk::SharingMode::EXCLUSIVE),
+                    None,
+                )
+                .map_err(|e| self.device.check("vkCreateBuffer", e))?;
+            let req = d.get_buffer_memory_requirements(raw);
+            if req.memory_type_bits & (1 << self.device.memory_type) == 0 {
+                d.destroy_buffer(raw, None);
+                return Err(Error::Unsupported(
+                    "storage buffers in host-visible memory".into(),
+                ));
+            }
+            let memory = match d.allocate_memory(
+                &vk::MemoryAllocateInfo::default()
+                    .allocation_size(req.size)
+                    .memory_type_index(self.device.memory_type),
+                None,
+            ) {
+                Ok(m) => m,
+                Err(e) => {
+                    d.destroy_buffer(raw, None);
+                    return Err(self.device.check("vkAllocateMemory", e));
+                }
+            };
+            let mapped = d
+                .bind_buffer_memory(raw, memory, 0)
+                .and_then(|()| d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()));
+            match mapped {
+                Ok(ptr) => {
+                    state.slots[k] = Some(Buffer {
+                        raw,
+                        memory,
+                        ptr: ptr.cast(),
+                        size,
+                    });
+                    Ok(())
+                }
+                Err(e) => {
+                    d.destroy_buffer(raw, None);
+                    d.free_memory(memory, None);
+                    Err(self.device.check("vkMapMemory", e))
+                }
+            }
+        }
+    }
+
+    /// Runs `kernel` over `n` elements: `inputs` (flat scalars) and
+    /// `outputs` (flat scalars, `n` elements each) as in the kernel table,
+    /// `status` one word per element.
+    pub(crate) fn run<R: Real>(
+        &self,
+        kernel: Kernel,
+        n: usize,
+        inputs: &[GpuArg<'_, R>],
+        outputs: &mut [&mut [R]],
+        status: &mut [u32],
+    ) -> Result<GpuRun> {
+        if self.device.lost.load(Ordering::SeqCst) {
+            return Err(Error::DeviceLost("an earlier job lost this device".into()));
+        }
+        if R::IS_F64 && !self.device.info.shader_f64 {
+            return Err(Error::Unsupported(format!(
+                "shaderFloat64 on {}",
+                self.device.info.name
+            )));
+        }
+        let spec: &KernelSpec = kernel.spec();
+        if n == 0 {
+            return Ok(GpuRun {
+                kernel_time: Some(Duration::ZERO),
+                chunks: 0,
+            });
+        }
+        let size = std::mem::size_of::<R>() as u64;
+        let widths: Vec<u64> = spec
+            .inputs
+            .iter()
+            .chain(spec.outputs)
+            .map(|e| e.width() as u64)
+            .chain([1])
+            .collect();
+        let elem_bytes: Vec<u64> = widths
+            .iter()
+            .enumerate()
+            .map(|(k, w)| {
+                let s = if k == widths.len() - 1 { 4 } else { size };
+                if k < inputs.len() && inputs[k].broadcast { 0 } else { w * s }
+            })
+            .collect();
+        let mut state = self.state.lock().map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
+        let workgroup = self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup;
+        let chunk = self.chunk_elements(&elem_bytes, workgroup).min(n as u64) as usize;
+        for (k, &w) in widths.iter().enumerate() {
+            let s = if k == widths.len() - 1 { 4 } else { size };
+            let elems = if k < inputs.len() && inputs[k].broadcast { 1 } else { chunk };
+            self.ensure_slot(&mut state, k, elems as u64 * w * s)?;
+        }
+        // Broadcast inputs are written once for the whole job.
+        for (k, a) in inputs.iter().enumerate() {
+            if a.broadcast {
+                write_slot(&state, k, bytemuck::cast_slice(a.data));
+            }
+        }
+        let mut total = Duration::ZERO;
+        let mut timed = true;
+        let mut chunks = 0;
+        let mut start = 0;
+        while start < n {
+            let len = chunk.min(n - start);
+            for (k, a) in inputs.iter().enumerate() {
+                if !a.broadcast {
+                    let w = widths[k] as usize;
+                    write_slot(&state, k, bytemuck::cast_slice(&a.data[start * w..(start + len) * w]));
+                }
+            }
+            let t = self.dispatch(&mut state, kernel, inputs, &widths, len)?;
+            match t {
+                Some(t) => total += t,
+                None => timed = false,
+            }
+            let nin = inputs.len();
+            for (o, out) in outputs.iter_mut().enumerate() {
+                let w = widths[nin + o] as usize;
+                read_slot(&state, nin + o, bytemuck::cast_slice_mut(&mut out[start * w..(start + len) * w]));
+            }
+            read_slot(&state, widths.len() - 1, bytemuck::cast_slice_mut(&mut status[start..start + len]));
+            start += len;
+            chunks += 1;
+        }
+        Ok(GpuRun {
+            kernel_time: timed.then_some(total),
+            chunks,
+        })
+    }
+
+    /// Records, submits and waits for one chunk of `len` elements.
+    fn dispatch<R: Real>(
+        &self,
+        state: &mut State,
+        kernel: Kernel,
+        inputs: &[GpuArg<'_, R>],
+        widths: &[u64],
+        len: usize,
+    ) -> Result<Option<Duration>> {
+        let d = &self.device.raw;
+        let size = std::mem::size_of::<R>() as u64;
+        let (raw, layout, set, workgroup) = {
+            let p = self.pipeline(state, kernel, R::IS_F64)?;
+            (p.raw, p.layout, p.set, p.workgroup)
+        };
+        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = widths
+            .iter()
+            .enumerate()
+            .map(|(k, &w)| {
+                let s = if k == widths.len() - 1 { 4 } else { size };
+                let elems = if k < inputs.len() && inputs[k].broadcast { 1 } else { len as u64 };
+                let buf = state.slots[k].as_ref().expect("slot allocated in run");
+                [vk::DescriptorBufferInfo::default()
+                    .buffer(buf.raw)
+                    .offset(0)
+                    .range(elems * w * s)]
+            })
+            .collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(k, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(k as u32)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(info)
+            })
+            .collect();
+        let bcast: u32 = inputs
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.broadcast)
+            .fold(0, |m, (k, _)| m | (1 << k));
+        let push: [u32; 4] = [len as u32, bcast, 0, 0];
+        let groups = (len as u32).div_ceil(workgroup);
+        let timed = state.queries != vk::QueryPool::null();
+        // SAFETY (this block): the previous submission has completed (we
+        // waited on its fence), so the descriptor set and command buffer are
+        // not in use; every handle recorded belongs to this device; the
+        // barrier makes the shader's writes visible to the host reads that
+        // follow the fence wait.
+        unsafe {
+            d.update_descriptor_sets(&writes, &[]);
+            let cmd = state.cmd;
+            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(|e| self.device.check("vkResetCommandBuffer", e))?;
+            d.begin_command_buffer(
+                cmd,
+                &vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )
+            .map_err(|e| self.device.check("vkBeginCommandBuffer", e))?;
+            if timed {
+                d.cmd_reset_query_pool(cmd, state.queries, 0, 2);
+                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, state.queries, 0);
+            }
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, raw);
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+            d.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&push));
+            d.cmd_dispatch(cmd, groups, 1, 1);
+            let barrier = [vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ)];
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &barrier,
+                &[],
+                &[],
+            );
+            if timed {
+                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, state.queries, 1);
+            }
+            d.end_command_buffer(cmd)
+                .map_err(|e| self.device.check("vkEndCommandBuffer", e))?;
+            let cmds = [cmd];
+            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+            d.queue_submit(self.device.queue, &submit, state.fence)
+                .map_err(|e| self.device.check("vkQueueSubmit", e))?;
+            const TIMEOUT_MS: u64 = 120_000;
+            let waited = d.wait_for_fences(&[state.fence], true, TIMEOUT_MS * 1_000_000);
+            match waited {
+                Ok(()) => {}
+                Err(vk::Result::TIMEOUT) => {
+                    // The job may still run: treat the device as unusable.
+                    self.device.lost.store(true, Ordering::SeqCst);
+                    return Err(Error::Timeout(TIMEOUT_MS));
+                }
+                Err(e) => return Err(self.device.check("vkWaitForFences", e)),
+            }
+            d.reset_fences(&[state.fence])
+                .map_err(|e| self.device.check("vkResetFences", e))?;
+            if !timed {
+                return Ok(None);
+            }
+            let mut stamps = [0u64; 2];
+            d.get_query_pool_results(
+                state.queries,
+                0,
+                &mut stamps,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+            .map_err(|e| self.device.check("vkGetQueryPoolResults", e))?;
+            let mask = if self.device.timestamp_bits >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << self.device.timestamp_bits) - 1
+            };
+            let ticks = (stamps[1].wrapping_sub(stamps[0])) & mask;
+            let ns = ticks as f64 * f64::from(self.device.info.timestamp_period_ns);
+            Ok(Some(Duration::from_nanos(ns as u64)))
+        }
+    }
+}
+
+/// Copies `bytes` to the start of slot `k`'s mapped memory.
+fn write_slot(state: &State, k: usize, bytes: &[u8]) {
+    let buf = state.slots[k].as_ref().expect("slot allocated");
+    assert!(bytes.len() as u64 <= buf.size, "slot sized for the chunk");
+    // SAFETY: `ptr` maps `size` bytes of coherent memory that no submission
+    // is using (jobs wait for their fence), and the assert keeps the copy
+    // inside it; source and destination cannot overlap.
+    unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.ptr, bytes.len()) };
+}
+
+/// Copies the start of slot `k`'s mapped memory into `out`.
+fn read_slot(state: &State, k: usize, out: &mut [u8]) {
+    let buf = state.slots[k].as_ref().expect("slot allocated");
+    assert!(out.len() as u64 <= buf.size, "slot sized for the chunk");
+    // SAFETY: as in `write_slot`; the fence wait and the shader-to-host
+    // barrier make the kernel's writes visible here.
+    unsafe { std::ptr::copy_nonoverlapping(buf.ptr, out.as_mut_ptr(), out.len()) };
+}
+
+/// Destroys a buffer and frees its memory.
+///
+/// # Safety
+/// The buffer must not be in use by any pending submission.
+unsafe fn destroy_buffer(d: &ash::Device, b: Buffer) {
+    // SAFETY: guaranteed by the caller; unmapping happens with the free.
+    unsafe {
+        d.destroy_buffer(b.raw, None);
+        d.free_memory(b.memory, None);
+    }
+}
+
+/// Destroys everything in `state`.
+///
+/// # Safety
+/// Nothing in `state` may be in use by a pending submission.
+unsafe fn destroy_state(d: &ash::Device, state: State) {
+    // SAFETY: guaranteed by the caller; null handles are ignored by Vulkan.
+    unsafe {
+        for (_, p) in state.pipelines {
+            d.destroy_pipeline(p.raw, None);
+            d.destroy_descriptor_pool(p.pool, None);
+            d.destroy_pipeline_layout(p.layout, None);
+            d.destroy_descriptor_set_layout(p.set_layout, None);
+        }
+        for b in state.slots.into_iter().flatten() {
+            destroy_buffer(d, b);
+        }
+        d.destroy_query_pool(state.queries, None);
+        d.destroy_fence(state.fence, None);
+        d.destroy_command_pool(state.command_pool, None);
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        let state = match self.state.get_mut() {
+            Ok(s) => std::mem::replace(s, empty_state()),
+            Err(p) => std::mem::replace(p.into_inner(), empty_state()),
+        };
+        // SAFETY: waiting for the device to go idle guarantees no submission
+        // uses these objects; the device outlives this call (we hold its Arc).
+        unsafe {
+            let _ = self.device.raw.device_wait_idle();
+            destroy_state(&self.device.raw, state);
+        }
+    }
+}
+
+fn empty_state() -> State {
+    State {
+        command_pool: vk::CommandPool::null(),
+        cmd: vk::CommandBuffer::null(),
+        fence: vk::Fence::null(),
+        queries: vk::QueryPool::null(),
+        pipelines: HashMap::new(),
+        slots: Vec::new(),
+    }
+}
+
+/// Lists the devices the loader offers (for `orient info`), or why none.
+pub(crate) fn list_devices() -> Result<Vec<crate::DeviceInfo>> {
+    let instance = Instance::new(false)?;
+    Ok(instance.devices()?.into_iter().map(|(_, d)| d).collect())
+}
