@@ -1,0 +1,115 @@
+//! Every kernel on the GPU (lavapipe in CI) against its glam twin: seeded
+//! random inputs plus the hard cases, at the sizes where indexing and
+//! chunking go wrong, in f32 and f64, with the validation layer on.
+#![cfg(feature = "gpu")]
+
+mod common;
+
+use common::*;
+use orient::{EngineConfig, Error, Kernel, Real};
+
+const SIZES: [usize; 11] = [0, 1, 7, 8, 9, 100, 255, 256, 257, 1000, 4099];
+
+fn every_kernel<R: Real>() {
+    let engine = gpu(EngineConfig::default());
+    for &kernel in Kernel::ALL {
+        for &n in &SIZES {
+            let inputs = kernel_inputs::<R>(kernel, n, 7 + n as u64);
+            diff_kernel::<R>(&engine, kernel, &inputs, n);
+        }
+    }
+}
+
+#[test]
+fn every_kernel_f32() {
+    every_kernel::<f32>();
+}
+
+#[test]
+fn every_kernel_f64() {
+    every_kernel::<f64>();
+}
+
+/// Lowered limits force many chunks; sizes sit at the chunk boundary ±1.
+#[test]
+fn chunk_boundaries_with_lowered_limits() {
+    // Two workgroups of 256 per dispatch: chunks of 512 elements.
+    let engine = gpu(EngineConfig {
+        max_workgroup_count: Some(2),
+        ..Default::default()
+    });
+    for &kernel in Kernel::ALL {
+        assert_eq!(engine.chunk_elements::<f32>(kernel), Some(512));
+        for n in [511, 512, 513, 1023, 1024, 1025] {
+            let inputs = kernel_inputs::<f32>(kernel, n, n as u64);
+            let run = diff_kernel::<f32>(&engine, kernel, &inputs, n);
+            assert_eq!(run.chunks, n.div_ceil(512), "{kernel:?} n={n}");
+        }
+    }
+    // A 128-element binding limit: matrices (9 x 8 bytes in f64) set the chunk.
+    let engine = gpu(EngineConfig {
+        max_storage_buffer_range: Some(72 * 100),
+        ..Default::default()
+    });
+    assert_eq!(engine.chunk_elements::<f64>(Kernel::MatrixToQuat), Some(100));
+    for n in [99, 100, 101, 301] {
+        let inputs = kernel_inputs::<f64>(Kernel::MatrixToQuat, n, 3);
+        let run = diff_kernel::<f64>(&engine, Kernel::MatrixToQuat, &inputs, n);
+        assert_eq!(run.chunks, n.div_ceil(100));
+    }
+    // A memory budget: rotate f32 needs 12 + 16 + 12 + 4 = 44 bytes/element.
+    let engine = gpu(EngineConfig {
+        memory_budget: Some(44 * 300),
+        ..Default::default()
+    });
+    assert_eq!(engine.chunk_elements::<f32>(Kernel::Rotate), Some(300));
+    let inputs = kernel_inputs::<f32>(Kernel::Rotate, 901, 5);
+    assert_eq!(diff_kernel::<f32>(&engine, Kernel::Rotate, &inputs, 901).chunks, 4);
+}
+
+/// One rotation (and one translation) broadcast over many points, across
+/// chunks: the broadcast element must reach every chunk.
+#[test]
+fn broadcast_across_chunks() {
+    let engine = gpu(EngineConfig {
+        max_workgroup_count: Some(1),
+        ..Default::default()
+    });
+    let pts = kernel_inputs::<f32>(Kernel::Rotate, 1000, 11).swap_remove(0);
+    let q = vec![0.0f32, 0.0, 0.6, 0.8];
+    let run = diff_kernel::<f32>(&engine, Kernel::Rotate, &[pts.clone(), q.clone()], 1000);
+    assert_eq!(run.chunks, 4);
+    let t = vec![1.0f32, -2.0, 3.0];
+    diff_kernel::<f32>(&engine, Kernel::RigidQuat, &[pts, q, t], 1000);
+}
+
+#[test]
+fn length_errors_are_typed() {
+    let engine = gpu(EngineConfig::default());
+    let mut out = vec![[0.0f32; 3]; 3];
+    let e = engine
+        .rotate(&[[0.0f32; 3]; 3], &[[0.0, 0.0, 0.0, 1.0]; 2], &mut out)
+        .unwrap_err();
+    assert!(matches!(e, Error::LengthMismatch { expected: 3, found: 2, .. }), "{e}");
+    let mut short = vec![[0.0f32; 3]; 2];
+    let e = engine
+        .rotate(&[[0.0f32; 3]; 3], &[[0.0, 0.0, 0.0, 1.0]], &mut short)
+        .unwrap_err();
+    assert!(matches!(e, Error::OutputLength { expected: 3, found: 2, .. }), "{e}");
+    assert_no_validation_messages(&engine);
+}
+
+/// The same engine serves many jobs and threads (Send + Sync).
+#[test]
+fn engine_is_shared_between_threads() {
+    let engine = gpu(EngineConfig::default());
+    std::thread::scope(|s| {
+        for t in 0..4u64 {
+            let engine = &engine;
+            s.spawn(move || {
+                let inputs = kernel_inputs::<f32>(Kernel::Compose, 777, t);
+                diff_kernel::<f32>(engine, Kernel::Compose, &inputs, 777);
+            });
+        }
+    });
+}
