@@ -197,7 +197,11 @@ mod gpu {
         bindings.sort_by_key(|b| b.binding);
         for (i, b) in bindings.iter().enumerate() {
             if b.binding as usize != i {
-                fail(file, "bindings must be numbered 0, 1, 2, ... without gaps", "");
+                fail(
+                    file,
+                    "bindings must be numbered 0, 1, 2, ... without gaps",
+                    "",
+                );
             }
         }
         Variant {
@@ -230,7 +234,11 @@ mod gpu {
                         && (a.kind == b.kind || (a.kind == "f32" && b.kind == "f64"))
                 });
             if !same {
-                fail(file, "the f32 and f64 variants differ in their interface", "");
+                fail(
+                    file,
+                    "the f32 and f64 variants differ in their interface",
+                    "",
+                );
             }
             let bindings = f32v
                 .bindings
@@ -247,7 +255,7 @@ mod gpu {
                 out,
                 "/// Reflected from `shaders/{name}.comp`.\n#[allow(non_upper_case_globals, dead_code)]\n\
                  pub(crate) const {name}: Reflected = Reflected {{\n    \
-                 name: {name:?},\n    file: \"shaders/{name}.comp\",\n    \
+                 file: \"shaders/{name}.comp\",\n    \
                  spirv_f32: &{:?},\n    spirv_f64: &{:?},\n    \
                  bindings: &[{bindings}],\n    workgroup_size: {:?},\n    push_constant_size: {},\n}};",
                 f32v.words, f64v.words, f32v.workgroup, f32v.push_size
@@ -258,7 +266,11 @@ mod gpu {
             out,
             "/// Every kernel found in `shaders/`, in file-name order.\n#[allow(dead_code)]\n\
              pub(crate) const ALL: &[&Reflected] = &[{}];",
-            names.iter().map(|n| format!("&{n}")).collect::<Vec<_>>().join(", ")
+            names
+                .iter()
+                .map(|n| format!("&{n}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
 }

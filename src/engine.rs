@@ -57,7 +57,7 @@ pub struct EngineConfig {
     /// Lower the per-binding byte limit (default: the device's
     /// maxStorageBufferRange). For tests of the chunking.
     pub max_storage_buffer_range: Option<u64>,
-    /// Lower the workgroups per dispatch (default: maxComputeWorkGroupCount[0]).
+    /// Lower the workgroups per dispatch (default: `maxComputeWorkGroupCount[0]`).
     pub max_workgroup_count: Option<u32>,
     /// Bytes of device memory one job may hold (default: half the heap).
     pub memory_budget: Option<u64>,
@@ -273,7 +273,10 @@ impl Engine {
     pub fn validation_messages(&self) -> Vec<String> {
         #[cfg(feature = "gpu")]
         {
-            self.gpu.as_ref().map(|g| g.take_messages()).unwrap_or_default()
+            self.gpu
+                .as_ref()
+                .map(|g| g.take_messages())
+                .unwrap_or_default()
         }
         #[cfg(not(feature = "gpu"))]
         {
@@ -363,7 +366,10 @@ impl Engine {
                 let args: Vec<_> = inputs
                     .iter()
                     .zip(&broadcast)
-                    .map(|(d, &b)| crate::vk::GpuArg { data: d, broadcast: b })
+                    .map(|(d, &b)| crate::vk::GpuArg {
+                        data: d,
+                        broadcast: b,
+                    })
                     .collect();
                 let r = gpu.run(kernel, n, &args, outputs, &mut status)?;
                 Ok(RunInfo {
@@ -374,11 +380,18 @@ impl Engine {
                 })
             }
             backend => {
-                let threads = if backend == Backend::Cpu { self.threads } else { 1 };
+                let threads = if backend == Backend::Cpu {
+                    self.threads
+                } else {
+                    1
+                };
                 let args: Vec<_> = inputs
                     .iter()
                     .zip(&broadcast)
-                    .map(|(d, &b)| Arg { data: d, broadcast: b })
+                    .map(|(d, &b)| Arg {
+                        data: d,
+                        broadcast: b,
+                    })
                     .collect();
                 cpu::run(spec, R::twin(kernel), &args, outputs, &mut status, threads);
                 Ok(RunInfo {
@@ -446,7 +459,11 @@ impl Engine {
         rotations: &[[R; 4]],
         out: &mut [[R; 3]],
     ) -> Result<Status> {
-        self.run_typed(Kernel::Rotate, &[flat(points), flat(rotations)], &mut [flat_mut(out)])
+        self.run_typed(
+            Kernel::Rotate,
+            &[flat(points), flat(rotations)],
+            &mut [flat_mut(out)],
+        )
     }
 
     /// [`Engine::rotate`] into a new `Vec`.
@@ -495,7 +512,12 @@ impl Engine {
 
     /// Composes rotations: `out[i] = a[i] * b[i]`, b applied first (as
     /// scipy's `a * b`).
-    pub fn compose<R: Real>(&self, a: &[[R; 4]], b: &[[R; 4]], out: &mut [[R; 4]]) -> Result<Status> {
+    pub fn compose<R: Real>(
+        &self,
+        a: &[[R; 4]],
+        b: &[[R; 4]],
+        out: &mut [[R; 4]],
+    ) -> Result<Status> {
         self.run_typed(Kernel::Compose, &[flat(a), flat(b)], &mut [flat_mut(out)])
     }
 

@@ -68,7 +68,6 @@ mod reflected {
     /// A kernel as `build.rs` compiled and reflected it.
     #[derive(Debug, Clone, Copy)]
     pub(crate) struct Reflected {
-        pub name: &'static str,
         pub file: &'static str,
         pub spirv_f32: &'static [u32],
         pub spirv_f64: &'static [u32],
@@ -134,6 +133,21 @@ macro_rules! kernel_table {
                         twin_f64: crate::cpu::$name::f64::element,
                     }, )*
                 }
+            }
+
+            /// The shader file the kernel is compiled from, e.g.
+            /// `shaders/rotate.comp`.
+            #[cfg(feature = "gpu")]
+            pub const fn shader_file(self) -> &'static str {
+                self.reflected().file
+            }
+
+            /// The kernel's SPIR-V words (f64 variant if `f64`), as build.rs
+            /// compiled and validated them.
+            #[cfg(feature = "gpu")]
+            pub const fn spirv(self, f64: bool) -> &'static [u32] {
+                let r = self.reflected();
+                if f64 { r.spirv_f64 } else { r.spirv_f32 }
             }
 
             /// The compiled and reflected shader behind the kernel.

@@ -4,7 +4,16 @@
 ///
 /// Sealed: orient's kernels exist in exactly these two precisions.
 pub trait Real:
-    Copy + Default + PartialEq + PartialOrd + std::fmt::Debug + bytemuck::Pod + Send + Sync + 'static + private::Sealed
+    Copy
+    + Default
+    + PartialEq
+    + PartialOrd
+    + std::fmt::Debug
+    + bytemuck::Pod
+    + Send
+    + Sync
+    + 'static
+    + private::Sealed
 {
     /// `true` for `f64`.
     const IS_F64: bool;

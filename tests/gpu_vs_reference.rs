@@ -51,7 +51,10 @@ fn chunk_boundaries_with_lowered_limits() {
         max_storage_buffer_range: Some(72 * 100),
         ..Default::default()
     });
-    assert_eq!(engine.chunk_elements::<f64>(Kernel::MatrixToQuat), Some(100));
+    assert_eq!(
+        engine.chunk_elements::<f64>(Kernel::MatrixToQuat),
+        Some(100)
+    );
     for n in [99, 100, 101, 301] {
         let inputs = kernel_inputs::<f64>(Kernel::MatrixToQuat, n, 3);
         let run = diff_kernel::<f64>(&engine, Kernel::MatrixToQuat, &inputs, n);
@@ -64,7 +67,10 @@ fn chunk_boundaries_with_lowered_limits() {
     });
     assert_eq!(engine.chunk_elements::<f32>(Kernel::Rotate), Some(300));
     let inputs = kernel_inputs::<f32>(Kernel::Rotate, 901, 5);
-    assert_eq!(diff_kernel::<f32>(&engine, Kernel::Rotate, &inputs, 901).chunks, 4);
+    assert_eq!(
+        diff_kernel::<f32>(&engine, Kernel::Rotate, &inputs, 901).chunks,
+        4
+    );
 }
 
 /// One rotation (and one translation) broadcast over many points, across
@@ -90,12 +96,32 @@ fn length_errors_are_typed() {
     let e = engine
         .rotate(&[[0.0f32; 3]; 3], &[[0.0, 0.0, 0.0, 1.0]; 2], &mut out)
         .unwrap_err();
-    assert!(matches!(e, Error::LengthMismatch { expected: 3, found: 2, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            Error::LengthMismatch {
+                expected: 3,
+                found: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let mut short = vec![[0.0f32; 3]; 2];
     let e = engine
         .rotate(&[[0.0f32; 3]; 3], &[[0.0, 0.0, 0.0, 1.0]], &mut short)
         .unwrap_err();
-    assert!(matches!(e, Error::OutputLength { expected: 3, found: 2, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            Error::OutputLength {
+                expected: 3,
+                found: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
     assert_no_validation_messages(&engine);
 }
 

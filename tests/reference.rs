@@ -16,13 +16,22 @@ fn rotation_conventions() {
     let e = reference();
     let h = std::f64::consts::FRAC_1_SQRT_2;
     // 90 degrees about z (x,y,z,w) takes x to y: active, right-handed.
-    let (out, st) = e.rotate_vec(&[[1.0f64, 0.0, 0.0]], &[[0.0, 0.0, h, h]]).unwrap();
+    let (out, st) = e
+        .rotate_vec(&[[1.0f64, 0.0, 0.0]], &[[0.0, 0.0, h, h]])
+        .unwrap();
     assert_eq!(st.bits, vec![0]);
     assert!(close(&out[0], &[0.0, 1.0, 0.0], 1e-15), "{out:?}");
     // The matrix acts on column vectors, stored row-major: row 1 is (1,0,0)... for Rz(90).
     let mut m = [[0.0f64; 9]];
     e.quat_to_matrix(&[[0.0, 0.0, h, h]], &mut m).unwrap();
-    assert!(close(&m[0], &[0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0], 1e-15), "{m:?}");
+    assert!(
+        close(
+            &m[0],
+            &[0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+            1e-15
+        ),
+        "{m:?}"
+    );
     // a * b applies b first: Rx(90) then Rz(90) takes y to z, then z stays z.
     let rx = [h, 0.0, 0.0, h];
     let rz = [0.0, 0.0, h, h];
@@ -56,11 +65,19 @@ fn round_trips_and_inverses() {
         let u = unit[i];
         let canon = if u[3] < 0.0 { u.map(|x| -x) } else { u };
         let b = back[i];
-        let same = close(&b, &canon, 1e-12) || (u[3].abs() < 1e-9 && close(&b, &canon.map(|x| -x), 1e-12));
+        let same =
+            close(&b, &canon, 1e-12) || (u[3].abs() < 1e-9 && close(&b, &canon.map(|x| -x), 1e-12));
         assert!(same, "element {i}: {u:?} -> matrix -> {b:?}");
         assert!(b[3] >= 0.0);
         let id = ident[i];
-        assert!(close(&[id[0], id[1], id[2], id[3].abs()], &[0.0, 0.0, 0.0, 1.0], 1e-12), "{id:?}");
+        assert!(
+            close(
+                &[id[0], id[1], id[2], id[3].abs()],
+                &[0.0, 0.0, 0.0, 1.0],
+                1e-12
+            ),
+            "{id:?}"
+        );
     }
 }
 
@@ -78,27 +95,56 @@ fn status_bits_on_bad_input() {
     assert_eq!(bits(15), status::NONFINITE);
     assert_eq!(bits(16), status::NONFINITE);
     assert!(out[14].iter().all(|x| x.is_nan()));
-    assert!(matches!(st.check(), Err(orient::Error::InvalidElement { index: 13, .. })));
+    assert!(matches!(
+        st.check(),
+        Err(orient::Error::InvalidElement { index: 13, .. })
+    ));
     let m = hard_matrices();
     let mut mq = vec![[0.0f64; 4]; m.len()];
     let st = e.matrix_to_quat(&m, &mut mq).unwrap();
     let k = m.len();
-    assert_eq!(&st.bits[k - 4..], &[status::NON_ORTHOGONAL, status::REFLECTION, status::SINGULAR, status::NONFINITE]);
+    assert_eq!(
+        &st.bits[k - 4..],
+        &[
+            status::NON_ORTHOGONAL,
+            status::REFLECTION,
+            status::SINGULAR,
+            status::NONFINITE
+        ]
+    );
     assert!(st.bits[..k - 4].iter().all(|&b| b == 0), "{:?}", st.bits);
 }
 
 #[test]
 fn magnitude_is_accurate_near_zero_and_pi() {
     let e = reference();
-    for &angle in &[0.0f64, 1e-12, 1e-7, 0.3, 1.0, 2.0, 3.0, std::f64::consts::PI - 1e-9, std::f64::consts::PI] {
+    for &angle in &[
+        0.0f64,
+        1e-12,
+        1e-7,
+        0.3,
+        1.0,
+        2.0,
+        3.0,
+        std::f64::consts::PI - 1e-9,
+        std::f64::consts::PI,
+    ] {
         let q = [(angle / 2.0).sin(), 0.0, 0.0, (angle / 2.0).cos()];
         let mut out = [0.0f64];
         e.magnitude(&[q], &mut out).unwrap();
-        assert!((out[0] - angle).abs() <= 4e-16 * angle.max(1.0), "{angle}: {}", out[0]);
+        assert!(
+            (out[0] - angle).abs() <= 4e-16 * angle.max(1.0),
+            "{angle}: {}",
+            out[0]
+        );
         let q32 = q.map(|x| x as f32);
         let mut o32 = [0.0f32];
         e.magnitude(&[q32], &mut o32).unwrap();
-        assert!((f64::from(o32[0]) - angle).abs() <= 3e-7 * angle.max(1.0), "{angle}: {}", o32[0]);
+        assert!(
+            (f64::from(o32[0]) - angle).abs() <= 3e-7 * angle.max(1.0),
+            "{angle}: {}",
+            o32[0]
+        );
     }
 }
 
@@ -114,7 +160,8 @@ fn polynomial_atan2_accuracy() {
         worst64 = worst64.max((orient::cpu::trig::f64::atan2_poly(y, x) - y.atan2(x)).abs());
         let (y32, x32) = (y as f32, x as f32);
         let exact = f64::from(y32).atan2(f64::from(x32));
-        worst32 = worst32.max((f64::from(orient::cpu::trig::f32::atan2_poly(y32, x32)) - exact).abs());
+        worst32 =
+            worst32.max((f64::from(orient::cpu::trig::f32::atan2_poly(y32, x32)) - exact).abs());
     }
     assert!(worst64 < 1.5e-15, "f64 atan2 max error {worst64:e}");
     assert!(worst32 < 6e-7, "f32 atan2 max error {worst32:e}");
@@ -123,17 +170,40 @@ fn polynomial_atan2_accuracy() {
 
 #[test]
 fn cpu_backend_equals_reference() {
-    let cpu = Engine::with_config(Backend::Cpu, orient::EngineConfig { threads: Some(3), ..Default::default() }).unwrap();
+    let cpu = Engine::with_config(
+        Backend::Cpu,
+        orient::EngineConfig {
+            threads: Some(3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     for &kernel in Kernel::ALL {
         let n = 10_007;
         let inputs = kernel_inputs::<f32>(kernel, n, 99);
         // Bit-identical: same twin, only the threading differs.
         let spec = kernel.spec();
         let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
-        let mut a: Vec<Vec<f32>> = spec.outputs.iter().map(|e| vec![0.0; n * e.width()]).collect();
+        let mut a: Vec<Vec<f32>> = spec
+            .outputs
+            .iter()
+            .map(|e| vec![0.0; n * e.width()])
+            .collect();
         let mut b = a.clone();
-        let ra = cpu.run(kernel, &ins, &mut a.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>()).unwrap();
-        let rb = reference().run(kernel, &ins, &mut b.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>()).unwrap();
+        let ra = cpu
+            .run(
+                kernel,
+                &ins,
+                &mut a.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
+            )
+            .unwrap();
+        let rb = reference()
+            .run(
+                kernel,
+                &ins,
+                &mut b.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
+            )
+            .unwrap();
         assert_eq!(ra.status, rb.status);
         for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
             assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()));
@@ -149,10 +219,19 @@ fn matrix_to_quat_agrees_with_glam() {
     let mut m = hard_matrices();
     m.truncate(m.len() - 4); // rotations only
     let q = kernel_inputs::<f64>(Kernel::Normalize, 500, 4).swap_remove(0);
-    let qs: Vec<[f64; 4]> = q.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).take(400).collect();
+    let qs: Vec<[f64; 4]> = q
+        .chunks(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .take(400)
+        .collect();
     let mut more = vec![[0.0; 9]; qs.len()];
     let st = e.quat_to_matrix(&qs, &mut more).unwrap();
-    m.extend(more.into_iter().zip(&st.bits).filter(|(_, b)| **b & status::INVALID == 0).map(|(m, _)| m));
+    m.extend(
+        more.into_iter()
+            .zip(&st.bits)
+            .filter(|(_, b)| **b & status::INVALID == 0)
+            .map(|(m, _)| m),
+    );
     let mut out = vec![[0.0; 4]; m.len()];
     e.matrix_to_quat(&m, &mut out).unwrap();
     for (mi, q) in m.iter().zip(&out) {

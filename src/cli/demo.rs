@@ -11,7 +11,12 @@ use orient::{Backend, Engine, Kernel, Real};
 
 /// Seeded inputs for one element layout (quaternions uniform over SO(3),
 /// matrices from them, points and scalars uniform in [-1, 1)).
-fn inputs<R: Real>(elem: Elem, n: usize, rng: &mut Rng, reference: &Engine) -> Result<Vec<R>, Failure> {
+fn inputs<R: Real>(
+    elem: Elem,
+    n: usize,
+    rng: &mut Rng,
+    reference: &Engine,
+) -> Result<Vec<R>, Failure> {
     let mut v = Vec::with_capacity(n * elem.width());
     match elem {
         Elem::Real | Elem::Vec3 => {
@@ -45,16 +50,25 @@ fn rate(n: usize, t: Option<Duration>) -> String {
     }
 }
 
-fn row<R: Real>(kernel: Kernel, n: usize, engine: &Engine, reference: &Engine) -> Result<(), Failure> {
+fn row<R: Real>(
+    kernel: Kernel,
+    n: usize,
+    engine: &Engine,
+    reference: &Engine,
+) -> Result<(), Failure> {
     let spec = kernel.spec();
-    let mut rng = Rng::new(0x0D1E_57 ^ n as u64);
+    let mut rng = Rng::new(0x000D_1E57 ^ n as u64);
     let ins: Vec<Vec<R>> = spec
         .inputs
         .iter()
         .map(|&e| inputs::<R>(e, n, &mut rng, reference))
         .collect::<Result<_, _>>()?;
     let in_refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
-    let mut gpu_out: Vec<Vec<R>> = spec.outputs.iter().map(|e| vec![R::default(); n * e.width()]).collect();
+    let mut gpu_out: Vec<Vec<R>> = spec
+        .outputs
+        .iter()
+        .map(|e| vec![R::default(); n * e.width()])
+        .collect();
     let mut ref_out = gpu_out.clone();
     // Warm up: the first dispatch compiles the kernel (lavapipe JIT).
     {
@@ -87,7 +101,9 @@ fn row<R: Real>(kernel: Kernel, n: usize, engine: &Engine, reference: &Engine) -
     let wall = median(walls);
     let kern = (!kernels.is_empty()).then(|| median(kernels));
     let speedup = match kern {
-        Some(k) if k > Duration::ZERO => format!("{:.2}x", ref_time.as_secs_f64() / k.as_secs_f64()),
+        Some(k) if k > Duration::ZERO => {
+            format!("{:.2}x", ref_time.as_secs_f64() / k.as_secs_f64())
+        }
         _ => format!("{:.2}x", ref_time.as_secs_f64() / wall.as_secs_f64()),
     };
     println!(
@@ -117,11 +133,15 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
         eprintln!("orient: {notice}");
     }
     let reference = Engine::new(Backend::Reference)?;
-    let device = engine
-        .device()
-        .map_or_else(|| "CPU (all cores)".to_string(), |d| format!("{} [{}]", d.name, d.driver));
+    let device = engine.device().map_or_else(
+        || "CPU (all cores)".to_string(),
+        |d| format!("{} [{}]", d.name, d.driver),
+    );
     println!("orient demo: {n} random elements per kernel, seeded");
-    println!("backend: {} on {device}; reference: glam, one thread", engine.backend().name());
+    println!(
+        "backend: {} on {device}; reference: glam, one thread",
+        engine.backend().name()
+    );
     println!("throughput in million elements per second (medians of 3 after a warm-up)");
     println!(
         "{:<16} {:<4} {:>11} {:>12} {:>12} {:>12} {:>9}",

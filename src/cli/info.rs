@@ -31,7 +31,10 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     let devices = orient::devices();
     // The device a GPU engine would choose (honours ORIENT_DEVICE).
     let chosen = Engine::new(Backend::Gpu);
-    let chosen_index = chosen.as_ref().ok().and_then(|e| e.device().map(|d| d.index));
+    let chosen_index = chosen
+        .as_ref()
+        .ok()
+        .and_then(|e| e.device().map(|d| d.index));
     if as_json {
         let list = match &devices {
             Ok(ds) => ds.iter().map(device_json).collect::<Vec<_>>().join(","),
@@ -53,8 +56,18 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
         Ok(ds) if ds.is_empty() => println!("the Vulkan loader reports no devices"),
         Ok(ds) => {
             for d in ds {
-                let mark = if Some(d.index) == chosen_index { "*" } else { " " };
-                println!("{mark} [{}] {} ({}, Vulkan {})", d.index, d.name, d.kind.name(), d.api_version);
+                let mark = if Some(d.index) == chosen_index {
+                    "*"
+                } else {
+                    " "
+                };
+                println!(
+                    "{mark} [{}] {} ({}, Vulkan {})",
+                    d.index,
+                    d.name,
+                    d.kind.name(),
+                    d.api_version
+                );
                 println!("      driver: {}", d.driver);
                 println!(
                     "      shaderFloat64: {}  maxStorageBufferRange: {} MiB  maxComputeWorkGroupCount: {:?}",
@@ -66,7 +79,8 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
                     "      maxComputeWorkGroupInvocations: {}  push constants: {} B  timestamp period: {} ns",
                     d.max_workgroup_invocations, d.max_push_constants_size, d.timestamp_period_ns
                 );
-                let heaps: Vec<String> = d.heaps.iter().map(|h| format!("{} MiB", h >> 20)).collect();
+                let heaps: Vec<String> =
+                    d.heaps.iter().map(|h| format!("{} MiB", h >> 20)).collect();
                 println!("      heaps: {}", heaps.join(", "));
             }
         }
@@ -74,7 +88,10 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     match chosen {
         Ok(e) => {
             if let Some(d) = e.device() {
-                println!("chosen: [{}] {} (set ORIENT_DEVICE to override)", d.index, d.name);
+                println!(
+                    "chosen: [{}] {} (set ORIENT_DEVICE to override)",
+                    d.index, d.name
+                );
             }
         }
         Err(e) => println!("no usable device: {e}"),

@@ -1,7 +1,7 @@
 //! CPU twins of the kernels, written with glam, and the loops that run them.
 //!
 //! Each `src/cpu/<kernel>.rs` mirrors `shaders/<kernel>.comp` line for line.
-//! Its body is written once inside [`twin!`], which instantiates it for f32
+//! Its body is written once inside the `twin!` macro, which instantiates it for f32
 //! (glam `Vec3`, `Quat`, `Mat3`) and f64 (`DVec3`, `DQuat`, `DMat3`), as glam
 //! itself does for its own types. The [`Reference`](crate::Backend::Reference)
 //! backend runs the twins on one thread; [`Cpu`](crate::Backend::Cpu) runs the
@@ -135,7 +135,8 @@ pub(crate) fn run<R: Real>(
     let per = n.div_ceil(threads);
     let widths_out: Vec<usize> = spec.outputs.iter().map(|e| e.width()).collect();
     // Split every output and the status into the same element ranges.
-    let mut parts: Vec<(usize, Vec<&mut [R]>, &mut [u32])> = Vec::new();
+    type Part<'a, R> = (usize, Vec<&'a mut [R]>, &'a mut [u32]);
+    let mut parts: Vec<Part<'_, R>> = Vec::new();
     let mut rest_out: Vec<&mut [R]> = outputs.iter_mut().map(|o| &mut **o).collect();
     let mut rest_st = status;
     let mut first = 0;

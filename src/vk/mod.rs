@@ -13,7 +13,7 @@
 //! through device-local buffers is planned with the performance work.
 //!
 //! Jobs are split into chunks that respect maxStorageBufferRange,
-//! maxComputeWorkGroupCount[0] and a memory budget derived from the heap
+//! `maxComputeWorkGroupCount[0]` and a memory budget derived from the heap
 //! (each lowerable through [`EngineConfig`](crate::EngineConfig)).
 
 use std::collections::HashMap;
@@ -308,7 +308,10 @@ impl Device {
         let types = &mem.memory_types[..mem.memory_type_count as usize];
         let memory_type = types
             .iter()
-            .position(|t| t.property_flags.contains(want | vk::MemoryPropertyFlags::DEVICE_LOCAL))
+            .position(|t| {
+                t.property_flags
+                    .contains(want | vk::MemoryPropertyFlags::DEVICE_LOCAL)
+            })
             .or_else(|| types.iter().position(|t| t.property_flags.contains(want)))
             .ok_or_else(|| Error::NoDevice("no host-visible coherent memory".into()))?
             as u32;
@@ -536,7 +539,12 @@ impl Gpu {
     }
 
     /// Creates (once) and returns the pipeline of `kernel` in one precision.
-    fn pipeline<'s>(&self, state: &'s mut State, kernel: Kernel, f64: bool) -> Result<&'s Pipeline> {
+    fn pipeline<'s>(
+        &self,
+        state: &'s mut State,
+        kernel: Kernel,
+        f64: bool,
+    ) -> Result<&'s Pipeline> {
         if state.pipelines.contains_key(&(kernel, f64)) {
             return Ok(&state.pipelines[&(kernel, f64)]);
         }
@@ -590,14 +598,15 @@ impl Gpu {
                 d.destroy_pipeline_layout(layout, None);
                 d.destroy_descriptor_set_layout(set_layout, None);
             };
-            let module =
-                match d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(words), None) {
-                    Ok(m) => m,
-                    Err(e) => {
-                        cleanup(None, None);
-                        return Err(self.device.check("vkCreateShaderModule", e));
-                    }
-                };
+            let module = match d
+                .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(words), None)
+            {
+                Ok(m) => m,
+                Err(e) => {
+                    cleanup(None, None);
+                    return Err(self.device.check("vkCreateShaderModule", e));
+                }
+            };
             let stage = vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::COMPUTE)
                 .module(module)
@@ -703,9 +712,9 @@ impl Gpu {
                     return Err(self.device.check("vkAllocateMemory", e));
                 }
             };
-            let mapped = d
-                .bind_buffer_memory(raw, memory, 0)
-                .and_then(|()| d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()));
+            let mapped = d.bind_buffer_memory(raw, memory, 0).and_then(|()| {
+                d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty())
+            });
             match mapped {
                 Ok(ptr) => {
                     state.slots[k] = Some(Buffer {
@@ -765,15 +774,26 @@ impl Gpu {
             .enumerate()
             .map(|(k, w)| {
                 let s = if k == widths.len() - 1 { 4 } else { size };
-                if k < inputs.len() && inputs[k].broadcast { 0 } else { w * s }
+                if k < inputs.len() && inputs[k].broadcast {
+                    0
+                } else {
+                    w * s
+                }
             })
             .collect();
-        let mut state = self.state.lock().map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
+        let mut state = self
+            .state
+            .lock()
+            .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
         let workgroup = self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup;
         let chunk = self.chunk_elements(&elem_bytes, workgroup).min(n as u64) as usize;
         for (k, &w) in widths.iter().enumerate() {
             let s = if k == widths.len() - 1 { 4 } else { size };
-            let elems = if k < inputs.len() && inputs[k].broadcast { 1 } else { chunk };
+            let elems = if k < inputs.len() && inputs[k].broadcast {
+                1
+            } else {
+                chunk
+            };
             self.ensure_slot(&mut state, k, elems as u64 * w * s)?;
         }
         // Broadcast inputs are written once for the whole job.
@@ -791,7 +811,11 @@ impl Gpu {
             for (k, a) in inputs.iter().enumerate() {
                 if !a.broadcast {
                     let w = widths[k] as usize;
-                    write_slot(&state, k, bytemuck::cast_slice(&a.data[start * w..(start + len) * w]));
+                    write_slot(
+                        &state,
+                        k,
+                        bytemuck::cast_slice(&a.data[start * w..(start + len) * w]),
+                    );
                 }
             }
             let t = self.dispatch(&mut state, kernel, inputs, &widths, len)?;
@@ -802,9 +826,17 @@ impl Gpu {
             let nin = inputs.len();
             for (o, out) in outputs.iter_mut().enumerate() {
                 let w = widths[nin + o] as usize;
-                read_slot(&state, nin + o, bytemuck::cast_slice_mut(&mut out[start * w..(start + len) * w]));
+                read_slot(
+                    &state,
+                    nin + o,
+                    bytemuck::cast_slice_mut(&mut out[start * w..(start + len) * w]),
+                );
             }
-            read_slot(&state, widths.len() - 1, bytemuck::cast_slice_mut(&mut status[start..start + len]));
+            read_slot(
+                &state,
+                widths.len() - 1,
+                bytemuck::cast_slice_mut(&mut status[start..start + len]),
+            );
             start += len;
             chunks += 1;
         }
@@ -834,7 +866,11 @@ impl Gpu {
             .enumerate()
             .map(|(k, &w)| {
                 let s = if k == widths.len() - 1 { 4 } else { size };
-                let elems = if k < inputs.len() && inputs[k].broadcast { 1 } else { len as u64 };
+                let elems = if k < inputs.len() && inputs[k].broadcast {
+                    1
+                } else {
+                    len as u64
+                };
                 let buf = state.slots[k].as_ref().expect("slot allocated in run");
                 [vk::DescriptorBufferInfo::default()
                     .buffer(buf.raw)
@@ -883,7 +919,13 @@ impl Gpu {
             }
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, raw);
             d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
-            d.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, bytemuck::cast_slice(&push));
+            d.cmd_push_constants(
+                cmd,
+                layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                bytemuck::cast_slice(&push),
+            );
             d.cmd_dispatch(cmd, groups, 1, 1);
             let barrier = [vk::MemoryBarrier::default()
                 .src_access_mask(vk::AccessFlags::SHADER_WRITE)
@@ -898,7 +940,12 @@ impl Gpu {
                 &[],
             );
             if timed {
-                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, state.queries, 1);
+                d.cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    state.queries,
+                    1,
+                );
             }
             d.end_command_buffer(cmd)
                 .map_err(|e| self.device.check("vkEndCommandBuffer", e))?;

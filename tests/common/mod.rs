@@ -22,7 +22,11 @@ pub fn gpu(config: EngineConfig) -> Engine {
 /// Fails the test if the validation layer said anything.
 pub fn assert_no_validation_messages(engine: &Engine) {
     let messages = engine.validation_messages();
-    assert!(messages.is_empty(), "validation messages:\n{}", messages.join("\n"));
+    assert!(
+        messages.is_empty(),
+        "validation messages:\n{}",
+        messages.join("\n")
+    );
 }
 
 pub fn reference() -> Engine {
@@ -46,10 +50,10 @@ pub fn hard_quats() -> Vec<[f64; 4]> {
         [0.0, tiny.sin() * s, tiny.sin(), tiny.cos()],
         [0.5, 0.5, 0.5, 0.5],
         [-0.5, -0.5, -0.5, -0.5],
-        [0.0, 0.0, 3.0, 3.0],     // non-unit, 90 degrees about z
-        [0.1, 0.2, 0.3, 0.4],     // non-unit
-        [1e-13, 0.0, 0.0, 0.0],   // zero norm
-        [0.0, 0.0, 0.0, 0.0],     // zero norm
+        [0.0, 0.0, 3.0, 3.0],      // non-unit, 90 degrees about z
+        [0.1, 0.2, 0.3, 0.4],      // non-unit
+        [1e-13, 0.0, 0.0, 0.0],    // zero norm
+        [0.0, 0.0, 0.0, 0.0],      // zero norm
         [f64::NAN, 0.0, 0.0, 1.0], // non-finite
         [0.0, f64::INFINITY, 0.0, 1.0],
     ]
@@ -92,7 +96,11 @@ fn random_elem(elem: Elem, rng: &mut ChaCha8Rng, reference: &Engine) -> Vec<f64>
             // Random direction, random norm in [0.5, 2): non-unit on purpose.
             let v: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
             let n = v.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-3);
-            let scale = if rng.random_bool(0.5) { 1.0 } else { rng.random_range(0.5..2.0) };
+            let scale = if rng.random_bool(0.5) {
+                1.0
+            } else {
+                rng.random_range(0.5..2.0)
+            };
             v.map(|x| x / n * scale).to_vec()
         }
         Elem::Mat3 => {
@@ -153,7 +161,11 @@ pub fn tolerance<R: Real>(kernel: Kernel) -> f64 {
         Kernel::Magnitude => (4e-7, 2e-15),
         _ => (2e-6, 4e-15),
     };
-    if R::IS_F64 { f64_tol } else { f32_tol }
+    if R::IS_F64 {
+        f64_tol
+    } else {
+        f32_tol
+    }
 }
 
 /// Runs `kernel` on both engines and asserts equal status bits, NaN in the
@@ -167,7 +179,11 @@ pub fn diff_kernel<R: Real>(
     let reference = reference();
     let spec = kernel.spec();
     let ins: Vec<&[R]> = inputs.iter().map(|v| v.as_slice()).collect();
-    let mut a: Vec<Vec<R>> = spec.outputs.iter().map(|e| vec![R::default(); n * e.width()]).collect();
+    let mut a: Vec<Vec<R>> = spec
+        .outputs
+        .iter()
+        .map(|e| vec![R::default(); n * e.width()])
+        .collect();
     let mut b = a.clone();
     let ra = {
         let mut o: Vec<&mut [R]> = a.iter_mut().map(|v| v.as_mut_slice()).collect();
@@ -180,26 +196,42 @@ pub fn diff_kernel<R: Real>(
     assert_no_validation_messages(gpu);
     for i in 0..n {
         assert_eq!(
-            ra.status.bits[i], rb.status.bits[i],
+            ra.status.bits[i],
+            rb.status.bits[i],
             "{} {}: status of element {i} differs (gpu {:#x}, reference {:#x}), inputs {:?}",
-            spec.name, R::NAME, ra.status.bits[i], rb.status.bits[i],
-            ins.iter().zip(spec.inputs).map(|(d, e)| {
-                let w = e.width();
-                let j = if d.len() == w { 0 } else { i };
-                d[j * w..(j + 1) * w].to_vec()
-            }).collect::<Vec<_>>()
+            spec.name,
+            R::NAME,
+            ra.status.bits[i],
+            rb.status.bits[i],
+            ins.iter()
+                .zip(spec.inputs)
+                .map(|(d, e)| {
+                    let w = e.width();
+                    let j = if d.len() == w { 0 } else { i };
+                    d[j * w..(j + 1) * w].to_vec()
+                })
+                .collect::<Vec<_>>()
         );
     }
     let tol = tolerance::<R>(kernel);
     for (o, elem) in spec.outputs.iter().enumerate() {
         let w = elem.width();
         for i in 0..n {
-            let ga: Vec<f64> = a[o][i * w..(i + 1) * w].iter().map(|x| x.to_f64()).collect();
-            let gb: Vec<f64> = b[o][i * w..(i + 1) * w].iter().map(|x| x.to_f64()).collect();
+            let ga: Vec<f64> = a[o][i * w..(i + 1) * w]
+                .iter()
+                .map(|x| x.to_f64())
+                .collect();
+            let gb: Vec<f64> = b[o][i * w..(i + 1) * w]
+                .iter()
+                .map(|x| x.to_f64())
+                .collect();
             // A canonical quaternion with w ~ 0 may legitimately differ in
             // sign between two correct methods; compare those up to sign.
             let up_to_sign = kernel == Kernel::MatrixToQuat && gb[3].abs() < 1e-5;
-            let scale = gb.iter().filter(|x| x.is_finite()).fold(1.0f64, |m, x| m.max(x.abs()));
+            let scale = gb
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold(1.0f64, |m, x| m.max(x.abs()));
             let err = |s: f64| {
                 ga.iter().zip(&gb).fold(0.0f64, |m, (x, y)| {
                     if x.is_nan() && y.is_nan() {
@@ -211,7 +243,11 @@ pub fn diff_kernel<R: Real>(
                     }
                 })
             };
-            let e = if up_to_sign { err(1.0).min(err(-1.0)) } else { err(1.0) };
+            let e = if up_to_sign {
+                err(1.0).min(err(-1.0))
+            } else {
+                err(1.0)
+            };
             assert!(
                 e <= tol,
                 "{} {}: element {i} output {o}: gpu {ga:?} vs reference {gb:?}, err/scale {e:.3e} > {tol:.1e}",
