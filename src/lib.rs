@@ -50,6 +50,7 @@ pub mod cpu;
 mod engine;
 mod error;
 pub mod kernel;
+pub mod npy;
 mod real;
 pub mod status;
 #[cfg(feature = "gpu")]

@@ -5,7 +5,9 @@
 
 mod demo;
 mod info;
+mod io;
 mod json;
+mod ops;
 pub mod rng;
 
 use orient::Error;
@@ -16,9 +18,16 @@ orient: batch 3D rotations on Vulkan compute (lavapipe or a GPU), checked agains
 usage: orient <command> [options]
 
 commands:
+  rotate     rotate points by quaternions or matrices, optionally + translation
+  compose    a * b (b applied first)
+  invert     inverse rotations
+  normalize  unit quaternions
+  convert    between quat and matrix
   info [--json]        list Vulkan devices, their limits and the chosen one
   demo [--n N]         run every kernel on the GPU and the glam reference on N random
                        elements (default 4194304) and print max error and throughput
+
+`orient <command> --help` shows each command's options and an example.
 
 environment:
   ORIENT_DEVICE        device index (as `orient info` lists them) or name substring
@@ -30,6 +39,8 @@ acting on column vectors; angles in radians.
 exit codes: 0 success, 2 usage error, 3 invalid input, 4 device or runtime failure
 
 examples:
+  orient rotate -i points.npy --quat 0,0,0.7071068,0.7071068 -o rotated.npy
+  orient convert --from matrix --to quat -i R.npy -o q.npy
   orient info --json
   orient demo --n 1000000
 ";
@@ -47,12 +58,28 @@ impl Failure {
             message: message.into(),
         }
     }
+
+    pub fn invalid(message: impl Into<String>) -> Self {
+        Failure {
+            code: 3,
+            message: message.into(),
+        }
+    }
+
+    pub fn runtime(message: impl Into<String>) -> Self {
+        Failure {
+            code: 4,
+            message: message.into(),
+        }
+    }
 }
 
 impl From<Error> for Failure {
     fn from(e: Error) -> Self {
         let code = match e {
-            Error::LengthMismatch { .. } | Error::InvalidElement { .. } => 3,
+            Error::LengthMismatch { .. }
+            | Error::InvalidElement { .. }
+            | Error::OutputLength { .. } => 3,
             Error::Config(_) => 2,
             _ => 4,
         };
@@ -97,6 +124,11 @@ impl Args {
         Ok(None)
     }
 
+    /// Whether `-h` or `--help` was given.
+    pub fn wants_help(&self) -> bool {
+        self.items.iter().any(|a| a == "-h" || a == "--help")
+    }
+
     /// Fails on anything left over.
     pub fn finish(self) -> Result<(), Failure> {
         match self.items.first() {
@@ -108,13 +140,57 @@ impl Args {
     }
 }
 
+/// Global options may come before the command: move them after it.
+fn command_first(argv: Vec<String>) -> Option<(String, Vec<String>)> {
+    const WITH_VALUE: [&str; 3] = ["--backend", "--dtype", "--status"];
+    let mut before = Vec::new();
+    let mut it = argv.into_iter();
+    while let Some(a) = it.next() {
+        if a.starts_with("--") && a != "--help" && a != "--version" {
+            let takes = WITH_VALUE.contains(&a.as_str());
+            before.push(a);
+            if takes {
+                before.extend(it.next());
+            }
+            continue;
+        }
+        let mut rest = before;
+        rest.extend(it);
+        return Some((a, rest));
+    }
+    None
+}
+
+fn help(text: &str, args: &Args) -> Option<String> {
+    args.wants_help()
+        .then(|| format!("{text}{}", ops::COMMON_HELP))
+}
+
 pub fn main(argv: Vec<String>) -> i32 {
-    let Some((cmd, rest)) = argv.split_first() else {
+    let Some((cmd, rest)) = command_first(argv) else {
         eprint!("{USAGE}");
         return 2;
     };
-    let args = Args::new(rest.to_vec());
+    let args = Args::new(rest);
+    let command_help = match cmd.as_str() {
+        "rotate" => help(ops::ROTATE_HELP, &args),
+        "compose" => help(ops::COMPOSE_HELP, &args),
+        "invert" => help(ops::INVERT_HELP, &args),
+        "normalize" => help(ops::NORMALIZE_HELP, &args),
+        "convert" => help(ops::CONVERT_HELP, &args),
+        "info" | "demo" => args.wants_help().then(|| USAGE.to_string()),
+        _ => None,
+    };
+    if let Some(h) = command_help {
+        print!("{h}");
+        return 0;
+    }
     let result = match cmd.as_str() {
+        "rotate" => ops::rotate(args),
+        "compose" => ops::compose(args),
+        "invert" => ops::invert(args),
+        "normalize" => ops::normalize(args),
+        "convert" => ops::convert(args),
         "-h" | "--help" | "help" => {
             print!("{USAGE}");
             Ok(())

@@ -1,0 +1,449 @@
+//! The `.npy` contract shared by every command: loading operands against a
+//! representation's shape, broadcasting, dtype choice, scalar-first order,
+//! strict/lenient status handling and atomic output.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::{Args, Failure};
+use orient::npy::{self, Data, Element};
+use orient::status::{self, Status};
+use orient::{Backend, Engine, Real};
+
+/// The options every command shares.
+pub struct Common {
+    pub backend: Backend,
+    pub dtype: Option<npy::Dtype>,
+    pub scalar_first: bool,
+    pub force: bool,
+    pub lenient: bool,
+    pub quiet: bool,
+    pub status_path: Option<String>,
+}
+
+impl Common {
+    pub fn parse(args: &mut Args) -> Result<Common, Failure> {
+        let backend = match args.value("--backend")? {
+            None => Backend::Auto,
+            Some(b) => Backend::parse(&b).ok_or_else(|| {
+                Failure::usage(format!(
+                    "--backend expects auto, gpu, cpu or reference, got {b:?}"
+                ))
+            })?,
+        };
+        let dtype = match args.value("--dtype")?.as_deref() {
+            None => None,
+            Some("f32") | Some("float32") => Some(npy::Dtype::F32),
+            Some("f64") | Some("float64") => Some(npy::Dtype::F64),
+            Some(d) => {
+                return Err(Failure::usage(format!(
+                    "--dtype expects f32 or f64, got {d:?}"
+                )))
+            }
+        };
+        Ok(Common {
+            backend,
+            dtype,
+            scalar_first: args.flag("--scalar-first"),
+            force: args.flag("--force"),
+            lenient: args.flag("--lenient"),
+            quiet: args.flag("--quiet"),
+            status_path: args.value("--status")?,
+        })
+    }
+
+    /// The engine for `--backend`, with the fallback notice on stderr.
+    pub fn engine(&self) -> Result<Engine, Failure> {
+        let engine = Engine::new(self.backend)?;
+        if let Some(n) = engine.notice() {
+            if !self.quiet {
+                eprintln!("orient: {n}");
+            }
+        }
+        Ok(engine)
+    }
+}
+
+/// What an operand's elements are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Points or translations, (N, 3).
+    Vec3,
+    /// Quaternions, (N, 4), stored x,y,z,w (w,x,y,z with --scalar-first).
+    Quat,
+    /// Rotation matrices, (N, 3, 3), row-major.
+    Matrix,
+}
+
+impl Kind {
+    pub fn elem_shape(self) -> &'static [usize] {
+        match self {
+            Kind::Vec3 => &[3],
+            Kind::Quat => &[4],
+            Kind::Matrix => &[3, 3],
+        }
+    }
+
+    pub fn width(self) -> usize {
+        self.elem_shape().iter().product()
+    }
+}
+
+/// One input array, checked against its kind.
+pub struct Operand {
+    /// The file (or `-`, or the flag it came from).
+    pub name: String,
+    pub kind: Kind,
+    /// Elements (1 for a single element with or without the leading axis).
+    pub len: usize,
+    /// True when the array had no leading axis.
+    pub bare: bool,
+    /// Values in C order, quaternions already x,y,z,w.
+    pub data: Data,
+    /// Given on the command line (`--quat`), not read from a file.
+    pub literal: bool,
+}
+
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [d] => format!("({d},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Reorders quaternions w,x,y,z → x,y,z,w in place.
+fn from_scalar_first<T: Copy>(v: &mut [T]) {
+    for q in v.chunks_exact_mut(4) {
+        q.rotate_left(1);
+    }
+}
+
+/// Reorders quaternions x,y,z,w → w,x,y,z in place.
+pub fn to_scalar_first<T: Copy>(v: &mut [T]) {
+    for q in v.chunks_exact_mut(4) {
+        q.rotate_right(1);
+    }
+}
+
+impl Operand {
+    /// Loads `path` as an array of `kind` elements; `what` names the
+    /// option for messages (e.g. `--rep quat`).
+    pub fn load(path: &str, kind: Kind, what: &str, common: &Common) -> Result<Operand, Failure> {
+        let array = npy::read_path(path).map_err(|e| Failure::invalid(e.to_string()))?;
+        if matches!(array.data, Data::U32(_)) {
+            return Err(Failure::invalid(format!(
+                "{path}: dtype uint32 is not a float array (supported: float32, float64)"
+            )));
+        }
+        Operand::from_array(path, array.shape, array.data, kind, what, common)
+    }
+
+    fn from_array(
+        name: &str,
+        shape: Vec<usize>,
+        mut data: Data,
+        kind: Kind,
+        what: &str,
+        common: &Common,
+    ) -> Result<Operand, Failure> {
+        let elem = kind.elem_shape();
+        let (len, bare) = if shape == elem {
+            (1, true)
+        } else if shape.len() == elem.len() + 1 && &shape[1..] == elem {
+            (shape[0], false)
+        } else {
+            let want = shape_text(&[&[usize::MAX][..], elem].concat())
+                .replace(&usize::MAX.to_string(), "N");
+            return Err(Failure::invalid(format!(
+                "{name}: shape {} does not fit {what}: expected {want} or {}",
+                shape_text(&shape),
+                shape_text(elem)
+            )));
+        };
+        if kind == Kind::Quat && common.scalar_first {
+            match &mut data {
+                Data::F32(v) => from_scalar_first(v),
+                Data::F64(v) => from_scalar_first(v),
+                Data::U32(_) => {}
+            }
+        }
+        Ok(Operand {
+            name: name.to_string(),
+            kind,
+            len,
+            bare,
+            data,
+            literal: false,
+        })
+    }
+
+    /// An operand from numbers given on the command line (`--quat 0,0,0,1`).
+    pub fn literal(
+        flag: &str,
+        text: &str,
+        kind: Kind,
+        common: &Common,
+    ) -> Result<Operand, Failure> {
+        let values: Result<Vec<f64>, _> =
+            text.split(',').map(|s| s.trim().parse::<f64>()).collect();
+        let values = values.map_err(|_| {
+            Failure::usage(format!(
+                "{flag} expects {} comma-separated numbers, got {text:?}",
+                kind.width()
+            ))
+        })?;
+        if values.len() != kind.width() {
+            return Err(Failure::usage(format!(
+                "{flag} expects {} comma-separated numbers, got {}",
+                kind.width(),
+                values.len()
+            )));
+        }
+        let mut v = values;
+        if kind == Kind::Quat && common.scalar_first {
+            from_scalar_first(&mut v);
+        }
+        // Literals do not take part in the dtype rule (files and --dtype do).
+        Ok(Operand {
+            name: flag.to_string(),
+            kind,
+            len: 1,
+            bare: true,
+            data: Data::F64(v),
+            literal: true,
+        })
+    }
+
+    /// The values converted to the compute precision.
+    pub fn values<R: Real>(&self) -> Vec<R> {
+        match &self.data {
+            Data::F32(v) => v.iter().map(|&x| R::from_f64(f64::from(x))).collect(),
+            Data::F64(v) => v.iter().map(|&x| R::from_f64(x)).collect(),
+            Data::U32(v) => v.iter().map(|&x| R::from_f64(f64::from(x))).collect(),
+        }
+    }
+
+    /// Element `i`'s values (element 0 when broadcast), widened to f64.
+    pub fn element_f64(&self, i: usize) -> Vec<f64> {
+        let w = self.kind.width();
+        let j = if self.len == 1 { 0 } else { i };
+        let all = match &self.data {
+            Data::F32(v) => v[j * w..(j + 1) * w]
+                .iter()
+                .map(|&x| f64::from(x))
+                .collect(),
+            Data::F64(v) => v[j * w..(j + 1) * w].to_vec(),
+            Data::U32(v) => v[j * w..(j + 1) * w]
+                .iter()
+                .map(|&x| f64::from(x))
+                .collect(),
+        };
+        all
+    }
+}
+
+/// The common length N of the operands (each N or 1), and whether every
+/// operand was a bare element (then outputs have no leading axis either).
+pub fn broadcast(ops: &[&Operand]) -> Result<(usize, bool), Failure> {
+    let n = ops.iter().map(|o| o.len).find(|&l| l != 1).unwrap_or(1);
+    for o in ops {
+        if o.len != n && o.len != 1 {
+            let other = ops
+                .iter()
+                .find(|p| p.len == n)
+                .map_or("", |p| p.name.as_str());
+            return Err(Failure::invalid(format!(
+                "{}: {} elements do not match {other}'s {n} (lengths must be equal, or 1 to broadcast)",
+                o.name, o.len
+            )));
+        }
+    }
+    Ok((n, ops.iter().all(|o| o.bare)))
+}
+
+/// Whether to compute in f64: `--dtype`, else f64 if any input is f64.
+pub fn use_f64(common: &Common, ops: &[&Operand]) -> bool {
+    match common.dtype {
+        Some(d) => d == npy::Dtype::F64,
+        None => ops
+            .iter()
+            .any(|o| !o.literal && o.data.dtype() == npy::Dtype::F64),
+    }
+}
+
+/// A checked output destination: refuses to replace an existing file
+/// without `--force` and any path that is also an input.
+pub struct Output {
+    path: String,
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
+impl Output {
+    pub fn check(path: &str, inputs: &[&str], force: bool) -> Result<Output, Failure> {
+        if path == "-" {
+            return Ok(Output { path: path.into() });
+        }
+        let p = Path::new(path);
+        for i in inputs.iter().filter(|i| **i != "-" && !i.starts_with("--")) {
+            if same_file(p, Path::new(i)) || p == Path::new(i) {
+                return Err(Failure::usage(format!(
+                    "output {path} is also an input; inputs are never overwritten"
+                )));
+            }
+        }
+        if p.exists() && !force {
+            return Err(Failure::usage(format!(
+                "output {path} exists; pass --force to replace it"
+            )));
+        }
+        if p.is_dir() {
+            return Err(Failure::usage(format!("output {path} is a directory")));
+        }
+        Ok(Output { path: path.into() })
+    }
+
+    /// Writes the array: to a temporary file beside the target, then
+    /// renamed over it, so the target is never partial.
+    pub fn write<T: Element>(&self, shape: &[usize], data: &[T]) -> Result<(), Failure> {
+        let fail = |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.path));
+        if self.path == "-" {
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::new(stdout.lock());
+            npy::write(&mut w, shape, data).map_err(fail)?;
+            return w.flush().map_err(fail);
+        }
+        let target = PathBuf::from(&self.path);
+        let dir = target
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let name = target
+            .file_name()
+            .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+        let tmp = dir.join(format!(".{name}.orient-{}.tmp", std::process::id()));
+        let result = (|| {
+            let f = std::fs::File::create(&tmp)?;
+            let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+            npy::write(&mut w, shape, data)?;
+            let f = w.into_inner().map_err(|e| e.into_error())?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, &target)
+        })();
+        if let Err(e) = result {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(fail(e));
+        }
+        Ok(())
+    }
+}
+
+/// Output shape: `elem` with a leading N unless every input was bare.
+pub fn out_shape(n: usize, bare: bool, elem: &[usize]) -> Vec<usize> {
+    if bare {
+        elem.to_vec()
+    } else {
+        [&[n][..], elem].concat()
+    }
+}
+
+/// Applies the strict/lenient policy: fails (exit 3) on any invalid element
+/// unless `--lenient`, naming the count, the first index, the reason and
+/// the operand it came from; prints the warning summary unless `--quiet`.
+pub fn check_status(status: &Status, ops: &[&Operand], common: &Common) -> Result<(), Failure> {
+    if let Some(first) = status.first_invalid() {
+        let count = status.count(status::INVALID);
+        let bits = status.bits[first] & status::INVALID;
+        let culprits: Vec<&str> = ops
+            .iter()
+            .filter(|o| element_bits(o, first) & bits != 0)
+            .map(|o| o.name.as_str())
+            .collect();
+        let whose = if culprits.is_empty() {
+            String::new()
+        } else {
+            format!(" in {}", culprits.join(", "))
+        };
+        if !common.lenient {
+            return Err(Failure::invalid(format!(
+                "{count} invalid element(s); first at index {first}{whose}: {} (pass --lenient to write NaN there instead)",
+                status::describe(bits)
+            )));
+        }
+        if !common.quiet {
+            eprintln!(
+                "orient: warning: {count} invalid element(s) written as NaN; first at index {first}{whose}: {}",
+                status::describe(bits)
+            );
+        }
+    }
+    if !common.quiet {
+        let mut parts = Vec::new();
+        for bit in 0..10 {
+            let b = 1u32 << bit;
+            if b & status::INVALID != 0 {
+                continue;
+            }
+            let c = status.count(b);
+            if c > 0 {
+                parts.push(format!("{c} {}", status::describe(b)));
+            }
+        }
+        if !parts.is_empty() {
+            eprintln!("orient: note: {}", parts.join("; "));
+        }
+    }
+    Ok(())
+}
+
+/// The status bits of one operand's element on its own (for messages).
+fn element_bits(o: &Operand, i: usize) -> u32 {
+    let e = o.element_f64(i);
+    if e.iter().any(|x| !x.is_finite()) {
+        return status::NONFINITE;
+    }
+    match o.kind {
+        Kind::Vec3 => 0,
+        Kind::Quat => {
+            let (_, st) = orient::cpu::common::f64::quat_check(glam::DVec4::from_slice(&e));
+            st
+        }
+        Kind::Matrix => {
+            orient::cpu::common::f64::matrix_check(orient::cpu::common::f64::mat3_from_rows(&e))
+        }
+    }
+}
+
+/// Writes `--status` if asked (uint32 per element).
+pub fn write_status(
+    bits: &[u32],
+    n: usize,
+    bare: bool,
+    out: &Option<Output>,
+) -> Result<(), Failure> {
+    if let Some(o) = out {
+        o.write(&out_shape(n, bare, &[]), bits)?;
+    }
+    Ok(())
+}
+
+/// ORs a stage's status into the job's (`into` has N entries; `other` has
+/// N, or 1 when the stage ran on a broadcast operand).
+pub fn merge(into: &mut [u32], other: &Status) {
+    match other.bits.as_slice() {
+        [one] => into.iter_mut().for_each(|b| *b |= one),
+        bits => into.iter_mut().zip(bits).for_each(|(a, b)| *a |= b),
+    }
+}

@@ -1,0 +1,481 @@
+//! Reading and writing NumPy `.npy` arrays (format versions 1.0, 2.0, 3.0).
+//!
+//! Reading accepts float32 and float64 (and uint32), little- or big-endian,
+//! C or Fortran order, and returns the data in C order. Nothing is allocated
+//! from the header's claims before they are checked against the bytes that
+//! are really there. Writing produces version 1.0 (2.0 for huge headers),
+//! little-endian, C order, with the header padded to 64 bytes as NumPy does.
+//!
+//! ```
+//! use orient::npy;
+//! let mut bytes = Vec::new();
+//! npy::write(&mut bytes, &[2, 3], &[1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0])?;
+//! let a = npy::parse(&bytes, "example.npy")?;
+//! assert_eq!(a.shape, vec![2, 3]);
+//! assert_eq!(a.data.to_f64()[5], 6.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::io::Write;
+
+/// The magic string every `.npy` file starts with.
+pub const MAGIC: &[u8; 6] = b"\x93NUMPY";
+
+/// Why a `.npy` file could not be read. Each message names the source.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NpyError {
+    /// Reading the file failed.
+    #[error("{source_name}: cannot read: {error}")]
+    Io {
+        /// The file (or `-` for stdin).
+        source_name: String,
+        /// The underlying error.
+        error: std::io::Error,
+    },
+    /// The file does not start with NumPy's magic string.
+    #[error("{0}: not a .npy file (bad magic; expected \\x93NUMPY)")]
+    BadMagic(String),
+    /// A format version other than 1.0, 2.0 or 3.0.
+    #[error(
+        "{source_name}: unsupported .npy format version {major}.{minor} (supported: 1.0, 2.0, 3.0)"
+    )]
+    UnsupportedVersion {
+        /// The file.
+        source_name: String,
+        /// Major version byte.
+        major: u8,
+        /// Minor version byte.
+        minor: u8,
+    },
+    /// The header is not the dictionary NumPy writes.
+    #[error("{source_name}: bad .npy header: {reason}")]
+    BadHeader {
+        /// The file.
+        source_name: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A dtype orient does not read.
+    #[error("{source_name}: unsupported dtype {descr:?} (supported: float32 '<f4'/'>f4', float64 '<f8'/'>f8')")]
+    UnsupportedDtype {
+        /// The file.
+        source_name: String,
+        /// The `descr` found.
+        descr: String,
+    },
+    /// Fewer data bytes than the header's shape needs.
+    #[error("{source_name}: data is shorter than the header says: shape {shape:?} needs {expected} bytes, found {found}")]
+    Truncated {
+        /// The file.
+        source_name: String,
+        /// The shape in the header.
+        shape: Vec<usize>,
+        /// Bytes needed.
+        expected: u64,
+        /// Bytes present.
+        found: u64,
+    },
+}
+
+/// The element types orient reads and writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dtype {
+    /// float32.
+    F32,
+    /// float64.
+    F64,
+    /// uint32 (status arrays).
+    U32,
+}
+
+impl Dtype {
+    /// Bytes per element.
+    pub fn size(self) -> usize {
+        match self {
+            Dtype::F32 | Dtype::U32 => 4,
+            Dtype::F64 => 8,
+        }
+    }
+
+    fn descr(self) -> &'static str {
+        match self {
+            Dtype::F32 => "<f4",
+            Dtype::F64 => "<f8",
+            Dtype::U32 => "<u4",
+        }
+    }
+}
+
+/// Array data in C order, in the file's precision.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Data {
+    /// float32 values.
+    F32(Vec<f32>),
+    /// float64 values.
+    F64(Vec<f64>),
+    /// uint32 values.
+    U32(Vec<u32>),
+}
+
+impl Data {
+    /// The dtype of the data.
+    pub fn dtype(&self) -> Dtype {
+        match self {
+            Data::F32(_) => Dtype::F32,
+            Data::F64(_) => Dtype::F64,
+            Data::U32(_) => Dtype::U32,
+        }
+    }
+
+    /// Number of scalars.
+    pub fn len(&self) -> usize {
+        match self {
+            Data::F32(v) => v.len(),
+            Data::F64(v) => v.len(),
+            Data::U32(v) => v.len(),
+        }
+    }
+
+    /// Whether there are no scalars.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The values widened to f64 (exact for f32 and u32).
+    pub fn to_f64(&self) -> Vec<f64> {
+        match self {
+            Data::F32(v) => v.iter().map(|&x| f64::from(x)).collect(),
+            Data::F64(v) => v.clone(),
+            Data::U32(v) => v.iter().map(|&x| f64::from(x)).collect(),
+        }
+    }
+}
+
+/// A parsed `.npy` array.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Array {
+    /// The shape (empty for a 0-d array).
+    pub shape: Vec<usize>,
+    /// The values, C order.
+    pub data: Data,
+}
+
+/// Reads and parses the `.npy` file at `path` (`-` reads stdin).
+pub fn read_path(path: &str) -> Result<Array, NpyError> {
+    let io = |error| NpyError::Io {
+        source_name: path.to_string(),
+        error,
+    };
+    let bytes = if path == "-" {
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut b).map_err(io)?;
+        b
+    } else {
+        std::fs::read(path).map_err(io)?
+    };
+    parse(&bytes, path)
+}
+
+/// Parses a whole `.npy` file held in memory; `name` appears in errors.
+pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
+    let bad = |reason: &str| NpyError::BadHeader {
+        source_name: name.to_string(),
+        reason: reason.to_string(),
+    };
+    if bytes.len() < 8 || &bytes[..6] != MAGIC {
+        return Err(NpyError::BadMagic(name.to_string()));
+    }
+    let (major, minor) = (bytes[6], bytes[7]);
+    let (header_len, start): (usize, usize) = match major {
+        1 if bytes.len() >= 10 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        1..=3 => return Err(bad("file ends inside the header")),
+        _ => {
+            return Err(NpyError::UnsupportedVersion {
+                source_name: name.to_string(),
+                major,
+                minor,
+            })
+        }
+    };
+    if minor != 0 {
+        return Err(NpyError::UnsupportedVersion {
+            source_name: name.to_string(),
+            major,
+            minor,
+        });
+    }
+    let end = start
+        .checked_add(header_len)
+        .filter(|&e| e <= bytes.len())
+        .ok_or_else(|| bad("header length runs past the end of the file"))?;
+    let text = std::str::from_utf8(&bytes[start..end]).map_err(|_| bad("header is not text"))?;
+    let header = parse_header(text).map_err(|r| bad(&r))?;
+    let (dtype, big) = match header.descr.as_str() {
+        "<f4" | "=f4" => (Dtype::F32, false),
+        ">f4" => (Dtype::F32, true),
+        "<f8" | "=f8" => (Dtype::F64, false),
+        ">f8" => (Dtype::F64, true),
+        "<u4" | "=u4" => (Dtype::U32, false),
+        ">u4" => (Dtype::U32, true),
+        _ => {
+            return Err(NpyError::UnsupportedDtype {
+                source_name: name.to_string(),
+                descr: header.descr,
+            })
+        }
+    };
+    let count = header
+        .shape
+        .iter()
+        .try_fold(1usize, |a, &d| a.checked_mul(d))
+        .ok_or_else(|| bad("shape overflows"))?;
+    let need = (count as u128) * dtype.size() as u128;
+    let have = (bytes.len() - end) as u128;
+    if need > have {
+        return Err(NpyError::Truncated {
+            source_name: name.to_string(),
+            shape: header.shape,
+            expected: need.min(u64::MAX as u128) as u64,
+            found: have as u64,
+        });
+    }
+    let raw = &bytes[end..end + count * dtype.size()];
+    let order = |n| c_order_index(&header.shape, header.fortran, n);
+    let data = match dtype {
+        Dtype::F32 => Data::F32(decode(raw, count, order, |b| {
+            let a = [b[0], b[1], b[2], b[3]];
+            if big {
+                f32::from_be_bytes(a)
+            } else {
+                f32::from_le_bytes(a)
+            }
+        })),
+        Dtype::F64 => Data::F64(decode(raw, count, order, |b| {
+            let a = [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]];
+            if big {
+                f64::from_be_bytes(a)
+            } else {
+                f64::from_le_bytes(a)
+            }
+        })),
+        Dtype::U32 => Data::U32(decode(raw, count, order, |b| {
+            let a = [b[0], b[1], b[2], b[3]];
+            if big {
+                u32::from_be_bytes(a)
+            } else {
+                u32::from_le_bytes(a)
+            }
+        })),
+    };
+    Ok(Array {
+        shape: header.shape,
+        data,
+    })
+}
+
+/// Decodes `count` elements; `order(c)` gives the file position of the
+/// element at C-order index `c`.
+fn decode<T: Copy + Default>(
+    raw: &[u8],
+    count: usize,
+    order: impl Fn(usize) -> usize,
+    f: impl Fn(&[u8]) -> T,
+) -> Vec<T> {
+    let size = raw.len() / count.max(1);
+    let mut out = Vec::with_capacity(count);
+    for c in 0..count {
+        let p = order(c) * size;
+        out.push(f(&raw[p..p + size]));
+    }
+    out
+}
+
+/// File position of C-order element `c` (identity unless Fortran order).
+fn c_order_index(shape: &[usize], fortran: bool, c: usize) -> usize {
+    if !fortran || shape.len() < 2 {
+        return c;
+    }
+    // Multi-index from C order (last axis fastest), then Fortran offset
+    // (first axis fastest).
+    let mut rem = c;
+    let mut idx = [0usize; 8];
+    let nd = shape.len().min(8);
+    for ax in (0..nd).rev() {
+        idx[ax] = rem % shape[ax].max(1);
+        rem /= shape[ax].max(1);
+    }
+    let mut off = 0;
+    let mut stride = 1;
+    for ax in 0..nd {
+        off += idx[ax] * stride;
+        stride *= shape[ax];
+    }
+    off
+}
+
+struct Header {
+    descr: String,
+    fortran: bool,
+    shape: Vec<usize>,
+}
+
+/// Parses the header dictionary, e.g.
+/// `{'descr': '<f4', 'fortran_order': False, 'shape': (10, 3), }`.
+fn parse_header(text: &str) -> Result<Header, String> {
+    let t = text.trim_end_matches(['\n', ' ', '\0']).trim();
+    let inner = t
+        .strip_prefix('{')
+        .and_then(|s| s.strip_suffix('}'))
+        .ok_or("header is not a dictionary")?;
+    let mut descr = None;
+    let mut fortran = None;
+    let mut shape = None;
+    let mut rest = inner.trim();
+    while !rest.is_empty() {
+        let (key, after) = quoted(rest).ok_or("expected a quoted key")?;
+        let after = after
+            .trim_start()
+            .strip_prefix(':')
+            .ok_or("expected ':' after a key")?
+            .trim_start();
+        rest = match key {
+            "descr" => {
+                let (v, a) = quoted(after)
+                    .ok_or("descr must be a string (structured dtypes are not supported)")?;
+                descr = Some(v.to_string());
+                a
+            }
+            "fortran_order" => {
+                if let Some(a) = after.strip_prefix("True") {
+                    fortran = Some(true);
+                    a
+                } else if let Some(a) = after.strip_prefix("False") {
+                    fortran = Some(false);
+                    a
+                } else {
+                    return Err("fortran_order must be True or False".into());
+                }
+            }
+            "shape" => {
+                let body = after.strip_prefix('(').ok_or("shape must be a tuple")?;
+                let close = body.find(')').ok_or("shape tuple is not closed")?;
+                let mut dims = Vec::new();
+                for part in body[..close].split(',') {
+                    let p = part.trim();
+                    if p.is_empty() {
+                        continue;
+                    }
+                    let p = p.strip_suffix('L').unwrap_or(p);
+                    let d: usize = p
+                        .parse()
+                        .map_err(|_| format!("shape entry {p:?} is not a non-negative integer"))?;
+                    dims.push(d);
+                }
+                if dims.len() > 8 {
+                    return Err(format!(
+                        "{} dimensions (at most 8 are supported)",
+                        dims.len()
+                    ));
+                }
+                shape = Some(dims);
+                &body[close + 1..]
+            }
+            other => return Err(format!("unexpected key {other:?}")),
+        };
+        rest = rest.trim_start();
+        rest = rest.strip_prefix(',').unwrap_or(rest).trim_start();
+    }
+    Ok(Header {
+        descr: descr.ok_or("no 'descr'")?,
+        fortran: fortran.ok_or("no 'fortran_order'")?,
+        shape: shape.ok_or("no 'shape'")?,
+    })
+}
+
+/// A '…' or "…" string at the start of `s`, and what follows it.
+fn quoted(s: &str) -> Option<(&str, &str)> {
+    let q = s.chars().next().filter(|c| *c == '\'' || *c == '"')?;
+    let body = &s[1..];
+    let end = body.find(q)?;
+    Some((&body[..end], &body[end + 1..]))
+}
+
+/// Scalars orient can write.
+pub trait Element: bytemuck::Pod {
+    /// The dtype written for this type.
+    const DTYPE: Dtype;
+}
+impl Element for f32 {
+    const DTYPE: Dtype = Dtype::F32;
+}
+impl Element for f64 {
+    const DTYPE: Dtype = Dtype::F64;
+}
+impl Element for u32 {
+    const DTYPE: Dtype = Dtype::U32;
+}
+
+/// The header bytes (magic, version, length, padded dictionary) for an
+/// array of `shape` and `dtype`, little-endian and C order.
+pub fn header(shape: &[usize], dtype: Dtype) -> Vec<u8> {
+    let dims = match shape {
+        [d] => format!("({d},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let mut dict = format!(
+        "{{'descr': '{}', 'fortran_order': False, 'shape': {dims}, }}",
+        dtype.descr()
+    );
+    let v1 = dict.len() + 64 <= 65535;
+    let prefix = if v1 { 10 } else { 12 };
+    let total = (prefix + dict.len() + 1).div_ceil(64) * 64;
+    while prefix + dict.len() + 1 < total {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(MAGIC);
+    if v1 {
+        out.extend_from_slice(&[1, 0]);
+        out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+    } else {
+        out.extend_from_slice(&[2, 0]);
+        out.extend_from_slice(&(dict.len() as u32).to_le_bytes());
+    }
+    out.extend_from_slice(dict.as_bytes());
+    out
+}
+
+/// Writes `data` as a `.npy` array of `shape` (little-endian, C order).
+pub fn write<T: Element>(w: &mut impl Write, shape: &[usize], data: &[T]) -> std::io::Result<()> {
+    let count: usize = shape.iter().product();
+    if count != data.len() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("shape {shape:?} holds {count} values, got {}", data.len()),
+        ));
+    }
+    w.write_all(&header(shape, T::DTYPE))?;
+    if cfg!(target_endian = "little") {
+        w.write_all(bytemuck::cast_slice(data))
+    } else {
+        for x in data {
+            let mut b = bytemuck::bytes_of(x).to_vec();
+            b.reverse();
+            w.write_all(&b)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,684 @@
+//! The real `orient` binary on real `.npy` files: the contract of every
+//! command (shapes, broadcasting, dtypes, byte orders, memory orders,
+//! scalar-first, stdin/stdout, atomic output, status and exit codes).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+use orient::npy::{self, Data};
+use orient::{Backend, Engine};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_orient"));
+    c.env("ORIENT_VALIDATION", "1");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run orient")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert!(o.status.success(), "orient {args:?} failed: {}", stderr(&o));
+    o
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().unwrap_or(-1)
+}
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Dir {
+        let d = std::env::temp_dir().join(format!("orient-cli-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+    fn p(&self, f: &str) -> String {
+        self.0.join(f).to_string_lossy().into_owned()
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn save<T: npy::Element>(path: &str, shape: &[usize], data: &[T]) {
+    let mut f = std::fs::File::create(path).unwrap();
+    npy::write(&mut f, shape, data).unwrap();
+}
+
+/// A `.npy` written by hand: big-endian and/or Fortran order.
+fn save_raw_f64(path: &str, shape: &[usize], c_order: &[f64], big: bool, fortran: bool) {
+    let dims = shape
+        .iter()
+        .map(|d| d.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut dict = format!(
+        "{{'descr': '{}f8', 'fortran_order': {}, 'shape': ({dims},), }}",
+        if big { '>' } else { '<' },
+        if fortran { "True" } else { "False" }
+    );
+    while (10 + dict.len() + 1) % 64 != 0 {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut bytes = npy::MAGIC.to_vec();
+    bytes.extend([1, 0]);
+    bytes.extend((dict.len() as u16).to_le_bytes());
+    bytes.extend(dict.as_bytes());
+    let (rows, cols) = (shape[0], shape[1..].iter().product::<usize>());
+    let order: Vec<f64> = if fortran {
+        (0..cols)
+            .flat_map(|c| (0..rows).map(move |r| (r, c)))
+            .map(|(r, c)| c_order[r * cols + c])
+            .collect()
+    } else {
+        c_order.to_vec()
+    };
+    for x in order {
+        bytes.extend(if big {
+            x.to_be_bytes()
+        } else {
+            x.to_le_bytes()
+        });
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn load(path: &str) -> npy::Array {
+    npy::read_path(path).unwrap()
+}
+
+fn seeded(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        })
+        .collect()
+}
+
+fn unit_quats(n: usize, seed: u64) -> Vec<f64> {
+    let v = seeded(n * 4, seed);
+    v.chunks(4)
+        .flat_map(|q| {
+            let l = q.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-6);
+            q.iter().map(move |x| x / l).collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+fn reference_rotate(points: &[f64], quats: &[f64]) -> Vec<f64> {
+    let e = Engine::new(Backend::Reference).unwrap();
+    let p: Vec<[f64; 3]> = points.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let q: Vec<[f64; 4]> = quats.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+    e.rotate_vec(&p, &q).unwrap().0.into_flattened()
+}
+
+#[test]
+fn rotate_dtypes_orders_and_backends() {
+    let d = Dir::new("rotate");
+    let n = 1000;
+    let pts = seeded(n * 3, 1);
+    let qs = unit_quats(n, 2);
+    let want = reference_rotate(&pts, &qs);
+    let p32: Vec<f32> = pts.iter().map(|&x| x as f32).collect();
+    let q32: Vec<f32> = qs.iter().map(|&x| x as f32).collect();
+    save(&d.p("p32.npy"), &[n, 3], &p32);
+    save(&d.p("q32.npy"), &[n, 4], &q32);
+    save_raw_f64(&d.p("p_be_f.npy"), &[n, 3], &pts, true, true);
+    save_raw_f64(&d.p("q_le_f.npy"), &[n, 4], &qs, false, true);
+    save_raw_f64(&d.p("q_be_c.npy"), &[n, 4], &qs, true, false);
+    for backend in ["gpu", "cpu", "reference", "auto"] {
+        let out = d.p(&format!("out32-{backend}.npy"));
+        ok(&[
+            "rotate",
+            "-i",
+            &d.p("p32.npy"),
+            "--rotations",
+            &d.p("q32.npy"),
+            "-o",
+            &out,
+            "--backend",
+            backend,
+        ]);
+        let a = load(&out);
+        assert_eq!(a.shape, vec![n, 3]);
+        assert!(matches!(a.data, Data::F32(_)), "f32 in, f32 out");
+        assert!(max_diff(&a.data.to_f64(), &want) < 1e-5, "{backend}");
+        // f64 inputs (big-endian, Fortran order) give f64 output.
+        let out = d.p(&format!("out64-{backend}.npy"));
+        ok(&[
+            "rotate",
+            "-i",
+            &d.p("p_be_f.npy"),
+            "--rotations",
+            &d.p("q_le_f.npy"),
+            "-o",
+            &out,
+            "--backend",
+            backend,
+        ]);
+        let a = load(&out);
+        assert!(matches!(a.data, Data::F64(_)), "f64 in, f64 out");
+        assert!(max_diff(&a.data.to_f64(), &want) < 1e-13, "{backend}");
+    }
+    // Mixed: an f64 rotation file makes the job f64; --dtype f32 overrides.
+    ok(&[
+        "rotate",
+        "-i",
+        &d.p("p32.npy"),
+        "--rotations",
+        &d.p("q_be_c.npy"),
+        "-o",
+        &d.p("mixed.npy"),
+    ]);
+    assert!(matches!(load(&d.p("mixed.npy")).data, Data::F64(_)));
+    ok(&[
+        "rotate",
+        "-i",
+        &d.p("p_be_f.npy"),
+        "--rotations",
+        &d.p("q_be_c.npy"),
+        "-o",
+        &d.p("forced.npy"),
+        "--dtype",
+        "f32",
+    ]);
+    assert!(matches!(load(&d.p("forced.npy")).data, Data::F32(_)));
+}
+
+#[test]
+fn broadcasting_bare_shapes_and_literals() {
+    let d = Dir::new("bcast");
+    let pts = seeded(30, 3);
+    save_raw_f64(&d.p("p.npy"), &[10, 3], &pts, false, false);
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    // --quat with a negative component, and --translation.
+    ok(&[
+        "rotate",
+        "-i",
+        &d.p("p.npy"),
+        "--quat",
+        &format!("0,0,-{h},{h}"),
+        "--translation",
+        "1,-2,3.5",
+        "-o",
+        &d.p("o.npy"),
+    ]);
+    let want = reference_rotate(&pts, &[0.0, 0.0, -h, h]);
+    let got = load(&d.p("o.npy")).data.to_f64();
+    for i in 0..10 {
+        let w = [
+            want[3 * i] + 1.0,
+            want[3 * i + 1] - 2.0,
+            want[3 * i + 2] + 3.5,
+        ];
+        assert!(max_diff(&got[3 * i..3 * i + 3], &w) < 1e-12);
+    }
+    // --scalar-first: the same rotation written w,x,y,z (flag before the command too).
+    ok(&[
+        "--scalar-first",
+        "rotate",
+        "-i",
+        &d.p("p.npy"),
+        "--quat",
+        &format!("{h},0,0,-{h}"),
+        "-o",
+        &d.p("sf.npy"),
+    ]);
+    assert!(max_diff(&load(&d.p("sf.npy")).data.to_f64(), &want) < 1e-12);
+    // A (1,4) rotation file broadcasts; a bare (3,) point with a bare (4,) quat gives (3,).
+    save_raw_f64(&d.p("q1.npy"), &[1, 4], &[0.0, 0.0, -h, h], false, false);
+    ok(&[
+        "rotate",
+        "-i",
+        &d.p("p.npy"),
+        "--rotations",
+        &d.p("q1.npy"),
+        "-o",
+        &d.p("b.npy"),
+    ]);
+    assert_eq!(load(&d.p("b.npy")).shape, vec![10, 3]);
+    save(&d.p("p1.npy"), &[3], &[1.0f32, 0.0, 0.0]);
+    save(&d.p("q0.npy"), &[4], &[0.0f32, 0.0, h as f32, h as f32]);
+    ok(&[
+        "rotate",
+        "-i",
+        &d.p("p1.npy"),
+        "--rotations",
+        &d.p("q0.npy"),
+        "-o",
+        &d.p("one.npy"),
+        "--status",
+        &d.p("st.npy"),
+    ]);
+    let one = load(&d.p("one.npy"));
+    assert_eq!(one.shape, vec![3]);
+    assert!(max_diff(&one.data.to_f64(), &[0.0, 1.0, 0.0]) < 1e-6);
+    assert_eq!(load(&d.p("st.npy")).shape, Vec::<usize>::new());
+    // Mismatched lengths: exit 3, naming both files.
+    save(&d.p("q3.npy"), &[3, 4], &[0.0f32, 0.0, 0.0, 1.0].repeat(3));
+    let o = run(&[
+        "rotate",
+        "-i",
+        &d.p("p.npy"),
+        "--rotations",
+        &d.p("q3.npy"),
+        "-o",
+        &d.p("x.npy"),
+    ]);
+    assert_eq!(code(&o), 3, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("q3.npy") && stderr(&o).contains("p.npy"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!Path::new(&d.p("x.npy")).exists());
+}
+
+#[test]
+fn stdin_and_stdout() {
+    let d = Dir::new("stdio");
+    let pts: Vec<f32> = seeded(12, 5).iter().map(|&x| x as f32).collect();
+    let mut bytes = Vec::new();
+    npy::write(&mut bytes, &[4, 3], &pts).unwrap();
+    let mut child = bin()
+        .args(["rotate", "-i", "-", "--quat", "0,0,1,0", "-o", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        child.stdin.take().unwrap().write_all(&bytes).unwrap();
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = npy::parse(&o.stdout, "stdout").unwrap();
+    let got = a.data.to_f64();
+    for i in 0..4 {
+        // 180 degrees about z: (x, y, z) -> (-x, -y, z).
+        let p = &pts[3 * i..3 * i + 3];
+        assert!(
+            max_diff(
+                &got[3 * i..3 * i + 3],
+                &[-f64::from(p[0]), -f64::from(p[1]), f64::from(p[2])]
+            ) < 1e-6
+        );
+    }
+    let _ = d;
+}
+
+#[test]
+fn outputs_are_never_clobbered() {
+    let d = Dir::new("clobber");
+    save(
+        &d.p("q.npy"),
+        &[2, 4],
+        &[0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 2.0],
+    );
+    std::fs::write(d.p("exists.npy"), b"precious").unwrap();
+    let o = run(&["normalize", "-i", &d.p("q.npy"), "-o", &d.p("exists.npy")]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"));
+    assert_eq!(std::fs::read(d.p("exists.npy")).unwrap(), b"precious");
+    let o = run(&[
+        "normalize",
+        "-i",
+        &d.p("q.npy"),
+        "-o",
+        &d.p("q.npy"),
+        "--force",
+    ]);
+    assert_eq!(
+        code(&o),
+        2,
+        "output equal to input is refused: {}",
+        stderr(&o)
+    );
+    ok(&[
+        "normalize",
+        "-i",
+        &d.p("q.npy"),
+        "-o",
+        &d.p("exists.npy"),
+        "--force",
+        "--quiet",
+    ]);
+    let a = load(&d.p("exists.npy"));
+    assert_eq!(
+        a.data.to_f64(),
+        vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    );
+    // No temporary files are left behind.
+    let names: Vec<String> = std::fs::read_dir(&d.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}
+
+#[test]
+fn invalid_elements_strict_and_lenient() {
+    let d = Dir::new("invalid");
+    let q = [
+        0.0f64,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        f64::NAN,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        3.0,
+    ];
+    save(&d.p("q.npy"), &[4, 4], &q);
+    let o = run(&[
+        "invert",
+        "-i",
+        &d.p("q.npy"),
+        "-o",
+        &d.p("o.npy"),
+        "--backend",
+        "gpu",
+    ]);
+    assert_eq!(code(&o), 3);
+    let msg = stderr(&o);
+    assert!(
+        msg.contains("2 invalid")
+            && msg.contains("index 1")
+            && msg.contains("zero-norm")
+            && msg.contains("q.npy"),
+        "{msg}"
+    );
+    assert!(!Path::new(&d.p("o.npy")).exists());
+    for backend in ["gpu", "cpu", "reference"] {
+        let (out, st) = (
+            d.p(&format!("o-{backend}.npy")),
+            d.p(&format!("s-{backend}.npy")),
+        );
+        let o = run(&[
+            "invert",
+            "-i",
+            &d.p("q.npy"),
+            "-o",
+            &out,
+            "--lenient",
+            "--status",
+            &st,
+            "--backend",
+            backend,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("non-unit"),
+            "warning summary: {}",
+            stderr(&o)
+        );
+        let v = load(&out).data.to_f64();
+        assert_eq!(&v[..4], &[0.0, 0.0, 0.0, 1.0]);
+        assert!(v[4..12].iter().all(|x| x.is_nan()));
+        assert_eq!(&v[12..], &[0.0, 0.0, 0.0, 1.0]);
+        match load(&st).data {
+            Data::U32(s) => assert_eq!(s, vec![0, 2, 1, 4], "{backend}"),
+            other => panic!("status is uint32, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn bad_files_are_exit_3_with_one_line() {
+    let d = Dir::new("badfiles");
+    std::fs::write(d.p("text.npy"), b"hello, world").unwrap();
+    let mut truncated = Vec::new();
+    npy::write(&mut truncated, &[100, 3], &vec![0.0f32; 300]).unwrap();
+    truncated.truncate(truncated.len() - 10);
+    std::fs::write(d.p("short.npy"), &truncated).unwrap();
+    let mut huge = npy::header(&[usize::MAX / 2, 3], npy::Dtype::F32);
+    huge.extend([0u8; 64]);
+    std::fs::write(d.p("huge.npy"), &huge).unwrap();
+    save(&d.p("ints.npy"), &[2, 3], &[1u32, 2, 3, 4, 5, 6]);
+    save(
+        &d.p("q.npy"),
+        &[2, 4],
+        &[0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+    );
+    let cases = [
+        (d.p("missing.npy"), "cannot read"),
+        (d.p("text.npy"), "not a .npy file"),
+        (d.p("short.npy"), "shorter than the header"),
+        (d.p("huge.npy"), "shape"),
+        (d.p("ints.npy"), "uint32"),
+        (d.p("q.npy"), "does not fit points"),
+    ];
+    for (file, expect) in cases {
+        let o = run(&[
+            "rotate",
+            "-i",
+            &file,
+            "--quat",
+            "0,0,0,1",
+            "-o",
+            &d.p("o.npy"),
+        ]);
+        assert_eq!(code(&o), 3, "{file}: {}", stderr(&o));
+        let msg = stderr(&o);
+        assert!(
+            msg.contains(expect) && msg.lines().count() == 1,
+            "{file}: {msg}"
+        );
+        assert!(!msg.contains("panicked"));
+    }
+    // A representation mismatch names the file, the shape and the --rep.
+    let o = run(&[
+        "convert",
+        "--from",
+        "matrix",
+        "--to",
+        "quat",
+        "-i",
+        &d.p("q.npy"),
+        "-o",
+        &d.p("o.npy"),
+    ]);
+    assert_eq!(code(&o), 3);
+    assert!(
+        stderr(&o).contains("(2, 4)") && stderr(&o).contains("--from matrix"),
+        "{}",
+        stderr(&o)
+    );
+    // Usage errors are exit 2.
+    assert_eq!(code(&run(&["rotate", "-i", &d.p("q.npy")])), 2);
+    assert_eq!(code(&run(&["frobnicate"])), 2);
+    assert_eq!(
+        code(&run(&[
+            "rotate",
+            "-i",
+            "x",
+            "--quat",
+            "1,2",
+            "-o",
+            &d.p("o.npy")
+        ])),
+        2
+    );
+}
+
+#[test]
+fn conversions_compose_invert_normalize() {
+    let d = Dir::new("convert");
+    let n = 257;
+    let qs = unit_quats(n, 9);
+    save_raw_f64(&d.p("q.npy"), &[n, 4], &qs, false, false);
+    ok(&[
+        "convert",
+        "--from",
+        "quat",
+        "--to",
+        "matrix",
+        "-i",
+        &d.p("q.npy"),
+        "-o",
+        &d.p("m.npy"),
+    ]);
+    assert_eq!(load(&d.p("m.npy")).shape, vec![n, 3, 3]);
+    ok(&[
+        "convert",
+        "--from",
+        "matrix",
+        "--to",
+        "quat",
+        "-i",
+        &d.p("m.npy"),
+        "-o",
+        &d.p("q2.npy"),
+    ]);
+    let back = load(&d.p("q2.npy")).data.to_f64();
+    for (a, b) in qs.chunks(4).zip(back.chunks(4)) {
+        let s = if a[3] < 0.0 { -1.0 } else { 1.0 };
+        assert!(b[3] >= 0.0, "canonical");
+        assert!(max_diff(&a.iter().map(|x| s * x).collect::<Vec<_>>(), b) < 1e-12);
+    }
+    // compose(q, invert(q)) is the identity, in both representations.
+    for rep in ["quat", "matrix"] {
+        let src = if rep == "quat" {
+            d.p("q.npy")
+        } else {
+            d.p("m.npy")
+        };
+        let inv = d.p(&format!("inv-{rep}.npy"));
+        let id = d.p(&format!("id-{rep}.npy"));
+        ok(&["invert", "--rep", rep, "-i", &src, "-o", &inv]);
+        ok(&["compose", "--rep", rep, "-a", &src, "-b", &inv, "-o", &id]);
+        let v = load(&id).data.to_f64();
+        let ident: Vec<f64> = if rep == "quat" {
+            v.chunks(4)
+                .flat_map(|q| [q[0], q[1], q[2], q[3].abs()])
+                .collect()
+        } else {
+            v.clone()
+        };
+        let want: Vec<f64> = if rep == "quat" {
+            [0.0, 0.0, 0.0, 1.0].repeat(n)
+        } else {
+            [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0].repeat(n)
+        };
+        assert!(max_diff(&ident, &want) < 1e-12, "{rep}");
+    }
+    // Scalar-first output of convert.
+    ok(&[
+        "convert",
+        "--scalar-first",
+        "--from",
+        "matrix",
+        "--to",
+        "quat",
+        "-i",
+        &d.p("m.npy"),
+        "-o",
+        &d.p("q_sf.npy"),
+    ]);
+    let sf = load(&d.p("q_sf.npy")).data.to_f64();
+    for (a, b) in back.chunks(4).zip(sf.chunks(4)) {
+        assert_eq!([a[3], a[0], a[1], a[2]], [b[0], b[1], b[2], b[3]]);
+    }
+}
+
+#[test]
+fn help_and_version() {
+    for cmd in ["rotate", "compose", "invert", "normalize", "convert"] {
+        let o = ok(&[cmd, "--help"]);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.contains("usage: orient") && text.contains("exit codes"),
+            "{cmd}: {text}"
+        );
+    }
+    let o = ok(&["--version"]);
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("orient "));
+}
+
+/// Ten million points through `rotate` on the GPU backend (lavapipe in CI).
+#[cfg(feature = "gpu")]
+#[test]
+fn ten_million_points_on_the_gpu() {
+    let d = Dir::new("ten-million");
+    let n = 10_000_000;
+    let pts: Vec<f32> = (0..n * 3)
+        .map(|i| ((i % 1000) as f32) * 0.001 - 0.5)
+        .collect();
+    save(&d.p("p.npy"), &[n, 3], &pts);
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let o = run(&[
+        "rotate",
+        "-i",
+        &d.p("p.npy"),
+        "--quat",
+        &format!("0,0,{h},{h}"),
+        "-o",
+        &d.p("o.npy"),
+        "--backend",
+        "gpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = load(&d.p("o.npy"));
+    assert_eq!(a.shape, vec![n, 3]);
+    let Data::F32(v) = a.data else {
+        panic!("f32 expected")
+    };
+    // 90 degrees about z: (x, y, z) -> (-y, x, z).
+    for i in (0..n).step_by(9973).chain([n - 1]) {
+        let p = &pts[3 * i..3 * i + 3];
+        let q = &v[3 * i..3 * i + 3];
+        assert!(
+            (q[0] + p[1]).abs() < 1e-6 && (q[1] - p[0]).abs() < 1e-6 && (q[2] - p[2]).abs() < 1e-6,
+            "{i}"
+        );
+    }
+}
+
+#[test]
+fn info_and_demo() {
+    let o = ok(&["info", "--json"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.starts_with('{') && text.contains("\"devices\"") && text.contains("\"chosen\""), "{text}");
+    #[cfg(feature = "gpu")]
+    assert!(text.contains("\"max_storage_buffer_range\""), "{text}");
+    let o = ok(&["demo", "--n", "5000"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for k in orient::Kernel::ALL {
+        assert!(text.contains(k.spec().name), "demo lists {}: {text}", k.spec().name);
+    }
+    assert_eq!(code(&run(&["demo", "--n", "many"])), 2);
+}
