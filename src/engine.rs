@@ -321,6 +321,19 @@ impl Engine {
         inputs: &[&[R]],
         outputs: &mut [&mut [R]],
     ) -> Result<RunInfo> {
+        self.run_with(kernel, 0, inputs, outputs)
+    }
+
+    /// [`Engine::run`] with the kernel-specific option word `flags` (the
+    /// shader's `pc.flags`, the twin's `flags` argument), e.g. an Euler
+    /// sequence or an interpolation method; each kernel documents its own.
+    pub fn run_with<R: Real>(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        inputs: &[&[R]],
+        outputs: &mut [&mut [R]],
+    ) -> Result<RunInfo> {
         const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
         const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
         let spec = kernel.spec();
@@ -371,7 +384,7 @@ impl Engine {
                         broadcast: b,
                     })
                     .collect();
-                let r = gpu.run(kernel, n, &args, outputs, &mut status)?;
+                let r = gpu.run(kernel, flags, n, &args, outputs, &mut status)?;
                 Ok(RunInfo {
                     status: Status { bits: status },
                     kernel_time: r.kernel_time,
@@ -393,7 +406,15 @@ impl Engine {
                         broadcast: b,
                     })
                     .collect();
-                cpu::run(spec, R::twin(kernel), &args, outputs, &mut status, threads);
+                cpu::run(
+                    flags,
+                    spec,
+                    R::twin(kernel),
+                    &args,
+                    outputs,
+                    &mut status,
+                    threads,
+                );
                 Ok(RunInfo {
                     status: Status { bits: status },
                     kernel_time: None,

@@ -35,10 +35,11 @@ impl Elem {
 /// The most inputs or outputs one kernel has.
 pub const MAX_IO: usize = 4;
 
-/// A CPU twin for one element: `inputs[k]` holds input k's element
-/// (`width` scalars), `outputs[k]` receives output k's; returns the status
-/// bits. Invalid elements' outputs are overwritten with NaN by the caller.
-pub type ElementFn<R> = fn(inputs: &[&[R]], outputs: &mut [&mut [R]]) -> u32;
+/// A CPU twin for one element: `flags` is the kernel-specific option word
+/// (the shader's `pc.flags`), `inputs[k]` holds input k's element (`width`
+/// scalars), `outputs[k]` receives output k's; returns the status bits.
+/// Invalid elements' outputs are overwritten with NaN by the caller.
+pub type ElementFn<R> = fn(flags: u32, inputs: &[&[R]], outputs: &mut [&mut [R]]) -> u32;
 
 /// Everything the engine knows about a kernel.
 #[derive(Debug, Clone, Copy)]

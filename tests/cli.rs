@@ -672,13 +672,20 @@ fn ten_million_points_on_the_gpu() {
 fn info_and_demo() {
     let o = ok(&["info", "--json"]);
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.starts_with('{') && text.contains("\"devices\"") && text.contains("\"chosen\""), "{text}");
+    assert!(
+        text.starts_with('{') && text.contains("\"devices\"") && text.contains("\"chosen\""),
+        "{text}"
+    );
     #[cfg(feature = "gpu")]
     assert!(text.contains("\"max_storage_buffer_range\""), "{text}");
     let o = ok(&["demo", "--n", "5000"]);
     let text = String::from_utf8_lossy(&o.stdout);
     for k in orient::Kernel::ALL {
-        assert!(text.contains(k.spec().name), "demo lists {}: {text}", k.spec().name);
+        assert!(
+            text.contains(k.spec().name),
+            "demo lists {}: {text}",
+            k.spec().name
+        );
     }
     assert_eq!(code(&run(&["demo", "--n", "many"])), 2);
 }

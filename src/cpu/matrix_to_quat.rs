@@ -22,7 +22,7 @@ crate::cpu::twin! {
     }
 
     /// One element: input a row-major matrix, output its canonical quaternion.
-    pub fn element(i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+    pub fn element(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
         let st = matrix_check(mat3_from_rows(i[0]));
         store(o[0], &canonical(shepperd(i[0])).to_array());
         st

@@ -84,7 +84,9 @@ pub(crate) struct Arg<'a, R> {
 }
 
 /// Runs `twin` over elements `0..n` on the calling thread.
+#[allow(clippy::too_many_arguments)]
 fn run_range<R: Real>(
+    flags: u32,
     twin: ElementFn<R>,
     spec: &KernelSpec,
     inputs: &[Arg<'_, R>],
@@ -107,7 +109,7 @@ fn run_range<R: Real>(
             let w = widths_out[k];
             outs[k] = &mut o[local * w..(local + 1) * w];
         }
-        let st = twin(&ins[..inputs.len()], &mut outs[..widths_out.len()]);
+        let st = twin(flags, &ins[..inputs.len()], &mut outs[..widths_out.len()]);
         if st & INVALID != 0 {
             for o in outs.iter_mut() {
                 o.fill(R::NAN);
@@ -119,6 +121,7 @@ fn run_range<R: Real>(
 
 /// Runs a kernel's CPU twin over `n` elements on `threads` threads.
 pub(crate) fn run<R: Real>(
+    flags: u32,
     spec: &KernelSpec,
     twin: ElementFn<R>,
     inputs: &[Arg<'_, R>],
@@ -129,7 +132,7 @@ pub(crate) fn run<R: Real>(
     let n = status.len();
     let threads = threads.clamp(1, n.div_ceil(4096).max(1));
     if threads == 1 {
-        run_range(twin, spec, inputs, outputs, status, 0);
+        run_range(flags, twin, spec, inputs, outputs, status, 0);
         return;
     }
     let per = n.div_ceil(threads);
@@ -155,7 +158,7 @@ pub(crate) fn run<R: Real>(
     }
     std::thread::scope(|s| {
         for (first, mut outs, st) in parts {
-            s.spawn(move || run_range(twin, spec, inputs, &mut outs, st, first));
+            s.spawn(move || run_range(flags, twin, spec, inputs, &mut outs, st, first));
         }
     });
 }

@@ -1,7 +1,7 @@
 //! Twin of `shaders/rigid_matrix.comp`: `M p + t`, M row-major, as given.
 crate::cpu::twin! {
     /// One element: inputs (point, matrix, translation), output the point.
-    pub fn element(i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+    pub fn element(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
         let p = load3(i[0]);
         let t = load3(i[2]);
         let m = mat3_from_rows(i[1]);

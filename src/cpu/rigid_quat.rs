@@ -1,7 +1,7 @@
 //! Twin of `shaders/rigid_quat.comp`: `R(q) p + t`.
 crate::cpu::twin! {
     /// One element: inputs (point, quaternion, translation), output the point.
-    pub fn element(i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+    pub fn element(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
         let p = load3(i[0]);
         let t = load3(i[2]);
         let (q, mut st) = quat_check(load4(i[1]));

@@ -1,7 +1,7 @@
 //! Twin of `shaders/rotate.comp`: `q p q*` with q normalized.
 crate::cpu::twin! {
     /// One element: inputs (point, quaternion), output the rotated point.
-    pub fn element(i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+    pub fn element(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
         let p = load3(i[0]);
         let (q, mut st) = quat_check(load4(i[1]));
         if !p.is_finite() {

@@ -740,6 +740,7 @@ impl Gpu {
     pub(crate) fn run<R: Real>(
         &self,
         kernel: Kernel,
+        flags: u32,
         n: usize,
         inputs: &[GpuArg<'_, R>],
         outputs: &mut [&mut [R]],
@@ -818,7 +819,7 @@ impl Gpu {
                     );
                 }
             }
-            let t = self.dispatch(&mut state, kernel, inputs, &widths, len)?;
+            let t = self.dispatch(&mut state, kernel, flags, inputs, &widths, len)?;
             match t {
                 Some(t) => total += t,
                 None => timed = false,
@@ -851,6 +852,7 @@ impl Gpu {
         &self,
         state: &mut State,
         kernel: Kernel,
+        flags: u32,
         inputs: &[GpuArg<'_, R>],
         widths: &[u64],
         len: usize,
@@ -894,7 +896,7 @@ impl Gpu {
             .enumerate()
             .filter(|(_, a)| a.broadcast)
             .fold(0, |m, (k, _)| m | (1 << k));
-        let push: [u32; 4] = [len as u32, bcast, 0, 0];
+        let push: [u32; 4] = [len as u32, bcast, flags, 0];
         let groups = (len as u32).div_ceil(workgroup);
         let timed = state.queries != vk::QueryPool::null();
         // SAFETY (this block): the previous submission has completed (we
