@@ -240,3 +240,40 @@ fn matrix_to_quat_agrees_with_glam() {
         assert!((d - 1.0).abs() < 1e-12, "{mi:?}: {q:?} vs glam {g:?}");
     }
 }
+
+/// The polynomial sin/cos/asin/acos shared by shaders and twins, against libm.
+#[test]
+fn polynomial_sincos_asin_acos_accuracy() {
+    use orient::cpu::trig::{f32 as t32, f64 as t64};
+    let (mut w64, mut w32) = (0.0f64, 0.0f64);
+    for i in 0..=200_000 {
+        let x = -50.0 + i as f64 * (100.0 / 200_000.0);
+        let (s, c) = t64::sincos_poly(x);
+        w64 = w64.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+        let x32 = (x / 5.0) as f32;
+        let (s, c) = t32::sincos_poly(x32);
+        let e = f64::from(x32);
+        w32 = w32
+            .max((f64::from(s) - e.sin()).abs())
+            .max((f64::from(c) - e.cos()).abs());
+    }
+    assert!(w64 < 2e-15, "f64 sin/cos max error {w64:e}");
+    assert!(w32 < 3e-7, "f32 sin/cos max error {w32:e}");
+    let (mut a64, mut a32) = (0.0f64, 0.0f64);
+    for i in 0..=100_000 {
+        let x = -1.0 + i as f64 * (2.0 / 100_000.0);
+        a64 = a64
+            .max((t64::asin_poly(x) - x.asin()).abs())
+            .max((t64::acos_poly(x) - x.acos()).abs());
+        let x32 = x as f32;
+        let e = f64::from(x32);
+        a32 = a32
+            .max((f64::from(t32::asin_poly(x32)) - e.asin()).abs())
+            .max((f64::from(t32::acos_poly(x32)) - e.acos()).abs());
+    }
+    assert!(a64 < 2e-15, "f64 asin/acos max error {a64:e}");
+    assert!(a32 < 6e-7, "f32 asin/acos max error {a32:e}");
+    // A hair outside [-1, 1] clamps instead of giving NaN.
+    assert_eq!(t64::acos_poly(1.000_000_1), 0.0);
+    assert!(!t32::asin_poly(-1.000_000_1).is_nan());
+}

@@ -51,4 +51,62 @@ REAL atan2_poly(REAL y, REAL x) {
     return y < REAL(0) ? -r : r;
 }
 
+// sin and cos together. Cody-Waite reduction by pi/2 (the constant split
+// in three parts whose leading products k*C are exact for |k| < 2^20 in f64,
+// 2^8 in f32 after the first), then Taylor polynomials on |r| <= pi/4: f64
+// through r^17 (sin) and r^18 (cos), first omitted term < 1e-19; f32 through
+// r^9 and r^10, first omitted term < 2e-9. Accurate to a few ulp for
+// |x| < 1e5 (f64) and |x| < 1e3 (f32): rotation angles, never huge.
+void sincos_poly(REAL x, out REAL s, out REAL c) {
+    REAL k = floor(x * REAL(0.63661977236758134308) + REAL(0.5));
+#ifdef ORIENT_F64
+    REAL r = ((x - k * REAL(1.57079632673412561417e+00)) - k * REAL(6.07710050630396597660e-11))
+             - k * REAL(2.02226624879595063154e-21);
+#else
+    REAL r = ((x - k * REAL(1.5703125)) - k * REAL(4.837512969970703125e-4))
+             - k * REAL(7.54978995489188216e-8);
+#endif
+    REAL r2 = r * r;
+#ifdef ORIENT_F64
+    REAL ps = REAL(1.0 / 355687428096000.0);          // 1/17!
+    ps = ps * -r2 + REAL(1.0 / 1307674368000.0);      // 1/15!
+    ps = ps * -r2 + REAL(1.0 / 6227020800.0);         // 1/13!
+    ps = ps * -r2 + REAL(1.0 / 39916800.0);           // 1/11!
+    ps = ps * -r2 + REAL(1.0 / 362880.0);             // 1/9!
+    REAL pc = REAL(1.0 / 6402373705728000.0);         // 1/18!
+    pc = pc * -r2 + REAL(1.0 / 20922789888000.0);     // 1/16!
+    pc = pc * -r2 + REAL(1.0 / 87178291200.0);        // 1/14!
+    pc = pc * -r2 + REAL(1.0 / 479001600.0);          // 1/12!
+    pc = pc * -r2 + REAL(1.0 / 3628800.0);            // 1/10!
+#else
+    REAL ps = REAL(1.0 / 362880.0);
+    REAL pc = REAL(1.0 / 3628800.0);
+#endif
+    ps = ps * -r2 + REAL(1.0 / 5040.0);
+    ps = ps * -r2 + REAL(1.0 / 120.0);
+    ps = ps * -r2 + REAL(1.0 / 6.0);
+    REAL sr = r - r * r2 * ps;
+    pc = pc * -r2 + REAL(1.0 / 40320.0);
+    pc = pc * -r2 + REAL(1.0 / 720.0);
+    pc = pc * -r2 + REAL(1.0 / 24.0);
+    pc = pc * -r2 + REAL(0.5);
+    REAL cr = REAL(1) - r2 * pc;
+    int q = int(k - REAL(4) * floor(k * REAL(0.25)));
+    if (q == 0) { s = sr; c = cr; }
+    else if (q == 1) { s = cr; c = -sr; }
+    else if (q == 2) { s = -sr; c = -cr; }
+    else { s = -cr; c = sr; }
+}
+
+// asin and acos of x clamped to [-1, 1] (never NaN for |x| a hair above 1),
+// through atan2_poly: asin x = atan2(x, sqrt(1 - x^2)).
+REAL asin_poly(REAL x) {
+    x = clamp(x, REAL(-1), REAL(1));
+    return atan2_poly(x, sqrt(max(REAL(0), (REAL(1) - x) * (REAL(1) + x))));
+}
+REAL acos_poly(REAL x) {
+    x = clamp(x, REAL(-1), REAL(1));
+    return atan2_poly(sqrt(max(REAL(0), (REAL(1) - x) * (REAL(1) + x))), x);
+}
+
 #endif
