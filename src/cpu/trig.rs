@@ -38,9 +38,10 @@ crate::cpu::twin! { @base
     }
 
     /// sin and cos of `x` together (see `sincos_poly` in trig.glsl).
+    #[allow(clippy::excessive_precision)] // fdlibm's split of pi/2, digit for digit
     pub fn sincos_poly(x: R) -> (R, R) {
         let f64 = <R as crate::Real>::IS_F64;
-        let k = (x * 0.636_619_772_367_581_4 + 0.5).floor();
+        let k = (x * core::f64::consts::FRAC_2_PI as R + 0.5).floor();
         let (c1, c2, c3): (R, R, R) = if f64 {
             (1.570_796_326_734_125_6 as R, 6.077_100_506_303_966e-11 as R, 2.022_266_248_795_950_6e-21 as R)
         } else {
