@@ -173,6 +173,7 @@ mod gpu {
                     let scalar = loop {
                         match &module.types[ty].inner {
                             TypeInner::Scalar(s) => break *s,
+                            TypeInner::Vector { scalar, .. } => break *scalar,
                             TypeInner::Array { base, .. } => ty = *base,
                             TypeInner::Struct { members, .. } => ty = members[0].ty,
                             other => fail(file, "unsupported element type", &format!("{other:?}")),

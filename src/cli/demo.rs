@@ -127,6 +127,16 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
             .parse::<usize>()
             .map_err(|_| Failure::usage(format!("--n expects a count, got {s:?}")))?,
     };
+    let only: Option<Vec<String>> = args
+        .value("--kernels")?
+        .map(|s| s.split(',').map(|k| k.trim().to_string()).collect());
+    if let Some(names) = &only {
+        for name in names {
+            if !Kernel::ALL.iter().any(|k| k.spec().name == name) {
+                return Err(Failure::usage(format!("--kernels: no kernel named {name:?}")));
+            }
+        }
+    }
     args.finish()?;
     let engine = Engine::new(Backend::Auto)?;
     if let Some(notice) = engine.notice() {
@@ -149,6 +159,9 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     );
     let f64_ok = engine.device().is_none_or(|d| d.shader_f64);
     for &kernel in Kernel::ALL {
+        if only.as_ref().is_some_and(|o| !o.iter().any(|n| n == kernel.spec().name)) {
+            continue;
+        }
         row::<f32>(kernel, n, &engine, &reference)?;
         if f64_ok {
             row::<f64>(kernel, n, &engine, &reference)?;

@@ -24,8 +24,9 @@ commands:
   normalize  unit quaternions
   convert    between quat and matrix
   info [--json]        list Vulkan devices, their limits and the chosen one
-  demo [--n N]         run every kernel on the GPU and the glam reference on N random
-                       elements (default 4194304) and print max error and throughput
+  demo [--n N] [--kernels K,...]
+                       run every kernel (or those named) on the GPU and the glam reference
+                       on N random elements (default 4194304): max error and throughput
 
 `orient <command> --help` shows each command's options and an example.
 
