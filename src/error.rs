@@ -6,10 +6,10 @@
 #[non_exhaustive]
 pub enum Error {
     /// The Vulkan loader (`libvulkan.so.1`) could not be loaded.
-    #[error("no Vulkan loader: {0}; install lavapipe (`apt-get install mesa-vulkan-drivers libvulkan1`) or use the CPU backend")]
+    #[error("no Vulkan loader: {0}; install lavapipe (`apt-get install mesa-vulkan-drivers libvulkan1`) or use the CPU backend (`--backend cpu`)")]
     NoLoader(String),
     /// The loader works but offers no usable compute device.
-    #[error("no usable Vulkan device: {0}; install lavapipe (`apt-get install mesa-vulkan-drivers`) or use the CPU backend")]
+    #[error("no usable Vulkan device: {0}; install lavapipe (`apt-get install mesa-vulkan-drivers`) or use the CPU backend (`--backend cpu`)")]
     NoDevice(String),
     /// The crate was built without the `gpu` feature.
     #[error("this build of orient has no GPU backend (built without the `gpu` feature)")]

@@ -689,3 +689,123 @@ fn info_and_demo() {
     }
     assert_eq!(code(&run(&["demo", "--n", "many"])), 2);
 }
+
+/// A loader with no usable driver: `--backend gpu` fails with exit 4 and
+/// says how to fix it; `auto` falls back to the CPU with a one-line notice.
+#[test]
+fn no_driver_fails_gpu_and_auto_falls_back() {
+    let d = Dir::new("nodriver");
+    save(&d.p("p.npy"), &[2, 3], &[1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    let cmd = |backend: &str, out: &str| {
+        bin()
+            .env("VK_DRIVER_FILES", d.p("no-such-driver.json"))
+            .env("VK_ICD_FILENAMES", d.p("no-such-driver.json"))
+            .args([
+                "rotate",
+                "-i",
+                &d.p("p.npy"),
+                "--quat",
+                "0,0,1,0",
+                "-o",
+                out,
+                "--backend",
+                backend,
+            ])
+            .output()
+            .unwrap()
+    };
+    let o = cmd("gpu", &d.p("gpu.npy"));
+    assert_eq!(code(&o), 4, "{}", stderr(&o));
+    let msg = stderr(&o);
+    assert!(
+        msg.contains("mesa-vulkan-drivers") && msg.contains("--backend cpu"),
+        "{msg}"
+    );
+    assert_eq!(msg.lines().count(), 1, "{msg}");
+    assert!(!Path::new(&d.p("gpu.npy")).exists());
+    let o = cmd("auto", &d.p("auto.npy"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o).lines().count(), 1, "one notice: {}", stderr(&o));
+    assert!(stderr(&o).contains("using the CPU"));
+    assert_eq!(
+        load(&d.p("auto.npy")).data.to_f64(),
+        vec![-1.0, 0.0, 0.0, 0.0, -1.0, 0.0]
+    );
+}
+
+/// Ctrl-C while waiting for input: exit 130 and nothing written.
+#[test]
+fn interrupt_while_reading_stdin() {
+    let d = Dir::new("interrupt-stdin");
+    let mut child = bin()
+        .args([
+            "rotate",
+            "-i",
+            "-",
+            "--quat",
+            "0,0,0,1",
+            "-o",
+            &d.p("o.npy"),
+        ])
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let _stdin = child.stdin.take(); // held open: the command waits for data
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(code(&o), 130, "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"));
+    assert_eq!(std::fs::read_dir(&d.0).unwrap().count(), 0);
+}
+
+/// Ctrl-C at some point of a large job: either it stopped (exit 130, only
+/// the inputs remain, no temporary file) or it had finished (exit 0, the
+/// whole output). Never a partial file.
+#[test]
+fn interrupt_never_leaves_partial_output() {
+    let d = Dir::new("interrupt");
+    let n = 6_000_000;
+    save(&d.p("p.npy"), &[n, 3], &vec![0.5f32; n * 3]);
+    save(&d.p("q.npy"), &[n, 4], &[0.0f32, 0.0, 0.0, 1.0].repeat(n));
+    for delay_ms in [150, 400, 700] {
+        let _ = std::fs::remove_file(d.p("o.npy"));
+        let child = bin()
+            .args([
+                "rotate",
+                "-i",
+                &d.p("p.npy"),
+                "--rotations",
+                &d.p("q.npy"),
+                "-o",
+                &d.p("o.npy"),
+                "--backend",
+                "reference",
+            ])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let _ = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status();
+        let o = child.wait_with_output().unwrap();
+        let names: Vec<String> = std::fs::read_dir(&d.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        match code(&o) {
+            130 => assert_eq!(names.len(), 2, "only the inputs remain: {names:?}"),
+            0 => {
+                assert_eq!(names.len(), 3, "{names:?}");
+                assert_eq!(load(&d.p("o.npy")).shape, vec![n, 3]);
+            }
+            c => panic!("exit {c}: {}", stderr(&o)),
+        }
+    }
+}

@@ -133,7 +133,9 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     if let Some(names) = &only {
         for name in names {
             if !Kernel::ALL.iter().any(|k| k.spec().name == name) {
-                return Err(Failure::usage(format!("--kernels: no kernel named {name:?}")));
+                return Err(Failure::usage(format!(
+                    "--kernels: no kernel named {name:?}"
+                )));
             }
         }
     }
@@ -159,7 +161,10 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     );
     let f64_ok = engine.device().is_none_or(|d| d.shader_f64);
     for &kernel in Kernel::ALL {
-        if only.as_ref().is_some_and(|o| !o.iter().any(|n| n == kernel.spec().name)) {
+        if only
+            .as_ref()
+            .is_some_and(|o| !o.iter().any(|n| n == kernel.spec().name))
+        {
             continue;
         }
         row::<f32>(kernel, n, &engine, &reference)?;

@@ -334,6 +334,7 @@ impl Output {
             .file_name()
             .map_or("out".into(), |n| n.to_string_lossy().into_owned());
         let tmp = dir.join(format!(".{name}.orient-{}.tmp", std::process::id()));
+        super::interrupt::register(&tmp);
         let result = (|| {
             let f = std::fs::File::create(&tmp)?;
             let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
@@ -342,11 +343,11 @@ impl Output {
             f.sync_all()?;
             std::fs::rename(&tmp, &target)
         })();
-        if let Err(e) = result {
+        if result.is_err() {
             let _ = std::fs::remove_file(&tmp);
-            return Err(fail(e));
         }
-        Ok(())
+        super::interrupt::unregister(&tmp);
+        result.map_err(fail)
     }
 }
 

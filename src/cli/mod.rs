@@ -5,6 +5,7 @@
 
 mod demo;
 mod info;
+mod interrupt;
 mod io;
 mod json;
 mod ops;
@@ -37,7 +38,8 @@ environment:
 conventions: quaternions x,y,z,w (Hamilton, active, v' = q v q*); matrices row-major,
 acting on column vectors; angles in radians.
 
-exit codes: 0 success, 2 usage error, 3 invalid input, 4 device or runtime failure
+exit codes: 0 success, 2 usage error, 3 invalid input, 4 device or runtime failure,
+            130 interrupted
 
 examples:
   orient rotate -i points.npy --quat 0,0,0.7071068,0.7071068 -o rotated.npy
@@ -168,6 +170,7 @@ fn help(text: &str, args: &Args) -> Option<String> {
 }
 
 pub fn main(argv: Vec<String>) -> i32 {
+    interrupt::install();
     let Some((cmd, rest)) = command_first(argv) else {
         eprint!("{USAGE}");
         return 2;

@@ -157,7 +157,7 @@ options (every command):
   --lenient             write NaN for invalid elements instead of failing
   --force               replace an existing output file
   --quiet               no notes on stderr
-exit codes: 0 ok, 2 usage, 3 invalid input, 4 device or write failure
+exit codes: 0 ok, 2 usage, 3 invalid input, 4 device or write failure, 130 interrupted
 ";
 
 pub fn rotate(mut args: Args) -> Result<(), Failure> {

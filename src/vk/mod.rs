@@ -130,9 +130,9 @@ impl Instance {
         // SAFETY: every pointer in `info` (names, layers, the chained messenger
         // info and its user data) lives until this call returns.
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
-            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
-                Error::NoDevice("no driver supports Vulkan 1.3".into())
-            }
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice(
+                "the loader found no Vulkan 1.3 driver (VK_ERROR_INCOMPATIBLE_DRIVER)".into(),
+            ),
             r => map_err("vkCreateInstance", r),
         })?;
         let debug = if validation {
