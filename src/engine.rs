@@ -284,6 +284,18 @@ impl Engine {
         }
     }
 
+    /// Creates the GPU pipeline of `kernel` at precision `R` now instead of
+    /// at its first use (no-op on the CPU backends). On lavapipe the shader
+    /// is still compiled to machine code at the first dispatch.
+    pub fn prepare<R: Real>(&self, kernel: Kernel) -> Result<()> {
+        #[cfg(feature = "gpu")]
+        if let Some(g) = &self.gpu {
+            return g.prepare(kernel, R::IS_F64);
+        }
+        let _ = kernel;
+        Ok(())
+    }
+
     /// Elements per GPU dispatch for `kernel` at precision `R` (None
     /// without a GPU): what the chunking limits allow.
     pub fn chunk_elements<R: Real>(&self, kernel: Kernel) -> Option<usize> {
@@ -409,7 +421,11 @@ impl Engine {
                 cpu::run(
                     flags,
                     spec,
-                    R::twin(kernel),
+                    if backend == Backend::Cpu {
+                        R::fast(kernel).unwrap_or(R::block(kernel))
+                    } else {
+                        R::block(kernel)
+                    },
                     &args,
                     outputs,
                     &mut status,

@@ -28,6 +28,12 @@ pub trait Real:
     /// The CPU twin of `kernel` in this precision.
     #[doc(hidden)]
     fn twin(kernel: crate::Kernel) -> crate::kernel::ElementFn<Self>;
+    /// The CPU twin of `kernel` over a block, element function inlined.
+    #[doc(hidden)]
+    fn block(kernel: crate::Kernel) -> crate::kernel::BlockFn<Self>;
+    /// The fast CPU path of `kernel`, if it has one.
+    #[doc(hidden)]
+    fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>>;
 }
 
 mod private {
@@ -49,6 +55,12 @@ impl Real for f32 {
     fn twin(kernel: crate::Kernel) -> crate::kernel::ElementFn<Self> {
         kernel.spec().twin_f32
     }
+    fn block(kernel: crate::Kernel) -> crate::kernel::BlockFn<Self> {
+        kernel.spec().block_f32
+    }
+    fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>> {
+        crate::cpu::fast::block_f32(kernel)
+    }
 }
 
 impl Real for f64 {
@@ -63,5 +75,11 @@ impl Real for f64 {
     }
     fn twin(kernel: crate::Kernel) -> crate::kernel::ElementFn<Self> {
         kernel.spec().twin_f64
+    }
+    fn block(kernel: crate::Kernel) -> crate::kernel::BlockFn<Self> {
+        kernel.spec().block_f64
+    }
+    fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>> {
+        crate::cpu::fast::block_f64(kernel)
     }
 }

@@ -277,3 +277,42 @@ fn polynomial_sincos_asin_acos_accuracy() {
     assert_eq!(t64::acos_poly(1.000_000_1), 0.0);
     assert!(!t32::asin_poly(-1.000_000_1).is_nan());
 }
+
+/// The CPU fast paths with broadcast rotations and translations equal the
+/// twins bit for bit (hard-case rotations included).
+#[test]
+fn cpu_fast_paths_with_broadcast_equal_reference() {
+    let cpu = Engine::with_config(
+        Backend::Cpu,
+        orient::EngineConfig {
+            threads: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let n = 9001;
+    let pts = kernel_inputs::<f64>(Kernel::Rotate, n, 5).swap_remove(0);
+    for q in hard_quats() {
+        for t in [
+            None,
+            Some(vec![1.0, -2.0, 0.5]),
+            Some(kernel_inputs::<f64>(Kernel::Rotate, n, 6).swap_remove(0)),
+        ] {
+            let (kernel, ins): (Kernel, Vec<&[f64]>) = match &t {
+                None => (Kernel::Rotate, vec![&pts, &q]),
+                Some(t) => (Kernel::RigidQuat, vec![&pts, &q, t]),
+            };
+            let mut a = vec![0.0; n * 3];
+            let mut b = vec![0.0; n * 3];
+            let ra = cpu.run(kernel, &ins, &mut [&mut a]).unwrap();
+            let rb = reference().run(kernel, &ins, &mut [&mut b]).unwrap();
+            assert_eq!(ra.status, rb.status, "{q:?}");
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                    "{q:?}: {x} vs {y}"
+                );
+            }
+        }
+    }
+}

@@ -11,7 +11,7 @@ use orient::{Backend, Engine, Kernel, Real};
 
 /// Seeded inputs for one element layout (quaternions uniform over SO(3),
 /// matrices from them, points and scalars uniform in [-1, 1)).
-fn inputs<R: Real>(
+pub fn inputs<R: Real>(
     elem: Elem,
     n: usize,
     rng: &mut Rng,

@@ -3,12 +3,14 @@
 //! Exit codes: 0 success, 2 usage error, 3 invalid input, 4 device, runtime
 //! or write failure.
 
+mod bench;
 mod demo;
 mod info;
 mod interrupt;
 mod io;
 mod json;
 mod ops;
+mod plot;
 pub mod rng;
 
 use orient::Error;
@@ -24,6 +26,8 @@ commands:
   invert     inverse rotations
   normalize  unit quaternions
   convert    between quat and matrix
+  bench [--ops LIST] [--n LIST] [--dtype f32|f64] [--json] [--plot FILE.svg]
+                       memory ceiling, then throughput of every op, size and backend
   info [--json]        list Vulkan devices, their limits and the chosen one
   demo [--n N] [--kernels K,...]
                        run every kernel (or those named) on the GPU and the glam reference
@@ -182,7 +186,7 @@ pub fn main(argv: Vec<String>) -> i32 {
         "invert" => help(ops::INVERT_HELP, &args),
         "normalize" => help(ops::NORMALIZE_HELP, &args),
         "convert" => help(ops::CONVERT_HELP, &args),
-        "info" | "demo" => args.wants_help().then(|| USAGE.to_string()),
+        "info" | "demo" | "bench" => args.wants_help().then(|| USAGE.to_string()),
         _ => None,
     };
     if let Some(h) = command_help {
@@ -205,6 +209,7 @@ pub fn main(argv: Vec<String>) -> i32 {
         }
         "info" => info::run(args),
         "demo" => demo::run(args),
+        "bench" => bench::run(args),
         other => Err(Failure::usage(format!(
             "unknown command {other:?} (see `orient --help`)"
         ))),

@@ -538,6 +538,22 @@ impl Gpu {
         by_range.min(by_groups).min(by_budget).max(1)
     }
 
+    /// Creates the pipeline of `kernel` now (it is otherwise created by the
+    /// first job that needs it).
+    pub(crate) fn prepare(&self, kernel: Kernel, f64: bool) -> Result<()> {
+        if f64 && !self.device.info.shader_f64 {
+            return Err(Error::Unsupported(format!(
+                "shaderFloat64 on {}",
+                self.device.info.name
+            )));
+        }
+        let mut state = self
+            .state
+            .lock()
+            .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
+        self.pipeline(&mut state, kernel, f64).map(|_| ())
+    }
+
     /// Creates (once) and returns the pipeline of `kernel` in one precision.
     fn pipeline<'s>(
         &self,

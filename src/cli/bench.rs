@@ -1,0 +1,482 @@
+//! `orient bench`: in one run, the machine's memory-bandwidth ceiling, then
+//! every op at every size on every backend (elements/s, GB/s, fraction of
+//! the triad ceiling, medians after warm-up), call latency for small N,
+//! and pipeline-creation and first-dispatch times. `--json` prints one
+//! object; `--plot FILE.svg` draws GB/s against N per backend with the
+//! ceiling as a line.
+//!
+//! Bytes per element of an op: every input and output element it reads or
+//! writes plus the 4-byte status word (broadcast inputs are not counted);
+//! e.g. rotate f32 with a quaternion per point is 12 + 16 + 12 + 4 = 44 B.
+
+use std::time::{Duration, Instant};
+
+use super::demo::inputs;
+use super::{json, Args, Failure};
+use orient::{Backend, Engine, Kernel, Real};
+
+/// Copy and triad bandwidth with all threads (GB = 1e9 bytes).
+pub struct Ceiling {
+    pub copy_gbs: f64,
+    pub triad_gbs: f64,
+    pub threads: usize,
+    pub bytes: usize,
+}
+
+/// Streams arrays far larger than any cache, with all threads: copy
+/// (`b = a`, 2 arrays moved) and triad (`a = b + s c`, 3 arrays moved);
+/// medians of 7 after a warm-up.
+pub fn ceiling() -> Ceiling {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let len = 1usize << 25; // 32 Mi f64 = 256 MiB per array
+    let mut a = vec![1.0f64; len];
+    let mut b = vec![2.0f64; len];
+    let c = vec![3.0f64; len];
+    let chunk = len.div_ceil(threads);
+    let mut copy = Vec::new();
+    let mut triad = Vec::new();
+    for rep in 0..8 {
+        let t = Instant::now();
+        std::thread::scope(|s| {
+            for (dst, src) in b.chunks_mut(chunk).zip(a.chunks(chunk)) {
+                s.spawn(move || dst.copy_from_slice(src));
+            }
+        });
+        let tc = t.elapsed();
+        let t = Instant::now();
+        std::thread::scope(|s| {
+            for ((dst, x), y) in a
+                .chunks_mut(chunk)
+                .zip(b.chunks(chunk))
+                .zip(c.chunks(chunk))
+            {
+                s.spawn(move || {
+                    for ((d, x), y) in dst.iter_mut().zip(x).zip(y) {
+                        *d = x + 0.5 * y;
+                    }
+                });
+            }
+        });
+        let tt = t.elapsed();
+        if rep > 0 {
+            copy.push(tc);
+            triad.push(tt);
+        }
+    }
+    std::hint::black_box(&a);
+    let bytes = len * 8;
+    Ceiling {
+        copy_gbs: 2.0 * bytes as f64 / median(copy).as_secs_f64() / 1e9,
+        triad_gbs: 3.0 * bytes as f64 / median(triad).as_secs_f64() / 1e9,
+        threads,
+        bytes,
+    }
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+/// One measured point.
+pub struct Point {
+    pub op: String,
+    pub n: usize,
+    pub backend: &'static str,
+    pub elems_per_s: f64,
+    pub gbs: f64,
+    pub fraction_of_triad: f64,
+}
+
+struct Job<R: Real> {
+    kernel: Kernel,
+    ins: Vec<Vec<R>>,
+    outs: Vec<Vec<R>>,
+}
+
+impl<R: Real> Job<R> {
+    fn new(kernel: Kernel, n: usize, reference: &Engine) -> Result<Self, Failure> {
+        let spec = kernel.spec();
+        let mut rng = super::rng::Rng::new(0xBE4C ^ n as u64);
+        let ins = spec
+            .inputs
+            .iter()
+            .map(|&e| inputs::<R>(e, n, &mut rng, reference))
+            .collect::<Result<_, _>>()?;
+        let outs = spec
+            .outputs
+            .iter()
+            .map(|e| vec![R::default(); n * e.width()])
+            .collect();
+        Ok(Job { kernel, ins, outs })
+    }
+
+    fn run(&mut self, engine: &Engine) -> Result<orient::RunInfo, Failure> {
+        let ins: Vec<&[R]> = self.ins.iter().map(|v| v.as_slice()).collect();
+        let mut outs: Vec<&mut [R]> = self.outs.iter_mut().map(|v| v.as_mut_slice()).collect();
+        Ok(engine.run(self.kernel, &ins, &mut outs)?)
+    }
+
+    /// Median wall time and (GPU) kernel time after one warm-up run: at
+    /// least 3 runs, more while under ~1.5 s, at most `reps`.
+    fn time(
+        &mut self,
+        engine: &Engine,
+        reps: usize,
+    ) -> Result<(Duration, Option<Duration>), Failure> {
+        self.run(engine)?;
+        let mut walls = Vec::new();
+        let mut kernels = Vec::new();
+        let start = Instant::now();
+        while walls.len() < reps
+            && (walls.len() < 3 || start.elapsed() < Duration::from_millis(1500))
+        {
+            let t = Instant::now();
+            let info = self.run(engine)?;
+            walls.push(t.elapsed());
+            kernels.extend(info.kernel_time);
+        }
+        let k = (!kernels.is_empty()).then(|| median(kernels));
+        Ok((median(walls), k))
+    }
+}
+
+/// Bytes an op reads and writes per element (see the module doc).
+pub fn bytes_per_element<R: Real>(kernel: Kernel) -> usize {
+    let spec = kernel.spec();
+    let scalars: usize = spec
+        .inputs
+        .iter()
+        .chain(spec.outputs)
+        .map(|e| e.width())
+        .sum();
+    scalars * std::mem::size_of::<R>() + 4
+}
+
+fn parse_list(s: &str) -> Result<Vec<usize>, Failure> {
+    s.split(',')
+        .map(|x| {
+            let x = x.trim().replace('_', "");
+            let v = if let Some(e) = x.strip_prefix("1e") {
+                e.parse::<u32>().ok().and_then(|e| 10usize.checked_pow(e))
+            } else if let Some(p) = x.strip_prefix("2^") {
+                p.parse::<u32>().ok().and_then(|p| 2usize.checked_pow(p))
+            } else {
+                x.parse::<usize>().ok()
+            };
+            v.ok_or_else(|| {
+                Failure::usage(format!("--n: {x:?} is not a count (e.g. 1000, 1e6, 2^24)"))
+            })
+        })
+        .collect()
+}
+
+pub fn run(mut args: Args) -> Result<(), Failure> {
+    let ops: Vec<Kernel> = match args.value("--ops")? {
+        None => Kernel::ALL.to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|name| {
+                Kernel::ALL
+                    .iter()
+                    .copied()
+                    .find(|k| k.spec().name == name.trim())
+                    .ok_or_else(|| Failure::usage(format!("--ops: no op named {name:?}")))
+            })
+            .collect::<Result<_, _>>()?,
+    };
+    let ns = match args.value("--n")? {
+        None => vec![1_000, 100_000, 1_000_000, 16_777_216],
+        Some(s) => parse_list(&s)?,
+    };
+    let as_json = args.flag("--json");
+    let plot = args.value("--plot")?;
+    let quiet = args.flag("--quiet");
+    let f64 = match args.value("--dtype")?.as_deref() {
+        None | Some("f32") => false,
+        Some("f64") => true,
+        Some(d) => {
+            return Err(Failure::usage(format!(
+                "--dtype expects f32 or f64, got {d:?}"
+            )))
+        }
+    };
+    let reps = match args.value("--reps")? {
+        None => 7,
+        Some(r) => r
+            .parse()
+            .map_err(|_| Failure::usage("--reps expects a count"))?,
+    };
+    args.finish()?;
+    if f64 {
+        bench::<f64>(&ops, &ns, reps, as_json, plot, quiet)
+    } else {
+        bench::<f32>(&ops, &ns, reps, as_json, plot, quiet)
+    }
+}
+
+fn bench<R: Real>(
+    ops: &[Kernel],
+    ns: &[usize],
+    reps: usize,
+    as_json: bool,
+    plot: Option<String>,
+    quiet: bool,
+) -> Result<(), Failure> {
+    let progress = |msg: &str| {
+        if !quiet {
+            eprintln!("bench: {msg}");
+        }
+    };
+    progress("measuring the memory ceiling (copy, triad; all threads)");
+    let ceil = ceiling();
+    let reference = Engine::new(Backend::Reference)?;
+    let cpu = Engine::new(Backend::Cpu)?;
+    let t = Instant::now();
+    let gpu = Engine::new(Backend::Gpu);
+    let engine_create = t.elapsed();
+    let auto = Engine::new(Backend::Auto)?;
+    let gpu = match gpu {
+        Ok(g) => Some(g),
+        Err(e) => {
+            progress(&format!(
+                "no GPU backend ({e}); measuring the CPU backends only"
+            ));
+            None
+        }
+    };
+    let (device, driver) = gpu
+        .as_ref()
+        .and_then(|g| g.device())
+        .map_or(("none".to_string(), "none".to_string()), |d| {
+            (d.name.clone(), d.driver.clone())
+        });
+    let mut points = Vec::new();
+    for &kernel in ops {
+        let bpe = bytes_per_element::<R>(kernel) as f64;
+        for &n in ns {
+            let mut job = Job::<R>::new(kernel, n, &reference)?;
+            let mut push = |backend: &'static str, t: Duration| {
+                let eps = n as f64 / t.as_secs_f64().max(1e-12);
+                let gbs = eps * bpe / 1e9;
+                points.push(Point {
+                    op: kernel.spec().name.to_string(),
+                    n,
+                    backend,
+                    elems_per_s: eps,
+                    gbs,
+                    fraction_of_triad: gbs / ceil.triad_gbs,
+                });
+            };
+            if let Some(g) = &gpu {
+                progress(&format!("{} n={n} gpu", kernel.spec().name));
+                let (wall, k) = job.time(g, reps)?;
+                if let Some(k) = k {
+                    push("gpu-kernel", k);
+                }
+                push("gpu-slice", wall);
+            }
+            for (name, e) in [("cpu", &cpu), ("reference", &reference), ("auto", &auto)] {
+                progress(&format!("{} n={n} {name}", kernel.spec().name));
+                let (wall, _) = job.time(e, reps)?;
+                push(name, wall);
+            }
+        }
+    }
+    // Latency of one call for small N (rotate, or the first op).
+    let lat_op = if ops.contains(&Kernel::Rotate) {
+        Kernel::Rotate
+    } else {
+        ops[0]
+    };
+    let mut latency = Vec::new();
+    progress("latency of one call, N = 1 .. 1024");
+    for n in [1usize, 16, 256, 1024] {
+        let mut job = Job::<R>::new(lat_op, n, &reference)?;
+        let mut engines: Vec<(&str, &Engine)> =
+            vec![("cpu", &cpu), ("reference", &reference), ("auto", &auto)];
+        if let Some(g) = &gpu {
+            engines.insert(0, ("gpu", g));
+        }
+        for (name, e) in engines {
+            job.run(e)?;
+            let mut t = Vec::new();
+            for _ in 0..51 {
+                let s = Instant::now();
+                job.run(e)?;
+                t.push(s.elapsed());
+            }
+            latency.push((n, name, median(t)));
+        }
+    }
+    // Pipeline creation and the first dispatch (lavapipe compiles then).
+    let mut compile = Vec::new();
+    if gpu.is_some() {
+        progress("pipeline creation and first-dispatch times (fresh engine)");
+        let fresh = Engine::new(Backend::Gpu)?;
+        for &kernel in ops {
+            let t = Instant::now();
+            fresh.prepare::<R>(kernel)?;
+            let create = t.elapsed();
+            let mut job = Job::<R>::new(kernel, 1, &reference)?;
+            let t = Instant::now();
+            job.run(&fresh)?;
+            let first = t.elapsed();
+            let t = Instant::now();
+            job.run(&fresh)?;
+            let second = t.elapsed();
+            compile.push((kernel.spec().name, create, first, second));
+        }
+    }
+    if as_json {
+        print_json(
+            &device,
+            &driver,
+            &ceil,
+            &points,
+            &latency,
+            engine_create,
+            &compile,
+            R::NAME,
+        );
+    } else {
+        print_table(
+            &device,
+            &driver,
+            &ceil,
+            &points,
+            &latency,
+            engine_create,
+            &compile,
+            R::NAME,
+        );
+    }
+    if let Some(path) = plot {
+        let svg = super::plot::throughput_svg(&points, &ceil, &device, R::NAME);
+        std::fs::write(&path, svg)
+            .map_err(|e| Failure::runtime(format!("cannot write {path}: {e}")))?;
+        progress(&format!("plot written to {path}"));
+    }
+    Ok(())
+}
+
+type Latency<'a> = (usize, &'a str, Duration);
+type Compile<'a> = (&'a str, Duration, Duration, Duration);
+
+#[allow(clippy::too_many_arguments)]
+fn print_table(
+    device: &str,
+    driver: &str,
+    ceil: &Ceiling,
+    points: &[Point],
+    latency: &[Latency<'_>],
+    engine_create: Duration,
+    compile: &[Compile<'_>],
+    dtype: &str,
+) {
+    println!("orient bench ({dtype}) on {device} [{driver}]");
+    println!(
+        "memory ceiling ({} threads, {} MiB arrays): copy {:.1} GB/s, triad {:.1} GB/s",
+        ceil.threads,
+        ceil.bytes >> 20,
+        ceil.copy_gbs,
+        ceil.triad_gbs
+    );
+    println!(
+        "{:<16} {:>10} {:<11} {:>11} {:>8} {:>8}",
+        "op", "n", "backend", "Melem/s", "GB/s", "triad"
+    );
+    for p in points {
+        println!(
+            "{:<16} {:>10} {:<11} {:>11.1} {:>8.2} {:>7.1}%",
+            p.op,
+            p.n,
+            p.backend,
+            p.elems_per_s / 1e6,
+            p.gbs,
+            100.0 * p.fraction_of_triad
+        );
+    }
+    println!("latency of one call (median of 51):");
+    for (n, b, t) in latency {
+        println!("  n={n:<5} {b:<10} {:>9.1} µs", t.as_secs_f64() * 1e6);
+    }
+    if !compile.is_empty() {
+        println!(
+            "GPU engine creation: {:.1} ms",
+            engine_create.as_secs_f64() * 1e3
+        );
+        println!("pipeline creation / first dispatch / second dispatch:");
+        for (op, c, f, s) in compile {
+            println!(
+                "  {op:<16} {:>8.2} ms {:>8.2} ms {:>8.3} ms",
+                c.as_secs_f64() * 1e3,
+                f.as_secs_f64() * 1e3,
+                s.as_secs_f64() * 1e3
+            );
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn print_json(
+    device: &str,
+    driver: &str,
+    ceil: &Ceiling,
+    points: &[Point],
+    latency: &[Latency<'_>],
+    engine_create: Duration,
+    compile: &[Compile<'_>],
+    dtype: &str,
+) {
+    let results: Vec<String> = points
+        .iter()
+        .map(|p| {
+            format!(
+                "{{\"op\":{},\"n\":{},\"backend\":{},\"elems_per_s\":{},\"gbs\":{},\"fraction_of_triad\":{}}}",
+                json::string(&p.op),
+                p.n,
+                json::string(p.backend),
+                json::number(p.elems_per_s),
+                json::number(p.gbs),
+                json::number(p.fraction_of_triad)
+            )
+        })
+        .collect();
+    let lat: Vec<String> = latency
+        .iter()
+        .map(|(n, b, t)| {
+            format!(
+                "{{\"n\":{n},\"backend\":{},\"seconds\":{}}}",
+                json::string(b),
+                json::number(t.as_secs_f64())
+            )
+        })
+        .collect();
+    let comp: Vec<String> = compile
+        .iter()
+        .map(|(op, c, f, s)| {
+            format!(
+                "{}:{{\"pipeline_creation_s\":{},\"first_dispatch_s\":{},\"second_dispatch_s\":{}}}",
+                json::string(op),
+                json::number(c.as_secs_f64()),
+                json::number(f.as_secs_f64()),
+                json::number(s.as_secs_f64())
+            )
+        })
+        .collect();
+    println!(
+        "{{\"device\":{},\"driver\":{},\"dtype\":{},\"ceiling\":{{\"copy_gbs\":{},\"triad_gbs\":{},\"threads\":{}}},\
+         \"results\":[{}],\"latency\":[{}],\"compile\":{{\"engine_creation_s\":{},\"kernels\":{{{}}}}}}}",
+        json::string(device),
+        json::string(driver),
+        json::string(dtype),
+        json::number(ceil.copy_gbs),
+        json::number(ceil.triad_gbs),
+        ceil.threads,
+        results.join(","),
+        lat.join(","),
+        json::number(engine_create.as_secs_f64()),
+        comp.join(",")
+    );
+}
