@@ -13,13 +13,20 @@ crate::cpu::twin! {
 
     /// One point: `q p + t`, with the status rules of the twins.
     #[inline(always)]
-    fn apply(p: &[R], q: Q, st_q: u32, t: V3, o: &mut [R]) -> u32 {
+    fn apply(p: &[R], q: Q, st_q: u32, t: V3, add: bool, o: &mut [R]) -> u32 {
         let v = V3::new(p[0], p[1], p[2]);
         let mut st = st_q;
-        if !(v + t).is_finite() {
+        if !v.is_finite() || !t.is_finite() {
             st |= NONFINITE;
         }
-        let r = if st & INVALID != 0 { V3::NAN } else { q.mul_vec3(v) + t };
+        let r = if st & INVALID != 0 {
+            V3::NAN
+        } else if add {
+            q.mul_vec3(v) + t
+        } else {
+            // No translation: do not add +0, which would turn -0 into +0.
+            q.mul_vec3(v)
+        };
         o[0] = r.x;
         o[1] = r.y;
         o[2] = r.z;
@@ -42,31 +49,32 @@ crate::cpu::twin! {
         let rows = pts.chunks_exact(3).zip(out.chunks_exact_mut(3)).zip(status.iter_mut());
         let t_each = trans.filter(|t| !t.broadcast).map(|t| &t.data[first * 3..(first + n) * 3]);
         let t_one = trans.filter(|t| t.broadcast).map_or(V3::ZERO, |t| load3(&t.data[..3]));
+        let add = trans.is_some();
         match (quats.broadcast, t_each) {
             (true, None) => {
                 let (q, st_q) = quat_check(load4(&quats.data[..4]));
                 for ((p, o), s) in rows {
-                    *s = apply(p, q, st_q, t_one, o);
+                    *s = apply(p, q, st_q, t_one, add, o);
                 }
             }
             (true, Some(ts)) => {
                 let (q, st_q) = quat_check(load4(&quats.data[..4]));
                 for (((p, o), s), t) in rows.zip(ts.chunks_exact(3)) {
-                    *s = apply(p, q, st_q, V3::new(t[0], t[1], t[2]), o);
+                    *s = apply(p, q, st_q, V3::new(t[0], t[1], t[2]), true, o);
                 }
             }
             (false, None) => {
                 let qs = &quats.data[first * 4..(first + n) * 4];
                 for (((p, o), s), q) in rows.zip(qs.chunks_exact(4)) {
                     let (q, st_q) = quat_check(V4::new(q[0], q[1], q[2], q[3]));
-                    *s = apply(p, q, st_q, t_one, o);
+                    *s = apply(p, q, st_q, t_one, add, o);
                 }
             }
             (false, Some(ts)) => {
                 let qs = &quats.data[first * 4..(first + n) * 4];
                 for ((((p, o), s), q), t) in rows.zip(qs.chunks_exact(4)).zip(ts.chunks_exact(3)) {
                     let (q, st_q) = quat_check(V4::new(q[0], q[1], q[2], q[3]));
-                    *s = apply(p, q, st_q, V3::new(t[0], t[1], t[2]), o);
+                    *s = apply(p, q, st_q, V3::new(t[0], t[1], t[2]), true, o);
                 }
             }
         }
