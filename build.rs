@@ -72,7 +72,11 @@ mod gpu {
         writable: bool,
     }
 
+    /// A kernel translated by naga: source text, or why it could not be.
+    type Translated = Result<String, String>;
+
     struct Variant {
+        exports: [Translated; 3], // wgsl, msl, hlsl
         words: Vec<u32>,
         bindings: Vec<Binding>,
         workgroup: [u32; 3],
@@ -126,16 +130,17 @@ mod gpu {
             .unwrap_or_else(|e| fail(file, "GLSL link error", &e.to_string()))
     }
 
-    fn reflect(file: &Path, words: Vec<u32>) -> Variant {
+    fn reflect(file: &Path, words: Vec<u32>, f64: bool) -> Variant {
         let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
         let module = naga::front::spv::parse_u8_slice(&bytes, &Default::default())
             .unwrap_or_else(|e| fail(file, "naga cannot read the SPIR-V", &e.to_string()));
-        naga::valid::Validator::new(
+        let info = naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::all(),
         )
         .validate(&module)
         .unwrap_or_else(|e| fail(file, "naga validation failed", &format!("{e:?}")));
+        let exports = translate(&module, &info, f64);
         let [entry] = module.entry_points.as_slice() else {
             fail(file, "expected exactly one entry point", "")
         };
@@ -206,11 +211,107 @@ mod gpu {
             }
         }
         Variant {
+            exports,
             words,
             bindings,
             workgroup: entry.workgroup_size,
             push_size,
         }
+    }
+
+    /// WGSL, MSL and HLSL of a validated module (naga's back ends).
+    fn translate(
+        module: &naga::Module,
+        info: &naga::valid::ModuleInfo,
+        f64: bool,
+    ) -> [Translated; 3] {
+        // naga's back ends panic on some unsupported input instead of
+        // returning an error: contain that, and record it as "not exported".
+        let guard = |f: &dyn Fn() -> Translated| -> Translated {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+                let msg = p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
+                Err(format!("naga cannot translate it: {msg}"))
+            })
+        };
+        let quiet = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let out = [
+            guard(&|| translate_wgsl(module, info)),
+            if f64 {
+                Err("Metal has no 64-bit floating point".to_string())
+            } else {
+                guard(&|| translate_msl(module, info))
+            },
+            guard(&|| translate_hlsl(module, info)),
+        ];
+        std::panic::set_hook(quiet);
+        out
+    }
+
+    fn translate_wgsl(module: &naga::Module, info: &naga::valid::ModuleInfo) -> Translated {
+        naga::back::wgsl::write_string(module, info, naga::back::wgsl::WriterFlags::empty())
+            .map_err(|e| e.to_string())
+    }
+
+    fn translate_msl(module: &naga::Module, info: &naga::valid::ModuleInfo) -> Translated {
+        naga::back::msl::write_string(
+            module,
+            info,
+            &naga::back::msl::Options {
+                lang_version: (2, 1),
+                ..Default::default()
+            },
+            &naga::back::msl::PipelineOptions::default(),
+        )
+        .map(|(s, _)| s)
+        .map_err(|e| e.to_string())
+    }
+
+    fn translate_hlsl(module: &naga::Module, info: &naga::valid::ModuleInfo) -> Translated {
+        let mut hlsl = String::new();
+        // Push constants become a constant buffer at b0, space 1 (the
+        // description file written by `orient shaders` says so).
+        let hlsl_options = naga::back::hlsl::Options {
+            shader_model: naga::back::hlsl::ShaderModel::V6_0,
+            immediates_target: Some(naga::back::hlsl::BindTarget {
+                space: 1,
+                register: 0,
+                binding_array_size: None,
+                dynamic_storage_buffer_offsets_index: None,
+                restrict_indexing: false,
+            }),
+            fake_missing_bindings: true,
+            ..Default::default()
+        };
+        let hlsl_pipeline = naga::back::hlsl::PipelineOptions::default();
+        let written = naga::back::hlsl::Writer::new(&mut hlsl, &hlsl_options, &hlsl_pipeline)
+            .write(module, info, None)
+            .map(|_| ())
+            .map_err(|e| e.to_string());
+        written.map(|()| hlsl)
+    }
+
+    /// Writes the translations to OUT_DIR/export and returns the Rust
+    /// expression for them (`include_str!` of each, or the failure reason).
+    fn export_expr(name: &str, prec: &str, v: &Variant) -> String {
+        let dir = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR")).join("export");
+        std::fs::create_dir_all(&dir).expect("create OUT_DIR/export");
+        let mut parts = Vec::new();
+        for (t, ext) in v.exports.iter().zip(["wgsl", "msl", "hlsl"]) {
+            parts.push(match t {
+                Ok(text) => {
+                    let f = format!("{name}.{prec}.{ext}");
+                    std::fs::write(dir.join(&f), text).expect("write export");
+                    format!("Ok(include_str!(concat!(env!(\"OUT_DIR\"), \"/export/{f}\")))")
+                }
+                Err(e) => format!("Err({e:?})"),
+            });
+        }
+        format!("[{}]", parts.join(", "))
     }
 
     pub fn generate(dir: &Path, out: &mut String) {
@@ -224,8 +325,8 @@ mod gpu {
         let mut names = Vec::new();
         for file in &files {
             let name = file.file_stem().unwrap().to_string_lossy().into_owned();
-            let f32v = reflect(file, compile(compiler, file, false));
-            let f64v = reflect(file, compile(compiler, file, true));
+            let f32v = reflect(file, compile(compiler, file, false), false);
+            let f64v = reflect(file, compile(compiler, file, true), true);
             let same = f32v.bindings.len() == f64v.bindings.len()
                 && f32v.workgroup == f64v.workgroup
                 && f32v.push_size == f64v.push_size
@@ -258,8 +359,14 @@ mod gpu {
                  pub(crate) const {name}: Reflected = Reflected {{\n    \
                  file: \"shaders/{name}.comp\",\n    \
                  spirv_f32: &{:?},\n    spirv_f64: &{:?},\n    \
-                 bindings: &[{bindings}],\n    workgroup_size: {:?},\n    push_constant_size: {},\n}};",
-                f32v.words, f64v.words, f32v.workgroup, f32v.push_size
+                 bindings: &[{bindings}],\n    workgroup_size: {:?},\n    push_constant_size: {},\n    \
+                 export_f32: {},\n    export_f64: {},\n}};",
+                f32v.words,
+                f64v.words,
+                f32v.workgroup,
+                f32v.push_size,
+                export_expr(&name, "f32", &f32v),
+                export_expr(&name, "f64", &f64v)
             );
             names.push(name);
         }

@@ -90,6 +90,10 @@ mod reflected {
         pub bindings: &'static [ReflectedBinding],
         pub workgroup_size: [u32; 3],
         pub push_constant_size: u32,
+        /// naga's WGSL, MSL and HLSL of the f32 variant (or why not).
+        pub export_f32: [Result<&'static str, &'static str>; 3],
+        /// The same for the f64 variant.
+        pub export_f64: [Result<&'static str, &'static str>; 3],
     }
 
     include!(concat!(env!("OUT_DIR"), "/kernels.rs"));

@@ -49,6 +49,8 @@
 pub mod cpu;
 mod engine;
 mod error;
+#[cfg(feature = "gpu")]
+pub mod export;
 pub mod kernel;
 pub mod npy;
 mod real;

@@ -79,12 +79,15 @@ const REAL ORTHO_TOL = REAL(1e-4);
 
 // NaN is built at run time (from a push constant that is always 0):
 // glslang would fold a constant NaN into a literal, which naga rejects.
+// Non-finite test without isnan/isinf (which WGSL lacks, so naga could not
+// export the kernels): NaN fails every comparison, and infinity exceeds the
+// largest finite value.
 #ifdef ORIENT_F64
 REAL real_nan() { return double(uintBitsToFloat(0x7fc00000u | (pc.pad & 0u))); }
-bool nonfinite(REAL x) { return isnan(x) || isinf(x); }
+bool nonfinite(REAL x) { return !(abs(x) <= 1.7976931348623157e308lf); }
 #else
 REAL real_nan() { return uintBitsToFloat(0x7fc00000u | (pc.pad & 0u)); }
-bool nonfinite(REAL x) { return isnan(x) || isinf(x); }
+bool nonfinite(REAL x) { return !(abs(x) <= 3.40282347e38); }
 #endif
 VEC3 nan3() { REAL n = real_nan(); return VEC3(n, n, n); }
 VEC4 nan4() { REAL n = real_nan(); return VEC4(n, n, n, n); }

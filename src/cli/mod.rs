@@ -12,6 +12,8 @@ mod json;
 mod ops;
 mod plot;
 pub mod rng;
+#[cfg(feature = "gpu")]
+mod shaders;
 
 use orient::Error;
 
@@ -28,6 +30,8 @@ commands:
   convert    between quat and matrix
   bench [--ops LIST] [--n LIST] [--dtype f32|f64] [--json] [--plot FILE.svg]
                        memory ceiling, then throughput of every op, size and backend
+  shaders --format spirv|wgsl|msl|hlsl -o DIR
+                       every kernel translated by naga, with kernels.json (interfaces)
   info [--json]        list Vulkan devices, their limits and the chosen one
   demo [--n N] [--kernels K,...]
                        run every kernel (or those named) on the GPU and the glam reference
@@ -186,6 +190,8 @@ pub fn main(argv: Vec<String>) -> i32 {
         "invert" => help(ops::INVERT_HELP, &args),
         "normalize" => help(ops::NORMALIZE_HELP, &args),
         "convert" => help(ops::CONVERT_HELP, &args),
+        #[cfg(feature = "gpu")]
+        "shaders" => args.wants_help().then(|| shaders::HELP.to_string()),
         "info" | "demo" | "bench" => args.wants_help().then(|| USAGE.to_string()),
         _ => None,
     };
@@ -210,6 +216,8 @@ pub fn main(argv: Vec<String>) -> i32 {
         "info" => info::run(args),
         "demo" => demo::run(args),
         "bench" => bench::run(args),
+        #[cfg(feature = "gpu")]
+        "shaders" => shaders::run(args),
         other => Err(Failure::usage(format!(
             "unknown command {other:?} (see `orient --help`)"
         ))),

@@ -1,5 +1,5 @@
-//! Fast CPU paths for the hottest kernels, used by [`Backend::Cpu`]
-//! (crate::Backend::Cpu) instead of the generic twin loop: the same glam
+//! Fast CPU paths for the hottest kernels, used by
+//! [`Backend::Cpu`](crate::Backend::Cpu) instead of the generic twin loop: the same glam
 //! math and the same status rules as the twins, written as tight loops over
 //! `chunks_exact` so the compiler drops the bounds checks and keeps the
 //! broadcast rotation's check out of the loop. Tests hold them to the

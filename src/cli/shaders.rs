@@ -1,0 +1,74 @@
+//! `orient shaders --format spirv|wgsl|msl|hlsl -o DIR`: every kernel,
+//! translated by naga, plus `kernels.json` describing the interfaces.
+
+use super::{Args, Failure};
+use orient::export::{description_json, export, ShaderFormat};
+
+pub const HELP: &str = "\
+orient shaders: write every kernel as SPIR-V, WGSL, MSL or HLSL, with kernels.json
+describing each one's bindings, push constants and workgroup size
+
+usage: orient shaders --format spirv|wgsl|msl|hlsl -o DIR [--force]
+example: orient shaders --format wgsl -o shaders-wgsl
+";
+
+pub fn run(mut args: Args) -> Result<(), Failure> {
+    let format = args
+        .value("--format")?
+        .ok_or_else(|| Failure::usage("missing --format (spirv, wgsl, msl or hlsl)"))?;
+    let format = ShaderFormat::parse(&format).ok_or_else(|| {
+        Failure::usage(format!(
+            "--format expects spirv, wgsl, msl or hlsl, got {format:?}"
+        ))
+    })?;
+    let dir = args
+        .value("-o")?
+        .ok_or_else(|| Failure::usage("missing -o DIR"))?;
+    let force = args.flag("--force");
+    let quiet = args.flag("--quiet");
+    args.finish()?;
+    let dir = std::path::PathBuf::from(dir);
+    let (shaders, skipped) = export(format);
+    let mut files: Vec<(String, Vec<u8>)> = shaders
+        .iter()
+        .map(|s| (s.file_name(format), s.bytes()))
+        .collect();
+    files.push(("kernels.json".into(), description_json(format).into_bytes()));
+    if !force {
+        if let Some((name, _)) = files.iter().find(|(n, _)| dir.join(n).exists()) {
+            return Err(Failure::usage(format!(
+                "{} exists; pass --force to replace it",
+                dir.join(name).display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Failure::runtime(format!("cannot create {}: {e}", dir.display())))?;
+    for (name, bytes) in &files {
+        let target = dir.join(name);
+        let tmp = dir.join(format!(".{name}.orient-{}.tmp", std::process::id()));
+        super::interrupt::register(&tmp);
+        let r = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, &target));
+        if r.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        super::interrupt::unregister(&tmp);
+        r.map_err(|e| Failure::runtime(format!("cannot write {}: {e}", target.display())))?;
+    }
+    if !quiet {
+        eprintln!(
+            "orient: wrote {} shaders and kernels.json to {}",
+            shaders.len(),
+            dir.display()
+        );
+        for s in &skipped {
+            eprintln!(
+                "orient: not exported: {} {}: {}",
+                s.kernel.spec().name,
+                s.precision,
+                s.reason
+            );
+        }
+    }
+    Ok(())
+}

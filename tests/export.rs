@@ -1,0 +1,74 @@
+//! Shader export: every kernel's WGSL passes naga's WGSL front end and
+//! validator; the CLI writes the files and a description that matches.
+#![cfg(feature = "gpu")]
+
+use orient::export::{description_json, export, ShaderFormat};
+use orient::Kernel;
+
+#[test]
+fn exported_wgsl_validates() {
+    let (shaders, skipped) = export(ShaderFormat::Wgsl);
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(shaders.len(), Kernel::ALL.len() * 2);
+    for s in &shaders {
+        let orient::export::ShaderCode::Text(text) = s.code else {
+            panic!("WGSL is text")
+        };
+        let module = naga::front::wgsl::parse_str(text).unwrap_or_else(|e| {
+            panic!(
+                "{}: {}",
+                s.file_name(ShaderFormat::Wgsl),
+                e.emit_to_string(text)
+            )
+        });
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {e:?}", s.file_name(ShaderFormat::Wgsl)));
+        assert_eq!(module.entry_points[0].workgroup_size, [256, 1, 1]);
+    }
+}
+
+#[test]
+fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
+    let (msl, skipped) = export(ShaderFormat::Msl);
+    assert_eq!(msl.len(), Kernel::ALL.len());
+    assert!(skipped
+        .iter()
+        .all(|s| s.precision == "f64" && s.reason.contains("64-bit")));
+    let (hlsl, skipped) = export(ShaderFormat::Hlsl);
+    assert!(skipped.is_empty() && hlsl.len() == Kernel::ALL.len() * 2);
+    let json = description_json(ShaderFormat::Msl);
+    assert!(json.contains("\"not_exported\":[{"));
+}
+
+#[test]
+fn cli_writes_every_shader_and_the_description() {
+    let dir = std::env::temp_dir().join(format!("orient-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_orient"))
+            .args(["shaders", "--format", "spirv", "-o"])
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let spv = std::fs::read(dir.join("rotate.f32.spv")).unwrap();
+    assert_eq!(&spv[..4], &0x0723_0203u32.to_le_bytes(), "SPIR-V magic");
+    let json = std::fs::read_to_string(dir.join("kernels.json")).unwrap();
+    for k in Kernel::ALL {
+        assert!(json.contains(&format!("\"name\":\"{}\"", k.spec().name)));
+    }
+    assert_eq!(
+        run(&[]).status.code(),
+        Some(2),
+        "existing files need --force"
+    );
+    assert!(run(&["--force"]).status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
