@@ -8,6 +8,15 @@ use std::process::{Command, Output, Stdio};
 use orient::npy::{self, Data};
 use orient::{Backend, Engine};
 
+/// The backends this build has (the GPU first when built with it).
+fn backends() -> &'static [&'static str] {
+    if cfg!(feature = "gpu") {
+        &["gpu", "cpu", "reference", "auto"]
+    } else {
+        &["cpu", "reference", "auto"]
+    }
+}
+
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_orient"));
     c.env("ORIENT_VALIDATION", "1");
@@ -151,7 +160,7 @@ fn rotate_dtypes_orders_and_backends() {
     save_raw_f64(&d.p("p_be_f.npy"), &[n, 3], &pts, true, true);
     save_raw_f64(&d.p("q_le_f.npy"), &[n, 4], &qs, false, true);
     save_raw_f64(&d.p("q_be_c.npy"), &[n, 4], &qs, true, false);
-    for backend in ["gpu", "cpu", "reference", "auto"] {
+    for backend in backends() {
         let out = d.p(&format!("out32-{backend}.npy"));
         ok(&[
             "rotate",
@@ -411,7 +420,7 @@ fn invalid_elements_strict_and_lenient() {
         "-o",
         &d.p("o.npy"),
         "--backend",
-        "gpu",
+        backends()[0],
     ]);
     assert_eq!(code(&o), 3);
     let msg = stderr(&o);
@@ -423,7 +432,7 @@ fn invalid_elements_strict_and_lenient() {
         "{msg}"
     );
     assert!(!Path::new(&d.p("o.npy")).exists());
-    for backend in ["gpu", "cpu", "reference"] {
+    for backend in backends() {
         let (out, st) = (
             d.p(&format!("o-{backend}.npy")),
             d.p(&format!("s-{backend}.npy")),
@@ -692,6 +701,7 @@ fn info_and_demo() {
 
 /// A loader with no usable driver: `--backend gpu` fails with exit 4 and
 /// says how to fix it; `auto` falls back to the CPU with a one-line notice.
+#[cfg(feature = "gpu")]
 #[test]
 fn no_driver_fails_gpu_and_auto_falls_back() {
     let d = Dir::new("nodriver");
