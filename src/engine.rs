@@ -1,5 +1,6 @@
 //! [`Engine`]: one entry point that runs any kernel on the chosen backend.
 
+use std::sync::OnceLock;
 use std::time::Duration;
 
 use crate::cpu::{self, Arg};
@@ -179,9 +180,15 @@ pub struct RunInfo {
 pub struct Engine {
     backend: Backend,
     threads: usize,
-    notice: Option<String>,
+    #[cfg_attr(not(feature = "gpu"), allow(dead_code))]
+    config: EngineConfig,
+    notice: OnceLock<String>,
+    /// The GPU: created at once for `Gpu`, on the first call that the
+    /// calibration sends to it for `Auto`, never for the CPU backends.
     #[cfg(feature = "gpu")]
-    gpu: Option<crate::vk::Gpu>,
+    gpu: OnceLock<Option<crate::vk::Gpu>>,
+    #[cfg(feature = "gpu")]
+    calibration: crate::calibrate::Calibration,
 }
 
 impl std::fmt::Debug for Engine {
@@ -201,9 +208,13 @@ impl Engine {
 
     /// An engine on `backend` with `config`.
     ///
-    /// [`Backend::Gpu`] fails with [`Error::NoLoader`] or [`Error::NoDevice`]
-    /// when there is no Vulkan device; [`Backend::Auto`] then falls back to
-    /// [`Backend::Cpu`] and says so in [`Engine::notice`].
+    /// [`Backend::Gpu`] starts Vulkan now and fails with [`Error::NoLoader`]
+    /// or [`Error::NoDevice`] when there is no Vulkan device.
+    /// [`Backend::Auto`] starts nothing now: each call goes to the CPU or
+    /// the GPU by its size and the cached calibration (see
+    /// [`calibrate`](crate::calibrate)), Vulkan is started only when a call
+    /// is sent to it, and if that fails the CPU runs it and
+    /// [`Engine::notice`] says why.
     pub fn with_config(backend: Backend, config: EngineConfig) -> Result<Engine> {
         let threads = config
             .threads
@@ -213,54 +224,72 @@ impl Engine {
         if std::env::var("ORIENT_VALIDATION").is_ok_and(|v| v == "1") {
             config.validation = true;
         }
-        let mut engine = Engine {
+        let engine = Engine {
             backend,
             threads,
-            notice: None,
+            config,
+            notice: OnceLock::new(),
             #[cfg(feature = "gpu")]
-            gpu: None,
+            gpu: OnceLock::new(),
+            #[cfg(feature = "gpu")]
+            calibration: crate::calibrate::Calibration::load(),
         };
-        match backend {
-            Backend::Cpu | Backend::Reference => {}
-            Backend::Gpu => engine.attach_gpu(&config)?,
-            Backend::Auto => {
-                if let Err(e) = engine.attach_gpu(&config) {
-                    engine.backend = Backend::Cpu;
-                    engine.notice = Some(format!("no GPU backend ({e}); using the CPU"));
-                } else {
-                    engine.backend = Backend::Gpu;
-                }
-            }
+        if backend == Backend::Gpu {
+            engine.attach_gpu()?;
         }
         Ok(engine)
     }
 
     #[cfg(feature = "gpu")]
-    fn attach_gpu(&mut self, config: &EngineConfig) -> Result<()> {
-        self.gpu = Some(crate::vk::Gpu::new(config)?);
+    fn attach_gpu(&self) -> Result<()> {
+        let gpu = crate::vk::Gpu::new(&self.config)?;
+        let _ = self.gpu.set(Some(gpu));
         Ok(())
     }
 
     #[cfg(not(feature = "gpu"))]
-    fn attach_gpu(&mut self, _config: &EngineConfig) -> Result<()> {
+    fn attach_gpu(&self) -> Result<()> {
         Err(Error::GpuNotBuilt)
     }
 
-    /// The backend jobs run on (`Auto` resolved to `Gpu` or `Cpu`).
+    /// The GPU, starting Vulkan now if this is an `Auto` engine that has not
+    /// yet (a failure is remembered, and noted in [`Engine::notice`]).
+    #[cfg(feature = "gpu")]
+    pub(crate) fn gpu(&self) -> Option<&crate::vk::Gpu> {
+        self.gpu
+            .get_or_init(|| {
+                if self.backend != Backend::Auto {
+                    return None;
+                }
+                match crate::vk::Gpu::new(&self.config) {
+                    Ok(g) => Some(g),
+                    Err(e) => {
+                        let _ = self
+                            .notice
+                            .set(format!("no GPU backend ({e}); using the CPU"));
+                        None
+                    }
+                }
+            })
+            .as_ref()
+    }
+
+    /// The backend asked for. `Auto` chooses per call (see
+    /// [`RunInfo::backend`] for the one that ran).
     pub fn backend(&self) -> Backend {
         self.backend
     }
 
-    /// Why `Auto` fell back to the CPU, if it did.
+    /// Why `Auto` could not use the GPU, if it tried and failed.
     pub fn notice(&self) -> Option<&str> {
-        self.notice.as_deref()
+        self.notice.get().map(String::as_str)
     }
 
     /// The Vulkan device in use, if any.
     pub fn device(&self) -> Option<&DeviceInfo> {
         #[cfg(feature = "gpu")]
         {
-            self.gpu.as_ref().map(|g| g.info())
+            self.gpu.get().and_then(|g| g.as_ref()).map(|g| g.info())
         }
         #[cfg(not(feature = "gpu"))]
         {
@@ -274,7 +303,8 @@ impl Engine {
         #[cfg(feature = "gpu")]
         {
             self.gpu
-                .as_ref()
+                .get()
+                .and_then(|g| g.as_ref())
                 .map(|g| g.take_messages())
                 .unwrap_or_default()
         }
@@ -289,7 +319,7 @@ impl Engine {
     /// is still compiled to machine code at the first dispatch.
     pub fn prepare<R: Real>(&self, kernel: Kernel) -> Result<()> {
         #[cfg(feature = "gpu")]
-        if let Some(g) = &self.gpu {
+        if let Some(g) = self.gpu.get().and_then(|g| g.as_ref()) {
             return g.prepare(kernel, R::IS_F64);
         }
         let _ = kernel;
@@ -312,7 +342,8 @@ impl Engine {
                 .collect();
             let wg = kernel.reflected().workgroup_size[0];
             self.gpu
-                .as_ref()
+                .get()
+                .and_then(|g| g.as_ref())
                 .map(|g| g.chunk_elements(&bytes, wg) as usize)
         }
         #[cfg(not(feature = "gpu"))]
@@ -383,14 +414,34 @@ impl Engine {
             }
         }
         let broadcast: Vec<bool> = lens.iter().map(|&l| l == 1 && n != 1).collect();
+        let backend = match self.backend {
+            Backend::Auto => self.choose::<R>(kernel, n),
+            b => b,
+        };
+        self.execute(backend, kernel, flags, n, inputs, &broadcast, outputs)
+    }
+
+    /// Runs a checked job on `backend`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn execute<R: Real>(
+        &self,
+        backend: Backend,
+        kernel: Kernel,
+        flags: u32,
+        n: usize,
+        inputs: &[&[R]],
+        broadcast: &[bool],
+        outputs: &mut [&mut [R]],
+    ) -> Result<RunInfo> {
+        let spec = kernel.spec();
         let mut status = vec![0u32; n];
-        match self.backend {
+        match backend {
             #[cfg(feature = "gpu")]
             Backend::Gpu => {
-                let gpu = self.gpu.as_ref().ok_or(Error::GpuNotBuilt)?;
+                let gpu = self.gpu().ok_or(Error::GpuNotBuilt)?;
                 let args: Vec<_> = inputs
                     .iter()
-                    .zip(&broadcast)
+                    .zip(broadcast)
                     .map(|(d, &b)| crate::vk::GpuArg {
                         data: d,
                         broadcast: b,
@@ -412,7 +463,7 @@ impl Engine {
                 };
                 let args: Vec<_> = inputs
                     .iter()
-                    .zip(&broadcast)
+                    .zip(broadcast)
                     .map(|(d, &b)| Arg {
                         data: d,
                         broadcast: b,
@@ -442,6 +493,39 @@ impl Engine {
                     },
                 })
             }
+        }
+    }
+
+    /// `Auto`'s choice for `n` elements of `kernel`: the CPU below
+    /// [`crate::calibrate::MIN_GPU_N`] (a submit costs more than the CPU
+    /// needs for the whole job), else the GPU from the calibrated crossover
+    /// on (measured once per kernel and precision, cached on disk).
+    fn choose<R: Real>(&self, kernel: Kernel, n: usize) -> Backend {
+        #[cfg(feature = "gpu")]
+        {
+            if n < crate::calibrate::MIN_GPU_N {
+                return Backend::Cpu;
+            }
+            let threshold = match self.calibration.threshold(kernel, R::IS_F64) {
+                Some(t) => t,
+                None => {
+                    if self.gpu().is_none() {
+                        return Backend::Cpu;
+                    }
+                    let t = crate::calibrate::measure::<R>(self, kernel);
+                    self.calibration.store(kernel, R::IS_F64, t);
+                    t
+                }
+            };
+            if (n as u64) >= threshold && self.gpu().is_some() {
+                return Backend::Gpu;
+            }
+            Backend::Cpu
+        }
+        #[cfg(not(feature = "gpu"))]
+        {
+            let _ = (kernel, n, R::IS_F64);
+            Backend::Cpu
         }
     }
 

@@ -46,6 +46,8 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+#[cfg(feature = "gpu")]
+pub mod calibrate;
 pub mod cpu;
 mod engine;
 mod error;

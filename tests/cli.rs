@@ -20,6 +20,11 @@ fn backends() -> &'static [&'static str] {
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_orient"));
     c.env("ORIENT_VALIDATION", "1");
+    // Auto's calibration cache: one per test process, never the user's.
+    c.env(
+        "ORIENT_CACHE_DIR",
+        std::env::temp_dir().join(format!("orient-cli-cache-{}", std::process::id())),
+    );
     c
 }
 
@@ -705,7 +710,13 @@ fn info_and_demo() {
 #[test]
 fn no_driver_fails_gpu_and_auto_falls_back() {
     let d = Dir::new("nodriver");
-    save(&d.p("p.npy"), &[2, 3], &[1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    // Large enough that `auto` tries the GPU (small jobs never start Vulkan).
+    let n = 5000;
+    save(
+        &d.p("p.npy"),
+        &[n, 3],
+        &[1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0].repeat(n / 2),
+    );
     let cmd = |backend: &str, out: &str| {
         bin()
             .env("VK_DRIVER_FILES", d.p("no-such-driver.json"))
@@ -739,7 +750,7 @@ fn no_driver_fails_gpu_and_auto_falls_back() {
     assert!(stderr(&o).contains("using the CPU"));
     assert_eq!(
         load(&d.p("auto.npy")).data.to_f64(),
-        vec![-1.0, 0.0, 0.0, 0.0, -1.0, 0.0]
+        [-1.0, 0.0, 0.0, 0.0, -1.0, 0.0].repeat(n / 2)
     );
 }
 

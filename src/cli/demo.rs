@@ -140,10 +140,13 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
         }
     }
     args.finish()?;
-    let engine = Engine::new(Backend::Auto)?;
-    if let Some(notice) = engine.notice() {
-        eprintln!("orient: {notice}");
-    }
+    let engine = match Engine::new(Backend::Gpu) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("orient: no GPU backend ({e}); comparing the CPU backend instead");
+            Engine::new(Backend::Cpu)?
+        }
+    };
     let reference = Engine::new(Backend::Reference)?;
     let device = engine.device().map_or_else(
         || "CPU (all cores)".to_string(),

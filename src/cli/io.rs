@@ -52,15 +52,18 @@ impl Common {
         })
     }
 
-    /// The engine for `--backend`, with the fallback notice on stderr.
+    /// The engine for `--backend`.
     pub fn engine(&self) -> Result<Engine, Failure> {
-        let engine = Engine::new(self.backend)?;
+        Ok(Engine::new(self.backend)?)
+    }
+
+    /// Prints the engine's notice (why `auto` could not use the GPU), once.
+    pub fn notice(&self, engine: &Engine) {
         if let Some(n) = engine.notice() {
             if !self.quiet {
                 eprintln!("orient: {n}");
             }
         }
-        Ok(engine)
     }
 }
 

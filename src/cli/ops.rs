@@ -245,6 +245,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
     let f64 = io::use_f64(&common, &ops);
     if f64 {
         let (out, st) = job::<f64>(&engine, &points, &rot, trans.as_ref(), n)?;
+        common.notice(&engine);
         finish(
             out,
             Kind::Vec3,
@@ -258,6 +259,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
         )
     } else {
         let (out, st) = job::<f32>(&engine, &points, &rot, trans.as_ref(), n)?;
+        common.notice(&engine);
         finish(
             out,
             Kind::Vec3,
@@ -389,6 +391,7 @@ fn quat_command(
         status_dest: &Option<Output>,
     ) -> Result<(), Failure> {
         let (out, st) = job::<R>(engine, ops, kernel, to, canonical, n)?;
+        common.notice(engine);
         finish(out, to, st, n, bare, ops, common, dest, status_dest)
     }
     Ok(())

@@ -1,0 +1,219 @@
+//! `Backend::Auto`'s calibration: for each kernel and precision, the job
+//! size from which the GPU beats the CPU on this machine, measured once and
+//! cached on disk so later processes choose without starting Vulkan.
+//!
+//! Measurement (the first `Auto` call of a kernel with at least
+//! [`MIN_GPU_N`] elements, when no cached value exists): both backends run
+//! the kernel on 2^16 and 2^19 seeded elements (one warm-up, then the best
+//! of three), a line `a + b n` is fitted to each, and the crossover is
+//! where they meet (never, if the GPU's slope is not smaller). This costs
+//! one to a few hundred milliseconds per kernel on lavapipe.
+//!
+//! Cache: `$ORIENT_CACHE_DIR`, else `$XDG_CACHE_HOME/orient`, else
+//! `$HOME/.cache/orient`, file `calibration-v1.txt`, one line per kernel
+//! and precision, keyed by the orient version and the device-selecting
+//! environment (`ORIENT_DEVICE`, `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`).
+//! Delete the file to recalibrate.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use crate::kernel::{Elem, Kernel};
+use crate::{Backend, Engine, Real};
+
+/// Below this many elements `Auto` always uses the CPU: one GPU submit
+/// costs 60-250 µs on lavapipe, in which the CPU finishes such a job.
+pub const MIN_GPU_N: usize = 4096;
+
+const FILE: &str = "calibration-v1.txt";
+
+/// Cached crossovers (kernel name, f64) → element count.
+pub(crate) struct Calibration {
+    map: Mutex<HashMap<(String, bool), u64>>,
+    path: Option<PathBuf>,
+    key: String,
+}
+
+fn cache_dir() -> Option<PathBuf> {
+    let env = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
+    env("ORIENT_CACHE_DIR")
+        .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("orient")))
+        .or_else(|| env("HOME").map(|h| h.join(".cache").join("orient")))
+}
+
+/// FNV-1a: a stable hash for the cache key.
+fn fnv(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+impl Calibration {
+    /// Reads the cache (a missing or unreadable file is an empty cache).
+    pub(crate) fn load() -> Calibration {
+        let var = |k: &str| std::env::var(k).unwrap_or_default();
+        let key = format!(
+            "{:016x}",
+            fnv(&format!(
+                "{}|{}|{}|{}",
+                env!("CARGO_PKG_VERSION"),
+                var("ORIENT_DEVICE"),
+                var("VK_DRIVER_FILES"),
+                var("VK_ICD_FILENAMES")
+            ))
+        );
+        let path = cache_dir().map(|d| d.join(FILE));
+        let mut map = HashMap::new();
+        if let Some(text) = path.as_ref().and_then(|p| std::fs::read_to_string(p).ok()) {
+            for line in text.lines() {
+                let f: Vec<&str> = line.split_whitespace().collect();
+                if let [k, name, prec, n] = f[..] {
+                    if k == key {
+                        if let Ok(n) = n.parse::<u64>() {
+                            map.insert((name.to_string(), prec == "f64"), n);
+                        }
+                    }
+                }
+            }
+        }
+        Calibration {
+            map: Mutex::new(map),
+            path,
+            key,
+        }
+    }
+
+    /// The cached crossover of `kernel`, if measured.
+    pub(crate) fn threshold(&self, kernel: Kernel, f64: bool) -> Option<u64> {
+        let map = self.map.lock().ok()?;
+        map.get(&(kernel.spec().name.to_string(), f64)).copied()
+    }
+
+    /// Remembers a crossover and rewrites the cache file (atomically; a
+    /// cache that cannot be written only costs a re-measurement later).
+    pub(crate) fn store(&self, kernel: Kernel, f64: bool, n: u64) {
+        let Ok(mut map) = self.map.lock() else { return };
+        map.insert((kernel.spec().name.to_string(), f64), n);
+        let Some(path) = &self.path else { return };
+        let mut lines: Vec<String> = std::fs::read_to_string(path)
+            .unwrap_or_default()
+            .lines()
+            .filter(|l| !l.starts_with(&self.key))
+            .map(str::to_string)
+            .collect();
+        for ((name, is64), n) in map.iter() {
+            lines.push(format!(
+                "{} {name} {} {n}",
+                self.key,
+                if *is64 { "f64" } else { "f32" }
+            ));
+        }
+        lines.sort();
+        let Some(dir) = path.parent() else { return };
+        if std::fs::create_dir_all(dir).is_err() {
+            return;
+        }
+        let tmp = dir.join(format!(".{FILE}.{}.tmp", std::process::id()));
+        if std::fs::write(&tmp, lines.join("\n") + "\n").is_ok() {
+            let _ = std::fs::rename(&tmp, path);
+        }
+        let _ = std::fs::remove_file(&tmp);
+    }
+}
+
+/// Seeded valid inputs for one element layout.
+fn inputs<R: Real>(elem: Elem, n: usize, seed: u64) -> Vec<R> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut v = Vec::with_capacity(n * elem.width());
+    for _ in 0..n {
+        match elem {
+            Elem::Quat => {
+                let q = [next(), next(), next(), next()];
+                let l = q.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-3);
+                v.extend(q.map(|x| R::from_f64(x / l)));
+            }
+            // A rotation about z keeps the matrix valid without a conversion.
+            Elem::Mat3 => {
+                let (c, s) = (next().cos(), (1.0 - next().cos().powi(2)).sqrt());
+                v.extend([c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0].map(R::from_f64));
+            }
+            _ => v.extend((0..elem.width()).map(|_| R::from_f64(next()))),
+        }
+    }
+    v
+}
+
+/// Best of three after a warm-up.
+fn time<R: Real>(
+    engine: &Engine,
+    backend: Backend,
+    kernel: Kernel,
+    ins: &[Vec<R>],
+    n: usize,
+) -> Option<Duration> {
+    let spec = kernel.spec();
+    let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
+    let bcast = vec![false; refs.len()];
+    let mut outs: Vec<Vec<R>> = spec
+        .outputs
+        .iter()
+        .map(|e| vec![R::default(); n * e.width()])
+        .collect();
+    let mut best = Duration::MAX;
+    for rep in 0..4 {
+        let mut o: Vec<&mut [R]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
+        let t = Instant::now();
+        engine
+            .execute(backend, kernel, 0, n, &refs, &bcast, &mut o)
+            .ok()?;
+        if rep > 0 {
+            best = best.min(t.elapsed());
+        }
+    }
+    Some(best)
+}
+
+/// Measures the element count from which the GPU is faster (u64::MAX:
+/// never). See the module documentation.
+pub(crate) fn measure<R: Real>(engine: &Engine, kernel: Kernel) -> u64 {
+    let (n1, n2) = (1usize << 16, 1usize << 19);
+    let spec = kernel.spec();
+    let fit = |backend: Backend| -> Option<(f64, f64)> {
+        let mut t = [0.0; 2];
+        for (i, &n) in [n1, n2].iter().enumerate() {
+            let ins: Vec<Vec<R>> = spec
+                .inputs
+                .iter()
+                .enumerate()
+                .map(|(k, &e)| inputs::<R>(e, n, k as u64 + 1))
+                .collect();
+            t[i] = time(engine, backend, kernel, &ins, n)?.as_secs_f64();
+        }
+        let slope = (t[1] - t[0]) / (n2 - n1) as f64;
+        Some((t[0] - slope * n1 as f64, slope))
+    };
+    let (Some((ac, bc)), Some((ag, bg))) = (fit(Backend::Cpu), fit(Backend::Gpu)) else {
+        return u64::MAX;
+    };
+    if bg >= bc {
+        return u64::MAX;
+    }
+    let cross = ((ag - ac) / (bc - bg)).max(MIN_GPU_N as f64);
+    if cross.is_finite() {
+        cross as u64
+    } else {
+        u64::MAX
+    }
+}

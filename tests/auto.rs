@@ -1,0 +1,73 @@
+//! `Backend::Auto`: small jobs never start Vulkan; the first large job of a
+//! kernel calibrates the crossover once and caches it; a new engine reads
+//! the cache and decides without measuring again. One test function: it
+//! sets the process's cache directory.
+#![cfg(feature = "gpu")]
+
+use orient::{Backend, Engine, Kernel};
+
+#[test]
+fn auto_calibrates_once_and_caches() {
+    let dir = std::env::temp_dir().join(format!("orient-auto-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::env::set_var("ORIENT_CACHE_DIR", &dir);
+    let file = dir.join("calibration-v1.txt");
+
+    let auto = Engine::new(Backend::Auto).unwrap();
+    let small = vec![[1.0f32, 0.0, 0.0]; 100];
+    let q = [[0.0f32, 0.0, 1.0, 0.0]];
+    let (_, st) = auto.rotate_vec(&small, &q).unwrap();
+    st.check().unwrap();
+    assert!(auto.device().is_none(), "a small job must not start Vulkan");
+    assert!(!file.exists(), "nor calibrate");
+
+    let n = 1 << 16;
+    let big: Vec<[f32; 3]> = (0..n).map(|i| [i as f32, 1.0, 2.0]).collect();
+    let mut out = vec![[0.0f32; 3]; n];
+    let info = auto
+        .run(
+            Kernel::Rotate,
+            &[big.as_flattened(), q.as_flattened()],
+            &mut [out.as_flattened_mut()],
+        )
+        .unwrap();
+    let text = std::fs::read_to_string(&file).expect("calibration cached");
+    let line = text
+        .lines()
+        .find(|l| l.contains(" rotate f32 "))
+        .expect("rotate f32 entry");
+    let threshold: u64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+    let want = if n as u64 >= threshold {
+        Backend::Gpu
+    } else {
+        Backend::Cpu
+    };
+    assert_eq!(
+        info.backend, want,
+        "decision follows the crossover {threshold}"
+    );
+    assert_eq!(out[5], [-5.0, -1.0, 2.0]);
+
+    // A fresh engine uses the cache: the file is not rewritten.
+    let before = std::fs::metadata(&file).unwrap().modified().unwrap();
+    let again = Engine::new(Backend::Auto).unwrap();
+    let info = again
+        .run(
+            Kernel::Rotate,
+            &[big.as_flattened(), q.as_flattened()],
+            &mut [out.as_flattened_mut()],
+        )
+        .unwrap();
+    assert_eq!(info.backend, want);
+    assert_eq!(
+        std::fs::metadata(&file).unwrap().modified().unwrap(),
+        before
+    );
+    if want == Backend::Cpu {
+        assert!(
+            again.device().is_none(),
+            "the CPU won: Vulkan was never started"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
