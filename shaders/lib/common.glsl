@@ -36,7 +36,10 @@ layout(push_constant) uniform Push {
 } pc;
 
 struct Vec3Elem { REAL v[3]; };
-struct QuatElem { REAL v[4]; };
+// A quaternion is one 16-byte (f64: 32-byte) vector: std430 packs a vec4
+// array tightly, and lavapipe loads a whole vector per lane far faster than
+// four scalars (measured: a quaternion copy kernel 94 -> 164 M/s).
+#define QuatElem VEC4
 struct Mat3Elem { REAL v[9]; };
 struct RealElem { REAL v[1]; };
 
@@ -48,9 +51,9 @@ struct RealElem { REAL v[1]; };
 uint at(uint k, uint i) { return ((pc.bcast >> k) & 1u) != 0u ? 0u : i; }
 
 #define LOAD3(BUF, J) VEC3(BUF[J].v[0], BUF[J].v[1], BUF[J].v[2])
-#define LOAD4(BUF, J) VEC4(BUF[J].v[0], BUF[J].v[1], BUF[J].v[2], BUF[J].v[3])
+#define LOAD4(BUF, J) (BUF[J])
 #define STORE3(BUF, J, X) { VEC3 s_ = (X); BUF[J].v[0] = s_.x; BUF[J].v[1] = s_.y; BUF[J].v[2] = s_.z; }
-#define STORE4(BUF, J, X) { VEC4 s_ = (X); BUF[J].v[0] = s_.x; BUF[J].v[1] = s_.y; BUF[J].v[2] = s_.z; BUF[J].v[3] = s_.w; }
+#define STORE4(BUF, J, X) { BUF[J] = (X); }
 
 // Status bits: the same values as `orient::status` on the host.
 const uint ST_NONFINITE = 1u;
