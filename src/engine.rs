@@ -3,7 +3,7 @@
 use std::time::Duration;
 
 use crate::cpu::{self, Arg};
-use crate::kernel::{Elem, Kernel};
+use crate::kernel::{Column, Elem, Kernel, Table};
 use crate::status::Status;
 use crate::{Error, Real, Result};
 
@@ -334,6 +334,24 @@ impl Engine {
         inputs: &[&[R]],
         outputs: &mut [&mut [R]],
     ) -> Result<RunInfo> {
+        self.run_tables(kernel, flags, inputs, &[], outputs)
+    }
+
+    /// [`Engine::run_with`] for a kernel with tables
+    /// ([`KernelSpec::tables`](crate::kernel::KernelSpec::tables)): each
+    /// table is bound whole in every chunk, its length is the caller's
+    /// business (the kernel's documentation says what it expects), and the
+    /// twin sees it whole. A table must fit the device's
+    /// maxStorageBufferRange and, with one chunk of elements, the memory
+    /// budget ([`Error::TableTooLarge`] otherwise).
+    pub fn run_tables<R: Real>(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        inputs: &[&[R]],
+        tables: &[Table<'_, R>],
+        outputs: &mut [&mut [R]],
+    ) -> Result<RunInfo> {
         const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
         const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
         let spec = kernel.spec();
@@ -345,6 +363,21 @@ impl Engine {
                 spec.outputs.len(),
                 inputs.len(),
                 outputs.len()
+            )));
+        }
+        if tables.len() != spec.tables.len()
+            || tables.iter().zip(spec.tables).any(|(t, c)| {
+                matches!(
+                    (t, c),
+                    (Table::Real(_), Column::Index) | (Table::Index(_), Column::Elem(_))
+                )
+            })
+        {
+            return Err(Error::Config(format!(
+                "kernel {} takes tables {:?}, got {} table(s) of other types",
+                spec.name,
+                spec.tables,
+                tables.len()
             )));
         }
         let mut lens = Vec::with_capacity(inputs.len());
@@ -384,7 +417,8 @@ impl Engine {
                         broadcast: b,
                     })
                     .collect();
-                let r = gpu.run(kernel, flags, n, &args, outputs, &mut status)?;
+                let table_bytes: Vec<&[u8]> = tables.iter().map(|t| t.bytes()).collect();
+                let r = gpu.run(kernel, flags, n, &args, &table_bytes, outputs, &mut status)?;
                 Ok(RunInfo {
                     status: Status { bits: status },
                     kernel_time: r.kernel_time,
@@ -406,10 +440,14 @@ impl Engine {
                         broadcast: b,
                     })
                     .collect();
+                let twin = match spec.table_twins {
+                    Some(_) => cpu::Twin::Table(R::table_twin(kernel), tables),
+                    None => cpu::Twin::Element(R::twin(kernel)),
+                };
                 cpu::run(
                     flags,
                     spec,
-                    R::twin(kernel),
+                    twin,
                     &args,
                     outputs,
                     &mut status,

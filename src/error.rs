@@ -62,6 +62,25 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A table bound whole (keyframes) does not fit the device's per-binding
+    /// range or the memory budget; split the job.
+    #[error("{what} is {bytes} bytes, more than the {limit} bytes the device allows for it; split the job")]
+    TableTooLarge {
+        /// The table (e.g. `keys of kernel sample`).
+        what: String,
+        /// Its size in bytes.
+        bytes: u64,
+        /// The limit it exceeds.
+        limit: u64,
+    },
+    /// Keyframe times of a track do not increase strictly.
+    #[error("key times not increasing in track {track} at key {key}")]
+    KeysNotIncreasing {
+        /// The track (0-based).
+        track: usize,
+        /// The first key (0-based, within the track) not after its predecessor.
+        key: usize,
+    },
     /// A configuration value is out of range.
     #[error("invalid configuration: {0}")]
     Config(String),

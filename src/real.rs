@@ -28,6 +28,10 @@ pub trait Real:
     /// The CPU twin of `kernel` in this precision.
     #[doc(hidden)]
     fn twin(kernel: crate::Kernel) -> crate::kernel::ElementFn<Self>;
+    /// The table twin of `kernel` in this precision (a placeholder that
+    /// flags every element invalid for kernels without tables).
+    #[doc(hidden)]
+    fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self>;
 }
 
 mod private {
@@ -49,6 +53,12 @@ impl Real for f32 {
     fn twin(kernel: crate::Kernel) -> crate::kernel::ElementFn<Self> {
         kernel.spec().twin_f32
     }
+    fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self> {
+        kernel
+            .spec()
+            .table_twins
+            .map_or(crate::cpu::no_table_twin::<Self>, |t| t.0)
+    }
 }
 
 impl Real for f64 {
@@ -63,5 +73,11 @@ impl Real for f64 {
     }
     fn twin(kernel: crate::Kernel) -> crate::kernel::ElementFn<Self> {
         kernel.spec().twin_f64
+    }
+    fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self> {
+        kernel
+            .spec()
+            .table_twins
+            .map_or(crate::cpu::no_table_twin::<Self>, |t| t.1)
     }
 }

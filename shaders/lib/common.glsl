@@ -27,12 +27,13 @@
 layout(local_size_x = 256, local_size_y = 1, local_size_z = 1) in;
 
 // count: elements in this chunk; bcast: bit k set when binding k holds one
-// element shared by all; flags: kernel-specific options; pad keeps 16 bytes.
+// element shared by all; flags: kernel-specific options; first: index of the
+// chunk's first element in the whole job (for kernels with tables).
 layout(push_constant) uniform Push {
     uint count;
     uint bcast;
     uint flags;
-    uint pad;
+    uint first;
 } pc;
 
 struct Vec3Elem { REAL v[3]; };
@@ -43,6 +44,9 @@ struct RealElem { REAL v[1]; };
 #define INPUT(B, T, NAME) layout(std430, binding = B) readonly buffer Input##B { T NAME[]; };
 #define OUTPUT(B, T, NAME) layout(std430, binding = B) buffer Output##B { T NAME[]; };
 #define STATUS(B) layout(std430, binding = B) buffer StatusBuffer { uint status_out[]; };
+// Tables: bound whole in every chunk, after the status buffer.
+#define TABLE(B, T, NAME) layout(std430, binding = B) readonly buffer Table##B { T NAME[]; };
+#define INDEX_TABLE(B, NAME) layout(std430, binding = B) readonly buffer Table##B { uint NAME[]; };
 
 // Index into binding k for element i (0 when k is broadcast).
 uint at(uint k, uint i) { return ((pc.bcast >> k) & 1u) != 0u ? 0u : i; }
@@ -77,13 +81,13 @@ const REAL UNIT_TOL = REAL(1e-5);
 const REAL ORTHO_TOL = REAL(1e-4);
 #endif
 
-// NaN is built at run time (from a push constant that is always 0):
+// NaN is built at run time (from a push constant, masked to 0):
 // glslang would fold a constant NaN into a literal, which naga rejects.
 #ifdef ORIENT_F64
-REAL real_nan() { return double(uintBitsToFloat(0x7fc00000u | (pc.pad & 0u))); }
+REAL real_nan() { return double(uintBitsToFloat(0x7fc00000u | (pc.first & 0u))); }
 bool nonfinite(REAL x) { return isnan(x) || isinf(x); }
 #else
-REAL real_nan() { return uintBitsToFloat(0x7fc00000u | (pc.pad & 0u)); }
+REAL real_nan() { return uintBitsToFloat(0x7fc00000u | (pc.first & 0u)); }
 bool nonfinite(REAL x) { return isnan(x) || isinf(x); }
 #endif
 VEC3 nan3() { REAL n = real_nan(); return VEC3(n, n, n); }

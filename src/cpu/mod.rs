@@ -7,7 +7,7 @@
 //! backend runs the twins on one thread; [`Cpu`](crate::Backend::Cpu) runs the
 //! same twins on every core.
 
-use crate::kernel::{ElementFn, KernelSpec, MAX_IO};
+use crate::kernel::{ElementFn, KernelSpec, Table, TableFn, MAX_IO};
 use crate::real::Real;
 use crate::status::INVALID;
 
@@ -66,6 +66,12 @@ pub(crate) use twin;
 pub mod common;
 pub mod trig;
 
+pub mod interp;
+pub mod interpolate;
+pub mod power;
+pub mod sample;
+pub mod sample_matrix;
+
 pub mod compose;
 pub mod invert;
 pub mod magnitude;
@@ -75,6 +81,31 @@ pub mod quat_to_matrix;
 pub mod rigid_matrix;
 pub mod rigid_quat;
 pub mod rotate;
+
+/// The per-element twin slot of a kernel with tables: such kernels run
+/// only through their table twin, so this marks the element invalid.
+pub fn needs_tables<R>(_flags: u32, _inputs: &[&[R]], _outputs: &mut [&mut [R]]) -> u32 {
+    INVALID
+}
+
+/// The table-twin slot of a kernel without tables (never called by the
+/// engine, which runs those through their element twins).
+pub fn no_table_twin<R>(
+    _flags: u32,
+    _index: usize,
+    _tables: &[Table<'_, R>],
+    _inputs: &[&[R]],
+    _outputs: &mut [&mut [R]],
+) -> u32 {
+    INVALID
+}
+
+/// A twin as the loops run it: per element, or with the job's tables.
+#[derive(Clone, Copy)]
+pub(crate) enum Twin<'a, R> {
+    Element(ElementFn<R>),
+    Table(TableFn<R>, &'a [Table<'a, R>]),
+}
 
 /// One argument of a call: its scalars and whether it is broadcast (one
 /// element shared by all).
@@ -87,7 +118,7 @@ pub(crate) struct Arg<'a, R> {
 #[allow(clippy::too_many_arguments)]
 fn run_range<R: Real>(
     flags: u32,
-    twin: ElementFn<R>,
+    twin: Twin<'_, R>,
     spec: &KernelSpec,
     inputs: &[Arg<'_, R>],
     outputs: &mut [&mut [R]],
@@ -109,7 +140,11 @@ fn run_range<R: Real>(
             let w = widths_out[k];
             outs[k] = &mut o[local * w..(local + 1) * w];
         }
-        let st = twin(flags, &ins[..inputs.len()], &mut outs[..widths_out.len()]);
+        let (ins, outs_k) = (&ins[..inputs.len()], &mut outs[..widths_out.len()]);
+        let st = match twin {
+            Twin::Element(f) => f(flags, ins, outs_k),
+            Twin::Table(f, tables) => f(flags, i, tables, ins, outs_k),
+        };
         if st & INVALID != 0 {
             for o in outs.iter_mut() {
                 o.fill(R::NAN);
@@ -123,7 +158,7 @@ fn run_range<R: Real>(
 pub(crate) fn run<R: Real>(
     flags: u32,
     spec: &KernelSpec,
-    twin: ElementFn<R>,
+    twin: Twin<'_, R>,
     inputs: &[Arg<'_, R>],
     outputs: &mut [&mut [R]],
     status: &mut [u32],

@@ -425,6 +425,14 @@ pub(crate) struct GpuRun {
     pub chunks: usize,
 }
 
+/// One chunk of a job: the option word, the index of its first element in
+/// the whole job (`pc.first`) and its length.
+struct Chunk {
+    flags: u32,
+    first: u32,
+    len: usize,
+}
+
 /// One argument of a GPU job: flat scalars, broadcast or one element each.
 pub(crate) struct GpuArg<'a, R> {
     pub data: &'a [R],
@@ -530,11 +538,17 @@ impl Gpu {
 
     /// Elements per chunk for a kernel with these per-element byte sizes.
     pub(crate) fn chunk_elements(&self, elem_bytes: &[u64], workgroup: u32) -> u64 {
+        self.chunk_elements_beside(elem_bytes, workgroup, 0)
+    }
+
+    /// [`Gpu::chunk_elements`] when `reserved` bytes of the budget are
+    /// held by tables bound whole.
+    fn chunk_elements_beside(&self, elem_bytes: &[u64], workgroup: u32, reserved: u64) -> u64 {
         let widest = elem_bytes.iter().copied().max().unwrap_or(1).max(1);
         let total: u64 = elem_bytes.iter().sum::<u64>().max(1);
         let by_range = self.limits.max_binding_bytes / widest;
         let by_groups = u64::from(self.limits.max_workgroups) * u64::from(workgroup);
-        let by_budget = self.limits.budget / total;
+        let by_budget = self.limits.budget.saturating_sub(reserved) / total;
         by_range.min(by_groups).min(by_budget).max(1)
     }
 
@@ -736,13 +750,16 @@ impl Gpu {
 
     /// Runs `kernel` over `n` elements: `inputs` (flat scalars) and
     /// `outputs` (flat scalars, `n` elements each) as in the kernel table,
-    /// `status` one word per element.
+    /// `status` one word per element; `tables` are bound whole in every
+    /// chunk, after the status buffer.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn run<R: Real>(
         &self,
         kernel: Kernel,
         flags: u32,
         n: usize,
         inputs: &[GpuArg<'_, R>],
+        tables: &[&[u8]],
         outputs: &mut [&mut [R]],
         status: &mut [u32],
     ) -> Result<GpuRun> {
@@ -787,7 +804,37 @@ impl Gpu {
             .lock()
             .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
         let workgroup = self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup;
-        let chunk = self.chunk_elements(&elem_bytes, workgroup).min(n as u64) as usize;
+        if !tables.is_empty() && u32::try_from(n).is_err() {
+            return Err(Error::Config(format!(
+                "kernel {} indexes elements with 32 bits; {n} elements are too many",
+                spec.name
+            )));
+        }
+        // Tables are bound whole: each must fit one binding, and all of them
+        // with one workgroup's worth of elements must fit the budget.
+        let mut reserved = 0u64;
+        for (t, bytes) in tables.iter().enumerate() {
+            let len = bytes.len() as u64;
+            if len > self.limits.max_binding_bytes {
+                return Err(Error::TableTooLarge {
+                    what: format!("table {t} of kernel {}", spec.name),
+                    bytes: len,
+                    limit: self.limits.max_binding_bytes,
+                });
+            }
+            reserved += len;
+        }
+        let per_group = elem_bytes.iter().sum::<u64>() * u64::from(workgroup);
+        if !tables.is_empty() && reserved + per_group > self.limits.budget {
+            return Err(Error::TableTooLarge {
+                what: format!("the tables of kernel {}", spec.name),
+                bytes: reserved,
+                limit: self.limits.budget.saturating_sub(per_group),
+            });
+        }
+        let chunk = self
+            .chunk_elements_beside(&elem_bytes, workgroup, reserved)
+            .min(n as u64) as usize;
         for (k, &w) in widths.iter().enumerate() {
             let s = if k == widths.len() - 1 { 4 } else { size };
             let elems = if k < inputs.len() && inputs[k].broadcast {
@@ -797,11 +844,16 @@ impl Gpu {
             };
             self.ensure_slot(&mut state, k, elems as u64 * w * s)?;
         }
-        // Broadcast inputs are written once for the whole job.
+        // Broadcast inputs and tables are written once for the whole job.
         for (k, a) in inputs.iter().enumerate() {
             if a.broadcast {
                 write_slot(&state, k, bytemuck::cast_slice(a.data));
             }
+        }
+        let table_ranges: Vec<u64> = tables.iter().map(|b| (b.len() as u64).max(4)).collect();
+        for (t, bytes) in tables.iter().enumerate() {
+            self.ensure_slot(&mut state, widths.len() + t, table_ranges[t])?;
+            write_slot(&state, widths.len() + t, bytes);
         }
         let mut total = Duration::ZERO;
         let mut timed = true;
@@ -819,7 +871,12 @@ impl Gpu {
                     );
                 }
             }
-            let t = self.dispatch(&mut state, kernel, flags, inputs, &widths, len)?;
+            let job = Chunk {
+                flags,
+                first: start as u32,
+                len,
+            };
+            let t = self.dispatch(&mut state, kernel, &job, inputs, &widths, &table_ranges)?;
             match t {
                 Some(t) => total += t,
                 None => timed = false,
@@ -847,16 +904,19 @@ impl Gpu {
         })
     }
 
-    /// Records, submits and waits for one chunk of `len` elements.
+    /// Records, submits and waits for one chunk: the per-element slots
+    /// (`widths` scalars per element) hold the chunk's elements, the table
+    /// slots after them (`table_ranges` bytes each) the whole tables.
     fn dispatch<R: Real>(
         &self,
         state: &mut State,
         kernel: Kernel,
-        flags: u32,
+        job: &Chunk,
         inputs: &[GpuArg<'_, R>],
         widths: &[u64],
-        len: usize,
+        table_ranges: &[u64],
     ) -> Result<Option<Duration>> {
+        let (flags, len) = (job.flags, job.len);
         let d = &self.device.raw;
         let size = std::mem::size_of::<R>() as u64;
         let (raw, layout, set, workgroup) = {
@@ -879,6 +939,15 @@ impl Gpu {
                     .offset(0)
                     .range(elems * w * s)]
             })
+            .chain(table_ranges.iter().enumerate().map(|(t, &range)| {
+                let buf = state.slots[widths.len() + t]
+                    .as_ref()
+                    .expect("table slot allocated in run");
+                [vk::DescriptorBufferInfo::default()
+                    .buffer(buf.raw)
+                    .offset(0)
+                    .range(range)]
+            }))
             .collect();
         let writes: Vec<_> = infos
             .iter()
@@ -896,7 +965,7 @@ impl Gpu {
             .enumerate()
             .filter(|(_, a)| a.broadcast)
             .fold(0, |m, (k, _)| m | (1 << k));
-        let push: [u32; 4] = [len as u32, bcast, flags, 0];
+        let push: [u32; 4] = [len as u32, bcast, flags, job.first];
         let groups = (len as u32).div_ceil(workgroup);
         let timed = state.queries != vk::QueryPool::null();
         // SAFETY (this block): the previous submission has completed (we

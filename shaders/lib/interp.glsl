@@ -1,0 +1,245 @@
+// Interpolation of rotations: slerp (stable arc, series near 0), nlerp,
+// the long arc, matrix lerp (polar factor or cross-product frame), Euler
+// lerp (euler_interp.glsl), the axis-angle method, powers and squad's
+// control points. Twin: src/cpu/interp.rs (same operations, same
+// thresholds). Flags: bits 0-3 method, bit 4 cross orthonormalization,
+// bits 8-14 Euler sequence.
+#ifndef ORIENT_INTERP_GLSL
+#define ORIENT_INTERP_GLSL
+#include "quat.glsl"
+#include "trig.glsl"
+#include "euler_interp.glsl"
+
+const uint M_LERP = 0u;
+const uint M_NLERP = 1u;
+const uint M_SLERP = 2u;
+const uint M_SLERP_LONG = 3u;
+const uint M_MATRIX_LERP = 4u;
+const uint M_EULER_LERP = 5u;
+const uint M_AXIS_ANGLE = 6u;
+const uint M_SQUAD = 7u;
+const uint ORTHO_CROSS = 16u;
+
+// Status bits 256 and 512 (src/status.rs).
+const uint ST_KEY_ORDER = 256u;
+const uint ST_CLAMPED = 512u;
+
+// SINC_SERIES: below it sinc uses 1 - x^2/6 + x^4/120 (next term < 2e-22
+// in f64, < 1.3e-14 in f32). ARC_TOL: arc below which the long arc is
+// undefined. AXIS_TOL: |n1 x n2| below which axes are (anti)parallel.
+#ifdef ORIENT_F64
+const REAL SINC_SERIES = REAL(1e-3);
+const REAL ARC_TOL = REAL(1e-7);
+const REAL AXIS_TOL = REAL(1e-7);
+#else
+const REAL SINC_SERIES = REAL(2e-2);
+const REAL ARC_TOL = REAL(1e-3);
+const REAL AXIS_TOL = REAL(1e-3);
+#endif
+const int POLAR_STEPS = 10;
+
+REAL sinc(REAL x) {
+    REAL x2 = x * x;
+    if (abs(x) < SINC_SERIES) return REAL(1) - x2 * (REAL(1.0 / 6.0) - x2 * REAL(1.0 / 120.0));
+    REAL s, c;
+    sincos_poly(x, s, c);
+    return s / x;
+}
+
+// The angle between unit 4-vectors, 2 atan2(|a - b|, |a + b|), in [0, pi]:
+// half the rotation angle between the two rotations when a.b >= 0.
+REAL arc(VEC4 a, VEC4 b) { return REAL(2) * atan2_poly(length(a - b), length(a + b)); }
+
+// Along the great circle from a to b (arc < pi) at t, no sign alignment:
+// sin((1-t)W)/sin W = (1-t) sinc((1-t)W) / sinc W, finite as W -> 0.
+VEC4 slerp_arc(VEC4 a, VEC4 b, REAL t) {
+    REAL w = arc(a, b);
+    REAL sw = sinc(w);
+    REAL u = REAL(1) - t;
+    return a * (u * sinc(u * w) / sw) + b * (t * sinc(t * w) / sw);
+}
+
+VEC4 align(VEC4 a, VEC4 b) { return dot(a, b) < REAL(0) ? -b : b; }
+VEC4 normalized(VEC4 v) { return v / sqrt(dot(v, v)); }
+
+VEC4 slerp(VEC4 a, VEC4 b, REAL t) {
+    b = align(a, b);
+    if (t == REAL(0)) return a;
+    if (t == REAL(1)) return b;
+    return normalized(slerp_arc(a, b, t));
+}
+
+VEC4 nlerp(VEC4 a, VEC4 b, REAL t) {
+    b = align(a, b);
+    return normalized(a * (REAL(1) - t) + b * t);
+}
+
+VEC4 slerp_long(VEC4 a, VEC4 b, REAL t, inout uint st) {
+    b = align(a, b);
+    if (arc(a, b) < ARC_TOL) {
+        REAL s, c;
+        sincos_poly(PI * t, s, c);
+        st |= ST_DEGENERATE;
+        return quat_mul(a, VEC4(REAL(0), REAL(0), s, c));
+    }
+    if (t == REAL(0)) return a;
+    if (t == REAL(1)) return -b;
+    return normalized(slerp_arc(a, -b, t));
+}
+
+VEC4 rows_to_quat(VEC3 r0, VEC3 r1, VEC3 r2) {
+    REAL m00 = r0.x, m01 = r0.y, m02 = r0.z;
+    REAL m10 = r1.x, m11 = r1.y, m12 = r1.z;
+    REAL m20 = r2.x, m21 = r2.y, m22 = r2.z;
+    REAL tr = m00 + m11 + m22;
+    VEC4 q;
+    if (tr >= m00 && tr >= m11 && tr >= m22) q = VEC4(m21 - m12, m02 - m20, m10 - m01, REAL(1) + tr);
+    else if (m00 >= m11 && m00 >= m22) q = VEC4(REAL(1) + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12);
+    else if (m11 >= m22) q = VEC4(m01 + m10, REAL(1) + m11 - m00 - m22, m12 + m21, m02 - m20);
+    else q = VEC4(m02 + m20, m12 + m21, REAL(1) + m22 - m00 - m11, m10 - m01);
+    return q / sqrt(dot(q, q));
+}
+
+// Nearest rotation (the polar factor U V^T of the SVD) by Higham's scaled
+// Newton iteration X <- (g X + X^-T / g) / 2, g = sqrt(|X^-1|_F / |X|_F).
+bool polar(inout VEC3 x0, inout VEC3 x1, inout VEC3 x2) {
+    for (int s = 0; s < POLAR_STEPS; s++) {
+        REAL det = dot(x0, cross(x1, x2));
+        if (!(det >= SINGULAR_TOL)) return false;
+        VEC3 i0 = cross(x1, x2) / det, i1 = cross(x2, x0) / det, i2 = cross(x0, x1) / det;
+        REAL fx = dot(x0, x0) + dot(x1, x1) + dot(x2, x2);
+        REAL fi = dot(i0, i0) + dot(i1, i1) + dot(i2, i2);
+        REAL g = sqrt(sqrt(fi / fx));
+        x0 = (x0 * g + i0 / g) * REAL(0.5);
+        x1 = (x1 * g + i1 / g) * REAL(0.5);
+        x2 = (x2 * g + i2 / g) * REAL(0.5);
+    }
+    return true;
+}
+
+// Columns a', c' made a right-handed frame: a = a'/|a'|, b = (c' x a)^, c = a x b.
+bool cross_frame(inout VEC3 r0, inout VEC3 r1, inout VEC3 r2) {
+    VEC3 ca = VEC3(r0.x, r1.x, r2.x), cc = VEC3(r0.z, r1.z, r2.z);
+    REAL la = length(ca);
+    if (!(la >= SINGULAR_TOL)) return false;
+    VEC3 ea = ca / la;
+    VEC3 b = cross(cc, ea);
+    REAL lb = length(b);
+    if (!(lb >= SINGULAR_TOL)) return false;
+    VEC3 eb = b / lb;
+    VEC3 ec = cross(ea, eb);
+    r0 = VEC3(ea.x, eb.x, ec.x);
+    r1 = VEC3(ea.y, eb.y, ec.y);
+    r2 = VEC3(ea.z, eb.z, ec.z);
+    return true;
+}
+
+VEC4 matrix_lerp(VEC4 a, VEC4 b, REAL t, uint flags, inout uint st) {
+    VEC3 a0, a1, a2, b0, b1, b2;
+    quat_to_rows(a, a0, a1, a2);
+    quat_to_rows(b, b0, b1, b2);
+    REAL u = REAL(1) - t;
+    VEC3 m0 = a0 * u + b0 * t, m1 = a1 * u + b1 * t, m2 = a2 * u + b2 * t;
+    bool ok = (flags & ORTHO_CROSS) != 0u ? cross_frame(m0, m1, m2) : polar(m0, m1, m2);
+    if (!ok) { st |= ST_DEGENERATE; return slerp(a, b, t); }
+    return rows_to_quat(m0, m1, m2);
+}
+
+VEC3 unit_perpendicular(VEC3 n) {
+    VEC3 a = abs(n);
+    VEC3 e = (a.x <= a.y && a.x <= a.z) ? VEC3(1, 0, 0) : (a.y <= a.z ? VEC3(0, 1, 0) : VEC3(0, 0, 1));
+    return normalize(cross(n, e));
+}
+
+// The lecture's axis-angle method: the axis turns from n1 to n2 about
+// n1 x n2 while the angle is lerped; antiparallel axes turn about a fixed
+// perpendicular axis (bit 128).
+VEC4 axis_angle(VEC4 a, VEC4 b, REAL t, inout uint st) {
+    VEC4 ca = a.w < REAL(0) ? -a : a;
+    VEC4 cb = b.w < REAL(0) ? -b : b;
+    VEC3 va = ca.xyz, vb = cb.xyz;
+    REAL ta = REAL(2) * atan2_poly(length(va), ca.w);
+    REAL tb = REAL(2) * atan2_poly(length(vb), cb.w);
+    bool ida = dot(va, va) < ZERO_NORM2;
+    bool idb = dot(vb, vb) < ZERO_NORM2;
+    VEC3 na = ida ? VEC3(0, 0, 1) : normalize(va);
+    VEC3 nb = idb ? na : normalize(vb);
+    if (ida) na = nb;
+    if (ida && idb) { na = VEC3(0, 0, 1); nb = na; }
+    REAL u = REAL(1) - t;
+    VEC3 cr = cross(na, nb);
+    REAL sphi = length(cr);
+    REAL cphi = dot(na, nb);
+    VEC3 n;
+    if (sphi < AXIS_TOL) {
+        if (cphi > REAL(0)) {
+            n = normalize(na * u + nb * t);
+        } else {
+            st |= ST_DEGENERATE;
+            VEC3 p = unit_perpendicular(na);
+            REAL s, c;
+            sincos_poly(PI * t, s, c);
+            n = na * c + p * s;
+        }
+    } else {
+        REAL phi = atan2_poly(sphi, cphi);
+        VEC3 w = cr / sphi;
+        REAL s, c;
+        sincos_poly(t * phi, s, c);
+        n = na * c + cross(w, na) * s;
+    }
+    REAL s, c;
+    sincos_poly((u * ta + t * tb) * REAL(0.5), s, c);
+    return VEC4(n * s, c);
+}
+
+VEC4 euler_lerp(VEC4 a, VEC4 b, REAL t, uint code, inout uint st) {
+    bool ga, gb;
+    VEC3 ea = quat_to_euler(a, code, ga);
+    VEC3 eb = quat_to_euler(b, code, gb);
+    if (ga || gb) st |= ST_GIMBAL_LOCK;
+    return euler_to_quat(ea * (REAL(1) - t) + eb * t, code);
+}
+
+// One interpolation of unit a, b at t in [0, 1].
+VEC4 interpolate_unit(VEC4 a, VEC4 b, REAL t, uint flags, inout uint st) {
+    uint m = flags & 15u;
+    if (m == M_LERP) {
+        VEC4 r = a * (REAL(1) - t) + b * t;
+        if (dot(r, r) < ZERO_NORM2) st |= ST_DEGENERATE;
+        return r;
+    }
+    if (m == M_NLERP) return nlerp(a, b, t);
+    if (m == M_SLERP) return slerp(a, b, t);
+    if (m == M_SLERP_LONG) return slerp_long(a, b, t, st);
+    VEC4 q;
+    if (m == M_MATRIX_LERP) q = matrix_lerp(a, b, t, flags, st);
+    else if (m == M_EULER_LERP) q = euler_lerp(a, b, t, (flags >> 8) & 127u, st);
+    else q = axis_angle(a, b, t, st);
+    // Signs continuous in t: into the hemisphere of the aligned lerp.
+    VEC4 h = a * (REAL(1) - t) + align(a, b) * t;
+    return dot(q, h) < REAL(0) ? -q : q;
+}
+
+// log of a unit quaternion on its shortest branch, as a vector.
+VEC3 qlog(VEC4 q) {
+    if (q.w < REAL(0)) q = -q;
+    REAL h = atan2_poly(length(q.xyz), q.w);
+    return q.xyz / sinc(h);
+}
+
+VEC4 qexp(VEC3 u) {
+    REAL h = length(u);
+    REAL s, c;
+    sincos_poly(h, s, c);
+    return VEC4(u * sinc(h), c);
+}
+
+// Shoemake's inner control point of key q between its neighbours qm, qp.
+VEC4 squad_control(VEC4 qm, VEC4 q, VEC4 qp) {
+    VEC4 inv = quat_conj(q);
+    VEC3 l = qlog(quat_mul(inv, qp)) + qlog(quat_mul(inv, qm));
+    return quat_mul(q, qexp(l * REAL(-0.25)));
+}
+
+#endif

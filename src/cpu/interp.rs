@@ -1,0 +1,450 @@
+//! Twins of `shaders/lib/interp.glsl`, `shaders/lib/euler_interp.glsl`,
+//! `shaders/lib/sample.glsl` and the kernels `interpolate`, `power`,
+//! `sample` and `sample_matrix`, written once for both precisions. The
+//! kernel modules (`cpu::interpolate`, ...) re-export the element functions.
+//!
+//! Flags (the shader's `pc.flags`), as [`crate::interp`] builds them: bits
+//! 0-3 the method, bit 4 `cross` orthonormalization (else the polar factor),
+//! bits 8-14 an Euler sequence (`i | j << 2 | k << 4 | intrinsic << 6`).
+
+crate::cpu::twin! {
+    use crate::status::*;
+    use crate::kernel::Table;
+
+    const PI: R = core::f64::consts::PI as R;
+    const F64: bool = <R as crate::Real>::IS_F64;
+    /// Below this |x|, sinc uses 1 - x²/6 + x⁴/120 (next term < 2e-22 / 1.3e-14).
+    const SINC_SERIES: R = if F64 { 1e-3 } else { 2e-2 };
+    /// Arc (half rotation angle) below which the long arc is undefined.
+    pub const ARC_TOL: R = if F64 { 1e-7 } else { 1e-3 };
+    /// |n₁ × n₂| below which two axes count as parallel or antiparallel.
+    pub const AXIS_TOL: R = if F64 { 1e-7 } else { 1e-3 };
+    /// Middle Euler angle within this of 0 or π: gimbal lock.
+    pub const GIMBAL_TOL: R = if F64 { 1e-7 } else { 1e-4 };
+    /// Newton steps of the polar decomposition.
+    const POLAR_STEPS: usize = 10;
+
+    /// Method codes (flags bits 0-3).
+    pub const LERP: u32 = 0;
+    /// Sign-aligned normalized lerp.
+    pub const NLERP: u32 = 1;
+    /// Shortest-arc slerp.
+    pub const SLERP: u32 = 2;
+    /// Long-arc slerp.
+    pub const SLERP_LONG: u32 = 3;
+    /// Lerp of the matrices, then orthonormalized.
+    pub const MATRIX_LERP: u32 = 4;
+    /// Lerp of raw Euler angles.
+    pub const EULER_LERP: u32 = 5;
+    /// Axis rotated, angle lerped.
+    pub const AXIS_ANGLE: u32 = 6;
+    /// Shoemake's squad (sampling only).
+    pub const SQUAD: u32 = 7;
+    /// Flags bit: orthonormalize by cross products (else the polar factor).
+    pub const ORTHO_CROSS: u32 = 16;
+
+    fn v4(q: Q) -> V4 { V4::new(q.x, q.y, q.z, q.w) }
+    fn q4(v: V4) -> Q { Q::from_xyzw(v.x, v.y, v.z, v.w) }
+    fn comp(q: V4, i: u32) -> R { match i { 0 => q.x, 1 => q.y, 2 => q.z, _ => q.w } }
+
+    /// sin(x)/x, with its series near 0.
+    pub fn sinc(x: R) -> R {
+        let x2 = x * x;
+        if x.abs() < SINC_SERIES {
+            return 1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0));
+        }
+        trig::sincos_poly(x).0 / x
+    }
+
+    /// The angle between unit 4-vectors, 2 atan2(|a − b|, |a + b|), in [0, π].
+    pub fn arc(a: V4, b: V4) -> R {
+        2.0 * trig::atan2_poly((a - b).length(), (a + b).length())
+    }
+
+    /// Along the great circle from a to b (arc < π) at t; no sign alignment.
+    pub fn slerp_arc(a: V4, b: V4, t: R) -> V4 {
+        let w = arc(a, b);
+        let sw = sinc(w);
+        let u = 1.0 - t;
+        a * (u * sinc(u * w) / sw) + b * (t * sinc(t * w) / sw)
+    }
+
+    /// b flipped into a's hemisphere.
+    pub fn align(a: V4, b: V4) -> V4 { if a.dot(b) < 0.0 { -b } else { b } }
+
+    fn normalized(v: V4) -> V4 { v / v.dot(v).sqrt() }
+
+    /// Shortest-arc slerp: exact ends, normalized in between.
+    pub fn slerp(a: V4, b: V4, t: R) -> V4 {
+        let b = align(a, b);
+        if t == 0.0 { return a; }
+        if t == 1.0 { return b; }
+        normalized(slerp_arc(a, b, t))
+    }
+
+    /// Sign-aligned normalized lerp.
+    pub fn nlerp(a: V4, b: V4, t: R) -> V4 {
+        let b = align(a, b);
+        normalized(a * (1.0 - t) + b * t)
+    }
+
+    /// The long arc; bit 128 and a full turn about a's z axis when a = ±b.
+    pub fn slerp_long(a: V4, b: V4, t: R) -> (V4, u32) {
+        let b = align(a, b);
+        if arc(a, b) < ARC_TOL {
+            let (s, c) = trig::sincos_poly(PI * t);
+            return (v4(q4(a) * Q::from_xyzw(0.0, 0.0, s, c)), DEGENERATE);
+        }
+        if t == 0.0 { return (a, 0); }
+        if t == 1.0 { return (-b, 0); }
+        (normalized(slerp_arc(a, -b, t)), 0)
+    }
+
+    /// Rows of a unit quaternion's matrix (see quat_to_rows in quat.glsl).
+    pub fn rows(q: V4) -> [V3; 3] {
+        let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+        let (x2, y2, z2) = (x + x, y + y, z + z);
+        let (xx, yy, zz) = (x * x2, y * y2, z * z2);
+        let (xy, xz, yz) = (x * y2, x * z2, y * z2);
+        let (wx, wy, wz) = (w * x2, w * y2, w * z2);
+        [
+            V3::new(1.0 - (yy + zz), xy - wz, xz + wy),
+            V3::new(xy + wz, 1.0 - (xx + zz), yz - wx),
+            V3::new(xz - wy, yz + wx, 1.0 - (xx + yy)),
+        ]
+    }
+
+    /// Largest-pivot matrix → unit quaternion from rows (see matrix.glsl).
+    pub fn rows_to_quat(r: [V3; 3]) -> V4 {
+        let [m00, m01, m02] = r[0].to_array();
+        let [m10, m11, m12] = r[1].to_array();
+        let [m20, m21, m22] = r[2].to_array();
+        let tr = m00 + m11 + m22;
+        let q = if tr >= m00 && tr >= m11 && tr >= m22 {
+            V4::new(m21 - m12, m02 - m20, m10 - m01, 1.0 + tr)
+        } else if m00 >= m11 && m00 >= m22 {
+            V4::new(1.0 + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12)
+        } else if m11 >= m22 {
+            V4::new(m01 + m10, 1.0 + m11 - m00 - m22, m12 + m21, m02 - m20)
+        } else {
+            V4::new(m02 + m20, m12 + m21, 1.0 + m22 - m00 - m11, m10 - m01)
+        };
+        q / q.dot(q).sqrt()
+    }
+
+    /// Nearest rotation to M (rows) by Higham's scaled Newton iteration
+    /// X ← (γX + X⁻ᵀ/γ)/2, γ = sqrt(|X⁻¹|_F / |X|_F): the polar factor U Vᵀ
+    /// of M's SVD. None when det M < SINGULAR_TOL.
+    pub fn polar(m: [V3; 3]) -> Option<[V3; 3]> {
+        let mut x = m;
+        for _ in 0..POLAR_STEPS {
+            let det = x[0].dot(x[1].cross(x[2]));
+            if !(det >= SINGULAR_TOL as R) { return None; }
+            let inv_t = [x[1].cross(x[2]) / det, x[2].cross(x[0]) / det, x[0].cross(x[1]) / det];
+            let fx = x[0].length_squared() + x[1].length_squared() + x[2].length_squared();
+            let fi = inv_t[0].length_squared() + inv_t[1].length_squared() + inv_t[2].length_squared();
+            let g = (fi / fx).sqrt().sqrt();
+            x = [(x[0] * g + inv_t[0] / g) * 0.5, (x[1] * g + inv_t[1] / g) * 0.5, (x[2] * g + inv_t[2] / g) * 0.5];
+        }
+        Some(x)
+    }
+
+    /// Columns a', c' of M made a right-handed frame: a = â', b = (c' × a)^, c = a × b.
+    pub fn cross_frame(m: [V3; 3]) -> Option<[V3; 3]> {
+        let ca = V3::new(m[0].x, m[1].x, m[2].x);
+        let cc = V3::new(m[0].z, m[1].z, m[2].z);
+        let la = ca.length();
+        if !(la >= SINGULAR_TOL as R) { return None; }
+        let ea = ca / la;
+        let b = cc.cross(ea);
+        let lb = b.length();
+        if !(lb >= SINGULAR_TOL as R) { return None; }
+        let eb = b / lb;
+        let ec = ea.cross(eb);
+        Some([V3::new(ea.x, eb.x, ec.x), V3::new(ea.y, eb.y, ec.y), V3::new(ea.z, eb.z, ec.z)])
+    }
+
+    /// Lerp of the two matrices, orthonormalized; slerp and bit 128 where that fails.
+    pub fn matrix_lerp(a: V4, b: V4, t: R, flags: u32) -> (V4, u32) {
+        let (ra, rb) = (rows(a), rows(b));
+        let u = 1.0 - t;
+        let m = [ra[0] * u + rb[0] * t, ra[1] * u + rb[1] * t, ra[2] * u + rb[2] * t];
+        let frame = if flags & ORTHO_CROSS != 0 { cross_frame(m) } else { polar(m) };
+        match frame {
+            Some(f) => (rows_to_quat(f), 0),
+            None => (slerp(a, b, t), DEGENERATE),
+        }
+    }
+
+    /// The rotation about axis 0, 1 or 2 by `angle`.
+    pub fn axis_quat(axis: u32, angle: R) -> V4 {
+        let (s, c) = trig::sincos_poly(angle * 0.5);
+        V4::new(if axis == 0 { s } else { 0.0 }, if axis == 1 { s } else { 0.0 }, if axis == 2 { s } else { 0.0 }, c)
+    }
+
+    fn wrap(a: R) -> R {
+        if a < -PI { a + 2.0 * PI } else if a > PI { a - 2.0 * PI } else { a }
+    }
+
+    /// Euler angles of q in the sequence `code` (scipy's conventions and the
+    /// Bernardes-Viollet method, as scipy computes them), and whether the
+    /// middle angle is at gimbal lock (then the third angle is 0).
+    pub fn quat_to_euler(q: V4, code: u32) -> (V3, bool) {
+        let intrinsic = (code >> 6) & 1 == 1;
+        let (mut i, j, mut k) = (code & 3, (code >> 2) & 3, (code >> 4) & 3);
+        if intrinsic { core::mem::swap(&mut i, &mut k); }
+        let symmetric = i == k;
+        if symmetric { k = 3 - i - j; }
+        let (ii, jj, kk) = (i as i32, j as i32, k as i32);
+        let sign = ((ii - jj) * (jj - kk) * (kk - ii) / 2) as R;
+        let (a, b, c, d) = if symmetric {
+            (q.w, comp(q, i), comp(q, j), comp(q, k) * sign)
+        } else {
+            (q.w - comp(q, j), comp(q, i) + comp(q, k) * sign, comp(q, j) + q.w, comp(q, k) * sign - comp(q, i))
+        };
+        let mid = 2.0 * trig::atan2_poly((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
+        let half_sum = trig::atan2_poly(b, a);
+        let half_diff = trig::atan2_poly(d, c);
+        let at0 = mid.abs() <= GIMBAL_TOL;
+        let at_pi = (mid - PI).abs() <= GIMBAL_TOL;
+        let (mut first, mut third);
+        if !(at0 || at_pi) {
+            first = half_sum - half_diff;
+            third = half_sum + half_diff;
+        } else {
+            let whole = if at0 { 2.0 * half_sum } else if intrinsic { 2.0 * half_diff } else { -2.0 * half_diff };
+            if intrinsic { first = 0.0; third = whole; } else { first = whole; third = 0.0; }
+        }
+        let mut mid = mid;
+        if !symmetric {
+            third *= sign;
+            mid -= PI / 2.0;
+        }
+        first = wrap(first);
+        third = wrap(third);
+        let e = if intrinsic { V3::new(third, mid, first) } else { V3::new(first, mid, third) };
+        (e, at0 || at_pi)
+    }
+
+    /// The quaternion of Euler angles `e` in the sequence `code`: extrinsic
+    /// q_k(e₂) q_j(e₁) q_i(e₀), intrinsic q_i(e₀) q_j(e₁) q_k(e₂).
+    pub fn euler_to_quat(e: V3, code: u32) -> V4 {
+        let (i, j, k) = (code & 3, (code >> 2) & 3, (code >> 4) & 3);
+        let (qi, qj, qk) = (q4(axis_quat(i, e.x)), q4(axis_quat(j, e.y)), q4(axis_quat(k, e.z)));
+        if (code >> 6) & 1 == 1 { v4(qi * qj * qk) } else { v4(qk * qj * qi) }
+    }
+
+    fn unit_perpendicular(n: V3) -> V3 {
+        let a = n.abs();
+        let e = if a.x <= a.y && a.x <= a.z { V3::X } else if a.y <= a.z { V3::Y } else { V3::Z };
+        n.cross(e).normalize()
+    }
+
+    /// The lecture's axis-angle method: the axis turns from n₁ to n₂ about
+    /// n₁ × n₂, the angle is lerped; antiparallel axes turn about a fixed
+    /// perpendicular (bit 128).
+    pub fn axis_angle(a: V4, b: V4, t: R) -> (V4, u32) {
+        let ca = if a.w < 0.0 { -a } else { a };
+        let cb = if b.w < 0.0 { -b } else { b };
+        let (va, vb) = (ca.truncate(), cb.truncate());
+        let (ta, tb) = (2.0 * trig::atan2_poly(va.length(), ca.w), 2.0 * trig::atan2_poly(vb.length(), cb.w));
+        let ida = va.dot(va) < ZERO_NORM2 as R;
+        let idb = vb.dot(vb) < ZERO_NORM2 as R;
+        let mut na = if ida { V3::Z } else { va.normalize() };
+        let mut nb = if idb { na } else { vb.normalize() };
+        if ida { na = nb; }
+        if ida && idb { na = V3::Z; nb = V3::Z; }
+        let u = 1.0 - t;
+        let cr = na.cross(nb);
+        let sphi = cr.length();
+        let cphi = na.dot(nb);
+        let mut st = 0;
+        let n = if sphi < AXIS_TOL {
+            if cphi > 0.0 {
+                (na * u + nb * t).normalize()
+            } else {
+                st = DEGENERATE;
+                let p = unit_perpendicular(na);
+                let (s, c) = trig::sincos_poly(PI * t);
+                na * c + p * s
+            }
+        } else {
+            let phi = trig::atan2_poly(sphi, cphi);
+            let w = cr / sphi;
+            let (s, c) = trig::sincos_poly(t * phi);
+            na * c + w.cross(na) * s
+        };
+        let (s, c) = trig::sincos_poly((u * ta + t * tb) * 0.5);
+        (V4::new(n.x * s, n.y * s, n.z * s, c), st)
+    }
+
+    /// Lerp of raw Euler angles in the sequence `code`; bit 64 when an end
+    /// is at gimbal lock.
+    pub fn euler_lerp(a: V4, b: V4, t: R, code: u32) -> (V4, u32) {
+        let (ea, ga) = quat_to_euler(a, code);
+        let (eb, gb) = quat_to_euler(b, code);
+        let q = euler_to_quat(ea * (1.0 - t) + eb * t, code);
+        (q, if ga || gb { GIMBAL_LOCK } else { 0 })
+    }
+
+    /// One interpolation; a, b unit; t in [0, 1].
+    pub fn interpolate_unit(a: V4, b: V4, t: R, flags: u32) -> (V4, u32) {
+        let (q, st) = match flags & 15 {
+            LERP => {
+                let r = a * (1.0 - t) + b * t;
+                return (r, if r.dot(r) < ZERO_NORM2 as R { DEGENERATE } else { 0 });
+            }
+            NLERP => return (nlerp(a, b, t), 0),
+            SLERP => return (slerp(a, b, t), 0),
+            SLERP_LONG => return slerp_long(a, b, t),
+            MATRIX_LERP => matrix_lerp(a, b, t, flags),
+            EULER_LERP => euler_lerp(a, b, t, (flags >> 8) & 127),
+            _ => axis_angle(a, b, t),
+        };
+        // Signs continuous in t: into the hemisphere of the aligned lerp.
+        let m = a * (1.0 - t) + align(a, b) * t;
+        (if q.dot(m) < 0.0 { -q } else { q }, st)
+    }
+
+    /// Element of `interpolate`: inputs a, b, t; output the quaternion.
+    pub fn interpolate(flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+        let (a, sa) = quat_check(load4(i[0]));
+        let (b, sb) = quat_check(load4(i[1]));
+        let mut st = sa | sb;
+        let mut t = i[2][0];
+        if !t.is_finite() { st |= NONFINITE; }
+        if t < 0.0 || t > 1.0 { st |= OUT_OF_RANGE; t = t.clamp(0.0, 1.0); }
+        if st & INVALID != 0 { return st; }
+        let (q, s) = interpolate_unit(v4(a), v4(b), t, flags);
+        store(o[0], &q.to_array());
+        st | s
+    }
+
+    /// Element of `power`: q^t, the angle scaled by t on q's shortest
+    /// branch (w ≥ 0, as scipy's `Rotation.__pow__`).
+    pub fn power(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+        let (q, mut st) = quat_check(load4(i[0]));
+        let t = i[1][0];
+        if !t.is_finite() { st |= NONFINITE; }
+        let q = v4(q);
+        let c = if q.w < 0.0 { -q } else { q };
+        let v = c.truncate();
+        let h = trig::atan2_poly(v.length(), c.w);
+        let f = t * sinc(t * h) / sinc(h);
+        let (_, ch) = trig::sincos_poly(t * h);
+        store(o[0], &[v.x * f, v.y * f, v.z * f, ch]);
+        st
+    }
+
+    /// log of a unit quaternion on its shortest branch, as a vector.
+    pub fn qlog(q: V4) -> V3 {
+        let q = if q.w < 0.0 { -q } else { q };
+        let v = q.truncate();
+        let h = trig::atan2_poly(v.length(), q.w);
+        v / sinc(h)
+    }
+
+    /// exp of a pure vector.
+    pub fn qexp(u: V3) -> V4 {
+        let h = u.length();
+        let (_, c) = trig::sincos_poly(h);
+        let s = sinc(h);
+        V4::new(u.x * s, u.y * s, u.z * s, c)
+    }
+
+    /// Shoemake's inner control point of key q between qm and qp.
+    pub fn squad_control(qm: V4, q: V4, qp: V4) -> V4 {
+        let inv = q4(q).conjugate();
+        let l = qlog(v4(inv * q4(qp))) + qlog(v4(inv * q4(qm)));
+        v4(q4(q) * q4(qexp(l * -0.25)))
+    }
+
+    fn key(keys: &[R], k: usize) -> V4 {
+        match keys.get(k * 4..k * 4 + 4) {
+            Some(s) => load4(s),
+            None => V4::splat(R::NAN),
+        }
+    }
+
+    /// Element `g` of `sample` (see shaders/lib/sample.glsl), as a unit
+    /// quaternion with its status.
+    pub fn sample_one(flags: u32, g: usize, tables: &[Table<'_, R>], s: R) -> (V4, u32) {
+        let (times, keys) = (tables[0].reals(), tables[1].reals());
+        let (koff, soff) = (tables[2].indices(), tables[3].indices());
+        let nan = V4::splat(R::NAN);
+        if soff.len() < 2 || koff.len() < soff.len() {
+            return (nan, KEYS_NOT_INCREASING);
+        }
+        let tracks = soff.len() - 1;
+        let (mut lo, mut hi) = (0usize, tracks);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if soff[mid] as usize <= g { lo = mid; } else { hi = mid; }
+        }
+        let nkeys = times.len().min(keys.len() / 4);
+        let k1 = (koff[lo + 1] as usize).min(nkeys);
+        let k0 = (koff[lo] as usize).min(k1);
+        let mut st = 0;
+        if k1 == k0 {
+            return (nan, KEYS_NOT_INCREASING);
+        }
+        if !s.is_finite() { st |= NONFINITE; }
+        let (j, h);
+        if k1 - k0 == 1 {
+            j = k0;
+            h = 0.0;
+            if s != times[k0] { st |= OUT_OF_RANGE; }
+        } else if s < times[k0] {
+            j = k0;
+            h = 0.0;
+            st |= OUT_OF_RANGE;
+        } else if s > times[k1 - 1] {
+            j = k1 - 2;
+            h = 1.0;
+            st |= OUT_OF_RANGE;
+        } else {
+            let (mut lo, mut hi) = (k0, k1 - 1);
+            while hi - lo > 1 {
+                let mid = (lo + hi) / 2;
+                if times[mid] <= s { lo = mid; } else { hi = mid; }
+            }
+            j = lo;
+            let dt = times[j + 1] - times[j];
+            if !(dt > 0.0) { st |= KEYS_NOT_INCREASING; }
+            h = ((s - times[j]) / dt).clamp(0.0, 1.0);
+        }
+        let j1 = (j + 1).min(k1 - 1);
+        let (q0, s0) = quat_check(key(keys, j));
+        let (q1, s1) = quat_check(key(keys, j1));
+        st |= s0 | s1;
+        let (q0, q1) = (v4(q0), v4(q1));
+        let q = match flags & 15 {
+            NLERP => nlerp(q0, q1, h),
+            SQUAD => {
+                let (qm, sm) = quat_check(key(keys, if j > k0 { j - 1 } else { k0 }));
+                let (qp, sp) = quat_check(key(keys, (j1 + 1).min(k1 - 1)));
+                st |= sm | sp;
+                let c0 = squad_control(v4(qm), q0, q1);
+                let c1 = squad_control(q0, q1, v4(qp));
+                slerp_arc(slerp_arc(q0, q1, h), slerp_arc(c0, c1, h), 2.0 * h * (1.0 - h))
+            }
+            _ => slerp(q0, q1, h),
+        };
+        (q, st)
+    }
+
+    /// Element of `sample`: input the sample time; output its quaternion.
+    pub fn sample(flags: u32, g: usize, tables: &[Table<'_, R>], i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+        let (q, st) = sample_one(flags, g, tables, i[0][0]);
+        store(o[0], &q.to_array());
+        st
+    }
+
+    /// Element of `sample_matrix`: as `sample`, writing the row-major matrix.
+    pub fn sample_matrix(flags: u32, g: usize, tables: &[Table<'_, R>], i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
+        let (q, st) = sample_one(flags, g, tables, i[0][0]);
+        let r = rows(q / q.dot(q).sqrt());
+        store(o[0], &[r[0].x, r[0].y, r[0].z, r[1].x, r[1].y, r[1].z, r[2].x, r[2].y, r[2].z]);
+        st
+    }
+}
