@@ -49,6 +49,7 @@
 pub mod cpu;
 mod engine;
 mod error;
+pub mod interp;
 pub mod kernel;
 pub mod npy;
 mod real;

@@ -1,0 +1,412 @@
+//! Interpolation and keyframe sampling: the methods, their option words,
+//! keyframe [`Tracks`] and the typed [`Engine`] calls over the kernels
+//! `interpolate`, `power`, `sample` and `sample_matrix`.
+//!
+//! All methods take and return quaternions `[x, y, z, w]`; methods that
+//! work on another representation convert inside the kernel. Outputs are
+//! **not** canonicalized: signs stay continuous along t and along a track.
+//!
+//! | method | what it does | fallback (status bit 128) |
+//! |---|---|---|
+//! | [`Method::Lerp`] | `(1−t) a + t b`, raw, not normalized | zero-norm result |
+//! | [`Method::Nlerp`] | b into a's hemisphere, lerp, normalize | — |
+//! | [`Method::Slerp`] | shortest arc at constant angular speed | — |
+//! | [`Method::SlerpLong`] | the other way round (the long arc) | a = ±b: a full turn about a's z axis |
+//! | [`Method::MatrixLerp`] | lerp the matrices, then orthonormalize | singular blend: slerp |
+//! | [`Method::EulerLerp`] | lerp raw Euler angles (24 sequences) | — (bit 64 at gimbal lock) |
+//! | [`Method::AxisAngle`] | turn the axis about n₁ × n₂, lerp the angle | antiparallel axes: a fixed perpendicular |
+//!
+//! Slerp is computed stably: with b sign-aligned to a, the arc
+//! Ω = 2·atan2(|a − b|, |a + b|) (half the rotation angle between them) and
+//! the weights sin((1−t)Ω)/sin Ω = (1−t)·sinc((1−t)Ω)/sinc Ω, sinc by its
+//! series below 1e-3 (f64) / 2e-2 (f32); so it is finite and unit for
+//! identical, nearly identical, opposite-sign and near-180° pairs, and it
+//! returns a and b exactly at t = 0 and 1. `t` outside [0, 1] is clamped
+//! (bit 512).
+//!
+//! Thresholds (f32 / f64): the long arc is undefined for Ω < 1e-3 / 1e-7;
+//! axes are (anti)parallel for |n₁ × n₂| < 1e-3 / 1e-7; Euler gimbal lock
+//! when the middle angle is within 1e-4 / 1e-7 of its singular value;
+//! a matrix blend is singular for det < 1e-6 (or a column shorter than that
+//! with `cross`).
+//!
+//! Sampling ([`Engine::sample`]): each sample finds its segment by binary
+//! search on the device; keys are sign-aligned along each track (each into
+//! its predecessor's hemisphere) when the [`Tracks`] are built; times outside
+//! a track clamp to its end keys (bit 512). `squad` is Shoemake's, with the
+//! control points `sᵢ = qᵢ exp(−(log(qᵢ⁻¹qᵢ₊₁) + log(qᵢ⁻¹qᵢ₋₁))/4)` and **the
+//! end keys as their own neighbours** (q₋₁ = q₀, q_K = q_{K−1}); like
+//! Shoemake's it ignores the spacing of the key times.
+
+use crate::cpu::interp::f64 as code;
+use crate::kernel::Table;
+use crate::status::{Status, KEYS_NOT_INCREASING};
+use crate::{Engine, Error, Kernel, Real, Result};
+
+/// How [`Method::MatrixLerp`] makes the blended matrix a rotation again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Ortho {
+    /// The nearest rotation: the polar factor `U Vᵀ` of the SVD (computed
+    /// by Higham's scaled Newton iteration).
+    #[default]
+    Svd,
+    /// Gram-Schmidt by cross products on the columns: a = â′,
+    /// b = (c′ × a)^, c = a × b.
+    Cross,
+}
+
+/// An Euler sequence: three axes as written, lowercase extrinsic
+/// (`"xyz"`: about the fixed x, then y, then z) or uppercase intrinsic
+/// (`"ZYX"`), as scipy spells them; 24 in all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EulerSeq(u32);
+
+impl EulerSeq {
+    /// Parses a sequence such as `xyz`, `ZXZ`; `None` for anything else
+    /// (mixed case, an axis repeated twice in a row, not three letters).
+    pub fn parse(s: &str) -> Option<EulerSeq> {
+        let b = s.as_bytes();
+        if b.len() != 3 {
+            return None;
+        }
+        let intrinsic = b[0].is_ascii_uppercase();
+        let mut code = 0u32;
+        for (n, &c) in b.iter().enumerate() {
+            if c.is_ascii_uppercase() != intrinsic {
+                return None;
+            }
+            let axis = match c.to_ascii_lowercase() {
+                b'x' => 0,
+                b'y' => 1,
+                b'z' => 2,
+                _ => return None,
+            };
+            code |= axis << (2 * n);
+        }
+        if code & 3 == (code >> 2) & 3 || (code >> 2) & 3 == (code >> 4) & 3 {
+            return None;
+        }
+        Some(EulerSeq(code | u32::from(intrinsic) << 6))
+    }
+
+    /// The sequence's code as the kernels read it (`i | j << 2 | k << 4 |
+    /// intrinsic << 6`).
+    pub fn code(self) -> u32 {
+        self.0
+    }
+}
+
+/// An interpolation method of [`Engine::interpolate`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Raw lerp of the quaternions, not normalized.
+    Lerp,
+    /// Sign-aligned, normalized lerp.
+    Nlerp,
+    /// Shortest-arc spherical linear interpolation.
+    #[default]
+    Slerp,
+    /// The long arc (the other way round).
+    SlerpLong,
+    /// Lerp of the rotation matrices, orthonormalized.
+    MatrixLerp(Ortho),
+    /// Lerp of raw Euler angles in a sequence.
+    EulerLerp(EulerSeq),
+    /// The lecture's axis-angle method.
+    AxisAngle,
+}
+
+impl Method {
+    /// Parses the CLI names `lerp`, `nlerp`, `slerp`, `slerp-long`,
+    /// `matrix-lerp`, `euler-lerp:SEQ`, `axis-angle` (with `ortho` for
+    /// `matrix-lerp`).
+    pub fn parse(s: &str, ortho: Ortho) -> Option<Method> {
+        Some(match s {
+            "lerp" => Method::Lerp,
+            "nlerp" => Method::Nlerp,
+            "slerp" => Method::Slerp,
+            "slerp-long" => Method::SlerpLong,
+            "matrix-lerp" => Method::MatrixLerp(ortho),
+            "axis-angle" => Method::AxisAngle,
+            _ => Method::EulerLerp(EulerSeq::parse(s.strip_prefix("euler-lerp:")?)?),
+        })
+    }
+
+    /// The option word (`pc.flags`) of the `interpolate` kernel.
+    pub fn flags(self) -> u32 {
+        match self {
+            Method::Lerp => code::LERP,
+            Method::Nlerp => code::NLERP,
+            Method::Slerp => code::SLERP,
+            Method::SlerpLong => code::SLERP_LONG,
+            Method::MatrixLerp(Ortho::Svd) => code::MATRIX_LERP,
+            Method::MatrixLerp(Ortho::Cross) => code::MATRIX_LERP | code::ORTHO_CROSS,
+            Method::EulerLerp(seq) => code::EULER_LERP | seq.code() << 8,
+            Method::AxisAngle => code::AXIS_ANGLE,
+        }
+    }
+}
+
+/// How [`Engine::sample`] interpolates between keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SampleMethod {
+    /// Slerp per segment (agrees with scipy's `Slerp` up to sign).
+    #[default]
+    Slerp,
+    /// Normalized lerp per segment.
+    Nlerp,
+    /// Shoemake's squad (end keys as their own neighbours).
+    Squad,
+}
+
+impl SampleMethod {
+    /// Parses `slerp`, `nlerp` or `squad`.
+    pub fn parse(s: &str) -> Option<SampleMethod> {
+        match s {
+            "slerp" => Some(SampleMethod::Slerp),
+            "nlerp" => Some(SampleMethod::Nlerp),
+            "squad" => Some(SampleMethod::Squad),
+            _ => None,
+        }
+    }
+
+    /// The option word of the `sample` kernels.
+    pub fn flags(self) -> u32 {
+        match self {
+            SampleMethod::Slerp => code::SLERP,
+            SampleMethod::Nlerp => code::NLERP,
+            SampleMethod::Squad => code::SQUAD,
+        }
+    }
+}
+
+/// Keyframe tracks ready for sampling: T tracks of possibly unequal length,
+/// their key times and keys back to back, keys sign-aligned along each
+/// track.
+#[derive(Debug, Clone)]
+pub struct Tracks<R> {
+    times: Vec<R>,
+    keys: Vec<R>,
+    offsets: Vec<u32>,
+    /// Tracks whose times do not increase, with the first offending key.
+    bad: Vec<(usize, usize)>,
+}
+
+impl<R: Real> Tracks<R> {
+    /// Tracks from key times and keys back to back; track `t` owns keys
+    /// `offsets[t] .. offsets[t + 1]` (`offsets` has T + 1 entries, starts
+    /// at 0 and ends at `keys.len()`; every track has at least one key).
+    /// Non-increasing key times are not an error here: see
+    /// [`Tracks::check`]; their samples get bit 256 and NaN.
+    pub fn new(times: &[R], keys: &[[R; 4]], offsets: &[usize]) -> Result<Tracks<R>> {
+        if times.len() != keys.len() {
+            return Err(Error::LengthMismatch {
+                name: "key times",
+                expected: keys.len(),
+                found: times.len(),
+            });
+        }
+        let ok = offsets.len() >= 2
+            && offsets[0] == 0
+            && offsets[offsets.len() - 1] == keys.len()
+            && offsets.windows(2).all(|w| w[0] < w[1]);
+        if !ok {
+            return Err(Error::Config(format!(
+                "track offsets must start at 0, increase strictly (every track has a key) and end at the {} keys",
+                keys.len()
+            )));
+        }
+        let offsets32 = offsets
+            .iter()
+            .map(|&o| u32::try_from(o))
+            .collect::<std::result::Result<Vec<u32>, _>>()
+            .map_err(|_| Error::Config("more than 2^32 keys".into()))?;
+        let mut aligned = Vec::with_capacity(keys.len() * 4);
+        let mut bad = Vec::new();
+        for (track, w) in offsets.windows(2).enumerate() {
+            let mut prev: Option<[f64; 4]> = None;
+            for k in w[0]..w[1] {
+                let q = keys[k].map(|c| c.to_f64());
+                let q = match prev {
+                    Some(p) if p.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>() < 0.0 => {
+                        q.map(|c| -c)
+                    }
+                    _ => q,
+                };
+                aligned.extend(q.map(R::from_f64));
+                prev = Some(q);
+                if k > w[0] && !(times[k] > times[k - 1]) && bad.last().map(|b: &(usize, usize)| b.0) != Some(track) {
+                    bad.push((track, k - w[0]));
+                }
+            }
+        }
+        Ok(Tracks {
+            times: times.to_vec(),
+            keys: aligned,
+            offsets: offsets32,
+            bad,
+        })
+    }
+
+    /// `tracks` tracks of `k` keys each: `times` holds k shared times or
+    /// `tracks × k` (row by row), `keys` `tracks × k` keys.
+    pub fn equal(times: &[R], keys: &[[R; 4]], tracks: usize) -> Result<Tracks<R>> {
+        if tracks == 0 || keys.len() % tracks != 0 {
+            return Err(Error::Config(format!(
+                "{} keys do not split into {tracks} equal tracks",
+                keys.len()
+            )));
+        }
+        let k = keys.len() / tracks;
+        let times: Vec<R> = if times.len() == k && tracks > 1 {
+            times.iter().copied().cycle().take(k * tracks).collect()
+        } else {
+            times.to_vec()
+        };
+        let offsets: Vec<usize> = (0..=tracks).map(|t| t * k).collect();
+        Tracks::new(&times, keys, &offsets)
+    }
+
+    /// The number of tracks.
+    pub fn len(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Always false: a [`Tracks`] has at least one track.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The sign-aligned keys, back to back (`[x, y, z, w]` each).
+    pub fn keys(&self) -> &[R] {
+        &self.keys
+    }
+
+    /// `Err(KeysNotIncreasing)` naming the first track whose key times do
+    /// not increase strictly, and the key.
+    pub fn check(&self) -> Result<()> {
+        match self.bad.first() {
+            Some(&(track, key)) => Err(Error::KeysNotIncreasing { track, key }),
+            None => Ok(()),
+        }
+    }
+}
+
+fn flat<const W: usize, R>(s: &[[R; W]]) -> &[R] {
+    s.as_flattened()
+}
+
+/// Interpolation and sampling. Arguments have `n` elements or one
+/// (broadcast); quaternions are normalized before use (bit 4).
+impl Engine {
+    /// Interpolates `a[i]` to `b[i]` at `t[i]` by `method`.
+    pub fn interpolate<R: Real>(
+        &self,
+        a: &[[R; 4]],
+        b: &[[R; 4]],
+        t: &[R],
+        method: Method,
+        out: &mut [[R; 4]],
+    ) -> Result<Status> {
+        let info = self.run_with(
+            Kernel::Interpolate,
+            method.flags(),
+            &[flat(a), flat(b), t],
+            &mut [out.as_flattened_mut()],
+        )?;
+        Ok(info.status)
+    }
+
+    /// The rotations raised to `t`: the angle scaled by t on the shortest
+    /// branch, as scipy's `Rotation.__pow__` (`p (p⁻¹ q)^t` is slerp).
+    pub fn power<R: Real>(&self, q: &[[R; 4]], t: &[R], out: &mut [[R; 4]]) -> Result<Status> {
+        let info = self.run(Kernel::Power, &[flat(q), t], &mut [out.as_flattened_mut()])?;
+        Ok(info.status)
+    }
+
+    /// Samples `tracks` at the times `at`: track `t` owns the samples
+    /// `at_offsets[t] .. at_offsets[t + 1]` (T + 1 entries, from 0 to
+    /// `at.len()`; a track may have none). Writes quaternions; see
+    /// [`Engine::sample_matrix`] for matrices. Samples of tracks whose key
+    /// times do not increase get bit 256 and NaN.
+    pub fn sample<R: Real>(
+        &self,
+        tracks: &Tracks<R>,
+        method: SampleMethod,
+        at: &[R],
+        at_offsets: &[usize],
+        out: &mut [[R; 4]],
+    ) -> Result<Status> {
+        self.sample_into(
+            Kernel::Sample,
+            tracks,
+            method,
+            at,
+            at_offsets,
+            out.as_flattened_mut(),
+        )
+    }
+
+    /// [`Engine::sample`] writing row-major rotation matrices, computed in
+    /// the same dispatch.
+    pub fn sample_matrix<R: Real>(
+        &self,
+        tracks: &Tracks<R>,
+        method: SampleMethod,
+        at: &[R],
+        at_offsets: &[usize],
+        out: &mut [[R; 9]],
+    ) -> Result<Status> {
+        self.sample_into(
+            Kernel::SampleMatrix,
+            tracks,
+            method,
+            at,
+            at_offsets,
+            out.as_flattened_mut(),
+        )
+    }
+
+    fn sample_into<R: Real>(
+        &self,
+        kernel: Kernel,
+        tracks: &Tracks<R>,
+        method: SampleMethod,
+        at: &[R],
+        at_offsets: &[usize],
+        out: &mut [R],
+    ) -> Result<Status> {
+        let ok = at_offsets.len() == tracks.offsets.len()
+            && at_offsets[0] == 0
+            && at_offsets[at_offsets.len() - 1] == at.len()
+            && at_offsets.windows(2).all(|w| w[0] <= w[1]);
+        if !ok {
+            return Err(Error::Config(format!(
+                "sample offsets must have {} entries (one per track, plus one), start at 0, not decrease and end at the {} samples",
+                tracks.offsets.len(),
+                at.len()
+            )));
+        }
+        let soff = at_offsets
+            .iter()
+            .map(|&o| u32::try_from(o))
+            .collect::<std::result::Result<Vec<u32>, _>>()
+            .map_err(|_| Error::Config("more than 2^32 samples".into()))?;
+        let tables = [
+            Table::Real(&tracks.times),
+            Table::Real(&tracks.keys),
+            Table::Index(&tracks.offsets),
+            Table::Index(&soff),
+        ];
+        let mut info = self.run_tables(kernel, method.flags(), &[at], &tables, &mut [out])?;
+        // Whole tracks with non-increasing key times are invalid, on every backend.
+        let w = kernel.spec().outputs[0].width();
+        for &(track, _) in &tracks.bad {
+            for i in at_offsets[track]..at_offsets[track + 1] {
+                info.status.bits[i] |= KEYS_NOT_INCREASING;
+                out[i * w..(i + 1) * w].fill(R::NAN);
+            }
+        }
+        Ok(info.status)
+    }
+}
