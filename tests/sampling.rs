@@ -1,0 +1,288 @@
+//! Keyframe sampling: tracks with 1 and 2 keys, samples exactly on keys,
+//! before the first and after the last (bit 512), non-increasing times
+//! (an error naming track and key; bit 256), sign alignment along a track,
+//! slerp sampling = interpolate on the segment, squad through its keys,
+//! GPU = CPU for every method over unequal tracks and across chunks, the
+//! table limits, and 1,000,000 samples over 10,000 tracks in one call.
+
+mod common;
+
+use orient::interp::{Method, SampleMethod, Tracks};
+use orient::status::{KEYS_NOT_INCREASING, OUT_OF_RANGE};
+use orient::{Backend, Engine, EngineConfig, Error, Real};
+
+const METHODS: [SampleMethod; 3] = [SampleMethod::Slerp, SampleMethod::Nlerp, SampleMethod::Squad];
+
+fn aa(axis: [f64; 3], angle: f64) -> [f64; 4] {
+    let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    let (s, c) = (angle / 2.0).sin_cos();
+    [axis[0] / n * s, axis[1] / n * s, axis[2] / n * s, c]
+}
+
+fn dot(a: [f64; 4], b: [f64; 4]) -> f64 {
+    a.iter().zip(&b).map(|(x, y)| x * y).sum()
+}
+
+fn one_track(engine: &Engine, times: &[f64], keys: &[[f64; 4]], at: &[f64], m: SampleMethod) -> (Vec<[f64; 4]>, Vec<u32>) {
+    let tracks = Tracks::new(times, keys, &[0, keys.len()]).unwrap();
+    let mut out = vec![[0.0; 4]; at.len()];
+    let st = engine.sample(&tracks, m, at, &[0, at.len()], &mut out).unwrap();
+    (out, st.bits)
+}
+
+#[test]
+fn one_and_two_keys_on_keys_and_outside() {
+    for engine in [common::reference(), common::gpu(Default::default())] {
+        let q = aa([1.0, 1.0, 0.0], 0.8);
+        for m in METHODS {
+            let (out, st) = one_track(&engine, &[2.0], &[q], &[1.0, 2.0, 3.0], m);
+            assert_eq!(st, vec![OUT_OF_RANGE, 0, OUT_OF_RANGE], "{m:?}");
+            assert!(out.iter().all(|o| *o == q), "{m:?} {out:?}");
+            let r = aa([0.0, 0.0, 1.0], 2.0);
+            let (out, st) = one_track(&engine, &[0.0, 1.0], &[q, r], &[-1.0, 0.0, 0.5, 1.0, 7.0], m);
+            assert_eq!(st, vec![OUT_OF_RANGE, 0, 0, 0, OUT_OF_RANGE], "{m:?}");
+            assert_eq!(out[0], q);
+            assert_eq!(out[1], q);
+            assert_eq!(out[3], r);
+            assert_eq!(out[4], r);
+        }
+        common::assert_no_validation_messages(&engine);
+    }
+}
+
+#[test]
+fn samples_on_every_key_give_the_key() {
+    let keys: Vec<[f64; 4]> = (0..6).map(|k| aa([1.0, k as f64, 2.0], 0.5 * k as f64)).collect();
+    let times = [0.0, 0.5, 1.5, 2.0, 4.0, 4.5];
+    for m in METHODS {
+        let (out, st) = one_track(&common::reference(), &times, &keys, &times, m);
+        assert!(st.iter().all(|&s| s == 0));
+        for (o, k) in out.iter().zip(&keys) {
+            assert!(dot(*o, *k).abs() > 1.0 - 1e-15, "{m:?}: {o:?} vs {k:?}");
+        }
+    }
+}
+
+#[test]
+fn keys_are_sign_aligned_and_slerp_sampling_is_interpolate_on_the_segment() {
+    let reference = common::reference();
+    let a = aa([0.0, 1.0, 0.0], 0.3);
+    let b = aa([1.0, 0.0, 0.0], 1.9).map(|c| -c); // opposite hemisphere
+    let c = aa([0.0, 0.0, 1.0], -2.5);
+    let keys = [a, b, c];
+    let tracks = Tracks::new(&[0.0, 1.0, 3.0], &keys, &[0, 3]).unwrap();
+    let k = tracks.keys();
+    assert!(dot([k[0], k[1], k[2], k[3]], [k[4], k[5], k[6], k[7]]) >= 0.0);
+    assert!(dot([k[4], k[5], k[6], k[7]], [k[8], k[9], k[10], k[11]]) >= 0.0);
+    let at = [0.25, 0.75, 1.5, 2.9];
+    let (out, _) = one_track(&reference, &[0.0, 1.0, 3.0], &keys, &at, SampleMethod::Slerp);
+    let seg = |i: usize| -> [f64; 4] { [k[4 * i], k[4 * i + 1], k[4 * i + 2], k[4 * i + 3]] };
+    for (s, o) in at.iter().zip(&out) {
+        let (j, h) = if *s < 1.0 { (0, *s) } else { (1, (s - 1.0) / 2.0) };
+        let mut want = [[0.0; 4]];
+        reference.interpolate(&[seg(j)], &[seg(j + 1)], &[h], Method::Slerp, &mut want).unwrap();
+        assert!((0..4).all(|c| (o[c] - want[0][c]).abs() < 1e-15), "{o:?} vs {want:?}");
+    }
+    // Continuous signs: consecutive samples in one hemisphere.
+    let at: Vec<f64> = (0..=300).map(|i| i as f64 * 0.01).collect();
+    for m in METHODS {
+        let (out, _) = one_track(&reference, &[0.0, 1.0, 3.0], &keys, &at, m);
+        assert!(out.windows(2).all(|w| dot(w[0], w[1]) > 0.9), "{m:?}");
+    }
+}
+
+#[test]
+fn non_increasing_times_name_track_and_key() {
+    let q = [0.0, 0.0, 0.0, 1.0];
+    let tracks = Tracks::new(&[0.0, 1.0, 2.0, 0.0, 1.0, 1.0], &[q; 6], &[0, 3, 6]).unwrap();
+    match tracks.check() {
+        Err(Error::KeysNotIncreasing { track: 1, key: 2 }) => {}
+        other => panic!("{other:?}"),
+    }
+    for engine in [common::reference(), common::gpu(Default::default())] {
+        let mut out = vec![[0.0f64; 4]; 4];
+        let st = engine
+            .sample(&tracks, SampleMethod::Slerp, &[0.5, 1.5, 0.5, 0.7], &[0, 2, 4], &mut out)
+            .unwrap();
+        assert_eq!(st.bits[..2], [0, 0]);
+        assert!(st.bits[2..].iter().all(|b| b & KEYS_NOT_INCREASING != 0));
+        assert!(out[2][0].is_nan() && out[3][3].is_nan());
+    }
+    assert!(Tracks::new(&[0.0], &[q], &[0, 0, 1]).is_err(), "empty track");
+    assert!(Tracks::new(&[0.0, 1.0], &[q], &[0, 1]).is_err(), "length mismatch");
+}
+
+#[test]
+fn squad_passes_through_its_keys_and_is_smooth_at_them() {
+    let keys: Vec<[f64; 4]> = (0..5).map(|k| aa([1.0, (k as f64).sin(), 0.5], 0.6 * k as f64)).collect();
+    let times = [0.0, 1.0, 2.0, 3.0, 4.0];
+    let eps = 1e-5;
+    let at = [1.0 - eps, 1.0, 1.0 + eps, 2.0 - eps, 2.0, 2.0 + eps];
+    let (out, _) = one_track(&common::reference(), &times, &keys, &at, SampleMethod::Squad);
+    for c in [0, 3] {
+        // Equal one-sided derivatives at the key (C1).
+        let d1: Vec<f64> = (0..4).map(|i| (out[c + 1][i] - out[c][i]) / eps).collect();
+        let d2: Vec<f64> = (0..4).map(|i| (out[c + 2][i] - out[c + 1][i]) / eps).collect();
+        assert!((0..4).all(|i| (d1[i] - d2[i]).abs() < 1e-3), "{d1:?} vs {d2:?}");
+    }
+}
+
+/// Unequal tracks (1, 2, 3 and 40 keys, one with no samples), times in and
+/// out of range and on keys, non-unit keys.
+fn random_tracks<R: Real>(seed: u64) -> (Tracks<R>, Vec<R>, Vec<usize>) {
+    let lens = [1usize, 2, 40, 3, 17, 1, 9];
+    let per_track = [5usize, 9, 300, 0, 77, 3, 50];
+    let mut times = Vec::new();
+    let mut keys = Vec::new();
+    let mut offsets = vec![0];
+    let mut at = Vec::new();
+    let mut at_offsets = vec![0];
+    let mut x = seed as f64;
+    let mut rnd = || {
+        x = (x * 16807.0 + 0.5) % 2147483647.0;
+        x / 2147483647.0
+    };
+    for (&k, &m) in lens.iter().zip(&per_track) {
+        let mut t = rnd() * 3.0 - 1.0;
+        for _ in 0..k {
+            times.push(R::from_f64(t));
+            t += 0.05 + rnd();
+            let q = [rnd() - 0.5, rnd() - 0.5, rnd() - 0.5, rnd() - 0.5];
+            keys.push(q.map(|c| R::from_f64(c * (0.9 + 0.2 * rnd()))));
+        }
+        offsets.push(keys.len());
+        let (t0, t1) = (times[offsets[offsets.len() - 2]].to_f64(), t);
+        for i in 0..m {
+            let s = if i % 7 == 0 {
+                times[offsets[offsets.len() - 2] + (i / 7) % k].to_f64()
+            } else {
+                t0 - 0.5 + rnd() * (t1 - t0 + 1.0)
+            };
+            at.push(R::from_f64(s));
+        }
+        at_offsets.push(at.len());
+    }
+    (Tracks::new(&times, &keys, &offsets).unwrap(), at, at_offsets)
+}
+
+fn gpu_vs_reference<R: Real>(config: EngineConfig, tol: f64) -> usize {
+    let gpu = common::gpu(config);
+    let reference = common::reference();
+    let (tracks, at, at_offsets) = random_tracks::<R>(5);
+    let mut chunks = 0;
+    for m in METHODS {
+        let mut g = vec![[R::default(); 4]; at.len()];
+        let mut r = g.clone();
+        let sg = gpu.sample(&tracks, m, &at, &at_offsets, &mut g).unwrap();
+        let sr = reference.sample(&tracks, m, &at, &at_offsets, &mut r).unwrap();
+        let mut gm = vec![[R::default(); 9]; at.len()];
+        let mut rm = gm.clone();
+        let smg = gpu.sample_matrix(&tracks, m, &at, &at_offsets, &mut gm).unwrap();
+        reference.sample_matrix(&tracks, m, &at, &at_offsets, &mut rm).unwrap();
+        common::assert_no_validation_messages(&gpu);
+        assert_eq!(sg.bits, sr.bits, "{m:?} {}", R::NAME);
+        assert_eq!(smg.bits, sr.bits, "{m:?} {}", R::NAME);
+        assert!(sr.bits.iter().any(|&b| b & OUT_OF_RANGE != 0));
+        for i in 0..at.len() {
+            let e = (0..4).fold(0.0f64, |e, c| e.max((g[i][c].to_f64() - r[i][c].to_f64()).abs()));
+            assert!(e <= tol, "{m:?} {} sample {i}: {:?} vs {:?}", R::NAME, g[i], r[i]);
+            let e = (0..9).fold(0.0f64, |e, c| e.max((gm[i][c].to_f64() - rm[i][c].to_f64()).abs()));
+            assert!(e <= 2.0 * tol, "{m:?} {} matrix {i}: {:?} vs {:?}", R::NAME, gm[i], rm[i]);
+        }
+        // The matrix output is the quaternion output's matrix.
+        let mut m2 = vec![[R::default(); 9]; at.len()];
+        let mut unit = r.clone();
+        reference.normalize(&r, &mut unit).unwrap();
+        reference.quat_to_matrix(&unit, &mut m2).unwrap();
+        for i in 0..at.len() {
+            let e = (0..9).fold(0.0f64, |e, c| e.max((m2[i][c].to_f64() - rm[i][c].to_f64()).abs()));
+            assert!(e <= 2.0 * tol, "matrix of sample {i}");
+        }
+        let info = gpu
+            .run_tables(
+                orient::Kernel::Sample,
+                m.flags(),
+                &[&at],
+                &[
+                    orient::kernel::Table::Real(&at),
+                    orient::kernel::Table::Real(tracks.keys()),
+                    orient::kernel::Table::Index(&[0]),
+                    orient::kernel::Table::Index(&[0]),
+                ],
+                &mut [g.as_flattened_mut()],
+            )
+            .unwrap();
+        // Malformed offsets on the low-level call: flagged, never a crash.
+        assert!(info.status.bits.iter().all(|&b| b & KEYS_NOT_INCREASING != 0));
+        chunks = info.chunks;
+    }
+    common::assert_no_validation_messages(&gpu);
+    chunks
+}
+
+#[test]
+fn gpu_vs_reference_every_method_f32() {
+    gpu_vs_reference::<f32>(EngineConfig::default(), 3e-6);
+}
+
+#[test]
+fn gpu_vs_reference_every_method_f64() {
+    gpu_vs_reference::<f64>(EngineConfig::default(), 1e-13);
+}
+
+#[test]
+fn tables_are_bound_whole_in_every_chunk() {
+    // 256 samples per chunk: the 461 samples take two chunks, each binding
+    // the whole key table and finding tracks from pc.first.
+    let chunks = gpu_vs_reference::<f32>(
+        EngineConfig {
+            max_workgroup_count: Some(1),
+            ..Default::default()
+        },
+        3e-6,
+    );
+    assert_eq!(chunks, 2);
+}
+
+#[test]
+fn a_table_over_the_binding_limit_is_a_typed_error() {
+    let gpu = common::gpu(EngineConfig {
+        max_storage_buffer_range: Some(4096),
+        ..Default::default()
+    });
+    let n = 2000; // 2000 keys x 16 bytes > 4096
+    let keys = vec![[0.0f32, 0.0, 0.0, 1.0]; n];
+    let times: Vec<f32> = (0..n).map(|i| i as f32).collect();
+    let tracks = Tracks::new(&times, &keys, &[0, n]).unwrap();
+    let mut out = vec![[0.0f32; 4]; 3];
+    match gpu.sample(&tracks, SampleMethod::Slerp, &[0.5, 1.0, 2.0], &[0, 3], &mut out) {
+        Err(Error::TableTooLarge { what, bytes: 8000, limit: 4096 }) => {
+            assert_eq!(what, "the key times of 2000 keys")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_million_samples_over_ten_thousand_tracks_in_one_call() {
+    let (t, k, m) = (10_000usize, 16usize, 100usize);
+    let mut keys = Vec::with_capacity(t * k);
+    for i in 0..t * k {
+        let f = i as f32;
+        keys.push([(f * 0.1).sin(), (f * 0.37).cos(), (f * 0.05).sin(), 1.0 + (f * 0.2).cos()]);
+    }
+    let times: Vec<f32> = (0..k).map(|j| j as f32 * 0.5).collect();
+    let tracks = Tracks::equal(&times, &keys, t).unwrap();
+    let at: Vec<f32> = (0..t * m).map(|i| (i % m) as f32 * 0.076 - 0.1).collect();
+    let at_offsets: Vec<usize> = (0..=t).map(|i| i * m).collect();
+    let gpu = common::gpu(Default::default());
+    let cpu = Engine::new(Backend::Cpu).unwrap();
+    let mut g = vec![[0.0f32; 4]; t * m];
+    let mut c = g.clone();
+    let sg = gpu.sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut g).unwrap();
+    let sc = cpu.sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut c).unwrap();
+    common::assert_no_validation_messages(&gpu);
+    assert_eq!(sg.bits, sc.bits);
+    let e = g.iter().zip(&c).fold(0.0f32, |e, (a, b)| (0..4).fold(e, |e, i| e.max((a[i] - b[i]).abs())));
+    assert!(e < 3e-6, "max diff {e}");
+}
