@@ -5,6 +5,7 @@
 
 mod demo;
 mod info;
+mod interp;
 mod io;
 mod json;
 mod ops;
@@ -23,6 +24,10 @@ commands:
   invert     inverse rotations
   normalize  unit quaternions
   convert    between quat and matrix
+  interpolate  between rotations: slerp, nlerp, lerp, slerp-long, matrix-lerp,
+             euler-lerp:SEQ, axis-angle
+  power      rotations raised to t
+  sample     keyframe tracks at times (slerp, nlerp, squad)
   info [--json]        list Vulkan devices, their limits and the chosen one
   demo [--n N]         run every kernel on the GPU and the glam reference on N random
                        elements (default 4194304) and print max error and throughput
@@ -79,7 +84,8 @@ impl From<Error> for Failure {
         let code = match e {
             Error::LengthMismatch { .. }
             | Error::InvalidElement { .. }
-            | Error::OutputLength { .. } => 3,
+            | Error::OutputLength { .. }
+            | Error::KeysNotIncreasing { .. } => 3,
             Error::Config(_) => 2,
             _ => 4,
         };
@@ -179,6 +185,7 @@ pub fn main(argv: Vec<String>) -> i32 {
         "normalize" => help(ops::NORMALIZE_HELP, &args),
         "convert" => help(ops::CONVERT_HELP, &args),
         "info" | "demo" => args.wants_help().then(|| USAGE.to_string()),
+        "interpolate" | "power" | "sample" if args.wants_help() => interp::help(&cmd),
         _ => None,
     };
     if let Some(h) = command_help {
@@ -191,6 +198,9 @@ pub fn main(argv: Vec<String>) -> i32 {
         "invert" => ops::invert(args),
         "normalize" => ops::normalize(args),
         "convert" => ops::convert(args),
+        "interpolate" => interp::interpolate(args),
+        "power" => interp::power(args),
+        "sample" => interp::sample(args),
         "-h" | "--help" | "help" => {
             print!("{USAGE}");
             Ok(())

@@ -25,7 +25,7 @@ fn rep_name(k: Kind) -> &'static str {
     }
 }
 
-fn required(args: &mut Args, flag: &str) -> Result<String, Failure> {
+pub(super) fn required(args: &mut Args, flag: &str) -> Result<String, Failure> {
     args.value(flag)?
         .ok_or_else(|| Failure::usage(format!("missing {flag} (see --help)")))
 }
@@ -110,7 +110,7 @@ fn finish<R: Real + Element>(
 }
 
 /// Checks `-o` and `--status` against the inputs before any work is done.
-fn outputs(
+pub(super) fn outputs(
     args: &mut Args,
     common: &Common,
     inputs: &[&str],

@@ -1,0 +1,370 @@
+//! `interpolate`, `power` and `sample`: thin over [`orient::interp`],
+//! following the contract in `io` (outputs are not canonicalized).
+
+use super::io::{self, Common, Kind, Operand, Output};
+use super::ops::{outputs, required, COMMON_HELP};
+use super::{Args, Failure};
+use orient::interp::{Method, Ortho, SampleMethod, Tracks};
+use orient::npy::{self, Data, Element};
+use orient::status::{self, Status};
+use orient::{Engine, Error, Real};
+
+pub const INTERPOLATE_HELP: &str = "\
+orient interpolate: rotations between A and B at t in [0, 1] (outside: clamped, bit 512)
+
+usage: orient interpolate -a A.npy -b B.npy --t T [--method M] [--orthonormalize svd|cross]
+                          -o OUT.npy [options]
+
+  -a, -b A.npy          (N,4) quaternions (or (4,)); either may broadcast
+  --t T                 a number, or an (N,) / (1,) .npy
+  --method M            slerp (default; shortest arc, constant speed), lerp (raw), nlerp,
+                        slerp-long (the long arc; bit 128 where a = +-b), matrix-lerp,
+                        euler-lerp:SEQ (SEQ one of the 24 sequences, e.g. xyz or ZXZ;
+                        bit 64 at gimbal lock), axis-angle (bit 128 for antiparallel axes)
+  --orthonormalize O    for matrix-lerp: svd (nearest rotation, default) or cross
+  -o OUT.npy            (N,4) quaternions, not canonicalized
+example: orient interpolate -a start.npy -b end.npy --t 0.25 -o quarter.npy
+";
+
+pub const POWER_HELP: &str = "\
+orient power: rotations raised to t (the angle scaled by t on the shortest branch,
+as scipy's Rotation.__pow__)
+
+usage: orient power -i Q.npy --t T -o OUT.npy [options]
+  --t T                 a number, or an (N,) / (1,) .npy
+example: orient power -i q.npy --t 0.5 -o half.npy
+";
+
+pub const SAMPLE_HELP: &str = "\
+orient sample: sample keyframe tracks at times (binary search per sample on the device)
+
+usage: orient sample --times KT.npy --keys KQ.npy --at S.npy -o OUT.npy
+                     [--method slerp|nlerp|squad] [--matrix] [options]
+
+  one track:  KT (K,), KQ (K,4), S (M,)                   -> OUT (M,4)
+  T tracks:   KT (T,K) or shared (K,), KQ (T,K,4), S (T,M) or shared (M,) -> OUT (T,M,4)
+  --matrix    write (...,3,3) row-major matrices instead (same dispatch)
+  --method    slerp (default), nlerp, or squad (Shoemake's; the end keys are their own
+              neighbours)
+Keys are sign-aligned along each track. Key times must increase strictly (exit 3
+naming the track and key; with --lenient those tracks' samples are NaN, bit 256).
+Times outside a track clamp to its end keys (bit 512).
+example: orient sample --times kt.npy --keys kq.npy --at s.npy -o poses.npy --matrix
+";
+
+/// `--t`: a number, or an (N,) / (1,) array; (values, len, bare, is f64 file).
+struct Param {
+    values: Vec<f64>,
+    bare: bool,
+    f64_file: bool,
+    name: String,
+}
+
+fn param(text: &str) -> Result<Param, Failure> {
+    if let Ok(v) = text.trim().parse::<f64>() {
+        return Ok(Param {
+            values: vec![v],
+            bare: true,
+            f64_file: false,
+            name: "--t".into(),
+        });
+    }
+    let a = npy::read_path(text).map_err(|e| Failure::invalid(e.to_string()))?;
+    if matches!(a.data, Data::U32(_)) {
+        return Err(Failure::invalid(format!("{text}: dtype uint32 is not a float array")));
+    }
+    if a.shape.len() != 1 {
+        return Err(Failure::invalid(format!(
+            "{text}: shape {:?} does not fit --t: expected (N,) or (1,), or a number",
+            a.shape
+        )));
+    }
+    Ok(Param {
+        f64_file: a.data.dtype() == npy::Dtype::F64,
+        values: a.data.to_f64(),
+        bare: false,
+        name: text.into(),
+    })
+}
+
+/// Broadcasts `t` against the operands' (n, bare).
+fn with_param(n: usize, bare: bool, t: &Param, other: &str) -> Result<(usize, bool), Failure> {
+    let len = t.values.len();
+    match (n, len) {
+        (_, 1) => Ok((n, bare && t.bare)),
+        (1, _) => Ok((len, false)),
+        _ if len == n => Ok((n, false)),
+        _ => Err(Failure::invalid(format!(
+            "{}: {len} values do not match {other}'s {n} (lengths must be equal, or 1 to broadcast)",
+            t.name
+        ))),
+    }
+}
+
+fn write_quats<R: Real + Element>(
+    mut out: Vec<R>,
+    status: Status,
+    n: usize,
+    bare: bool,
+    ops: &[&Operand],
+    common: &Common,
+    dest: (&Output, &Option<Output>),
+) -> Result<(), Failure> {
+    io::check_status(&status, ops, common)?;
+    if common.scalar_first {
+        io::to_scalar_first(&mut out);
+    }
+    io::write_status(&status.bits, n, bare, dest.1)?;
+    dest.0.write(&io::out_shape(n, bare, &[4]), &out)
+}
+
+pub fn interpolate(mut args: Args) -> Result<(), Failure> {
+    let common = Common::parse(&mut args)?;
+    let a_path = required(&mut args, "-a")?;
+    let b_path = required(&mut args, "-b")?;
+    let t_text = required(&mut args, "--t")?;
+    let method_text = args.value("--method")?;
+    let ortho = match args.value("--orthonormalize")?.as_deref() {
+        None | Some("svd") => Ortho::Svd,
+        Some("cross") => Ortho::Cross,
+        Some(o) => return Err(Failure::usage(format!("--orthonormalize expects svd or cross, got {o:?}"))),
+    };
+    let method = match method_text.as_deref() {
+        None => Method::Slerp,
+        Some(m) => Method::parse(m, ortho).ok_or_else(|| {
+            Failure::usage(format!(
+                "--method expects lerp, nlerp, slerp, slerp-long, matrix-lerp, euler-lerp:SEQ (e.g. euler-lerp:xyz, euler-lerp:ZXZ) or axis-angle, got {m:?}"
+            ))
+        })?,
+    };
+    let mut inputs = vec![a_path.as_str(), b_path.as_str()];
+    if t_text.trim().parse::<f64>().is_err() {
+        inputs.push(t_text.as_str());
+    }
+    let (dest, status_dest) = outputs(&mut args, &common, &inputs)?;
+    args.finish()?;
+    let a = Operand::load(&a_path, Kind::Quat, "--rep quat", &common)?;
+    let b = Operand::load(&b_path, Kind::Quat, "--rep quat", &common)?;
+    let t = param(&t_text)?;
+    let ops = [&a, &b];
+    let (n, bare) = io::broadcast(&ops)?;
+    let (n, bare) = with_param(n, bare, &t, &a.name)?;
+    let engine = common.engine()?;
+    fn job<R: Real + Element>(
+        engine: &Engine,
+        a: &Operand,
+        b: &Operand,
+        t: &Param,
+        method: Method,
+        n: usize,
+    ) -> Result<(Vec<R>, Status), Failure> {
+        let (av, bv) = (a.values::<R>(), b.values::<R>());
+        let tv: Vec<R> = t.values.iter().map(|&x| R::from_f64(x)).collect();
+        let mut out = vec![R::default(); n * 4];
+        let info = engine.run_with(orient::Kernel::Interpolate, method.flags(), &[&av, &bv, &tv], &mut [&mut out])?;
+        Ok((out, info.status))
+    }
+    if io::use_f64(&common, &ops) || (common.dtype.is_none() && t.f64_file) {
+        let (out, st) = job::<f64>(&engine, &a, &b, &t, method, n)?;
+        write_quats(out, st, n, bare, &ops, &common, (&dest, &status_dest))
+    } else {
+        let (out, st) = job::<f32>(&engine, &a, &b, &t, method, n)?;
+        write_quats(out, st, n, bare, &ops, &common, (&dest, &status_dest))
+    }
+}
+
+pub fn power(mut args: Args) -> Result<(), Failure> {
+    let common = Common::parse(&mut args)?;
+    let q_path = required(&mut args, "-i")?;
+    let t_text = required(&mut args, "--t")?;
+    let mut inputs = vec![q_path.as_str()];
+    if t_text.trim().parse::<f64>().is_err() {
+        inputs.push(t_text.as_str());
+    }
+    let (dest, status_dest) = outputs(&mut args, &common, &inputs)?;
+    args.finish()?;
+    let q = Operand::load(&q_path, Kind::Quat, "--rep quat", &common)?;
+    let t = param(&t_text)?;
+    let (n, bare) = with_param(q.len, q.bare, &t, &q.name)?;
+    let engine = common.engine()?;
+    fn job<R: Real + Element>(engine: &Engine, q: &Operand, t: &Param, n: usize) -> Result<(Vec<R>, Status), Failure> {
+        let qv = q.values::<R>();
+        let tv: Vec<R> = t.values.iter().map(|&x| R::from_f64(x)).collect();
+        let mut out = vec![R::default(); n * 4];
+        let info = engine.run(orient::Kernel::Power, &[&qv, &tv], &mut [&mut out])?;
+        Ok((out, info.status))
+    }
+    if io::use_f64(&common, &[&q]) || (common.dtype.is_none() && t.f64_file) {
+        let (out, st) = job::<f64>(&engine, &q, &t, n)?;
+        write_quats(out, st, n, bare, &[&q], &common, (&dest, &status_dest))
+    } else {
+        let (out, st) = job::<f32>(&engine, &q, &t, n)?;
+        write_quats(out, st, n, bare, &[&q], &common, (&dest, &status_dest))
+    }
+}
+
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [d] => format!("({d},)"),
+        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+fn load_float(path: &str) -> Result<npy::Array, Failure> {
+    let a = npy::read_path(path).map_err(|e| Failure::invalid(e.to_string()))?;
+    if matches!(a.data, Data::U32(_)) {
+        return Err(Failure::invalid(format!(
+            "{path}: dtype uint32 is not a float array (supported: float32, float64)"
+        )));
+    }
+    Ok(a)
+}
+
+pub fn sample(mut args: Args) -> Result<(), Failure> {
+    let common = Common::parse(&mut args)?;
+    let kt_path = required(&mut args, "--times")?;
+    let kq_path = required(&mut args, "--keys")?;
+    let s_path = required(&mut args, "--at")?;
+    let matrix = args.flag("--matrix");
+    let method = match args.value("--method")?.as_deref() {
+        None => SampleMethod::Slerp,
+        Some(m) => SampleMethod::parse(m)
+            .ok_or_else(|| Failure::usage(format!("--method expects slerp, nlerp or squad, got {m:?}")))?,
+    };
+    let (dest, status_dest) = outputs(&mut args, &common, &[&kt_path, &kq_path, &s_path])?;
+    args.finish()?;
+    let kt = load_float(&kt_path)?;
+    let kq = load_float(&kq_path)?;
+    let s = load_float(&s_path)?;
+    // Shapes: one track (K,) (K,4) (M,), or T tracks.
+    let (tracks, k, single) = match kq.shape.as_slice() {
+        [k, 4] => (1, *k, true),
+        [t, k, 4] => (*t, *k, false),
+        other => {
+            return Err(Failure::invalid(format!(
+                "{kq_path}: shape {} does not fit --keys: expected (K, 4) for one track or (T, K, 4)",
+                shape_text(other)
+            )))
+        }
+    };
+    if tracks == 0 || k == 0 {
+        return Err(Failure::invalid(format!("{kq_path}: every track needs at least one key")));
+    }
+    match kt.shape.as_slice() {
+        [kk] if *kk == k => {}
+        [t, kk] if !single && *t == tracks && *kk == k => {}
+        other => {
+            return Err(Failure::invalid(format!(
+                "{kt_path}: shape {} does not fit --times for keys {}: expected ({k},){}",
+                shape_text(other),
+                shape_text(&kq.shape),
+                if single { String::new() } else { format!(" or ({tracks}, {k})") }
+            )))
+        }
+    }
+    let m = match s.shape.as_slice() {
+        [m] => *m,
+        [t, m] if !single && *t == tracks => *m,
+        other => {
+            return Err(Failure::invalid(format!(
+                "{s_path}: shape {} does not fit --at: expected (M,){}",
+                shape_text(other),
+                if single { String::new() } else { format!(" or ({tracks}, M)") }
+            )))
+        }
+    };
+    let shared_at = s.shape.len() == 1;
+    let f64 = match common.dtype {
+        Some(d) => d == npy::Dtype::F64,
+        None => [&kt, &kq, &s].iter().any(|a| a.data.dtype() == npy::Dtype::F64),
+    };
+    let mut keys = kq.data.to_f64();
+    if common.scalar_first {
+        keys.chunks_exact_mut(4).for_each(|q| q.rotate_left(1));
+    }
+    // Strict checks name the file, the track and the key.
+    if !common.lenient {
+        for (i, q) in keys.chunks_exact(4).enumerate() {
+            let (_, st) = orient::cpu::common::f64::quat_check(glam::DVec4::from_slice(q));
+            if st & status::INVALID != 0 {
+                return Err(Failure::invalid(format!(
+                    "{kq_path}: key {} of track {} is invalid: {} (pass --lenient to write NaN instead)",
+                    i % k,
+                    i / k,
+                    status::describe(st)
+                )));
+            }
+        }
+    }
+    let times = kt.data.to_f64();
+    let at = s.data.to_f64();
+    let mut out_shape = if single { vec![m] } else { vec![tracks, m] };
+    let status_shape = out_shape.clone();
+    out_shape.extend_from_slice(if matrix { &[3, 3][..] } else { &[4][..] });
+    let engine = common.engine()?;
+    #[allow(clippy::too_many_arguments)]
+    fn job<R: Real + Element>(
+        engine: &Engine,
+        times: &[f64],
+        keys: &[f64],
+        at: &[f64],
+        (tracks, m, shared_at): (usize, usize, bool),
+        method: SampleMethod,
+        matrix: bool,
+        common: &Common,
+        paths: (&str, &Output, &Option<Output>),
+        shapes: (&[usize], &[usize]),
+    ) -> Result<(), Failure> {
+        let t: Vec<R> = times.iter().map(|&x| R::from_f64(x)).collect();
+        let q: Vec<[R; 4]> = keys.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(R::from_f64)).collect();
+        let tr = Tracks::equal(&t, &q, tracks)?;
+        if let Err(Error::KeysNotIncreasing { track, key }) = tr.check() {
+            let msg = format!("{}: key times not increasing in track {track} at key {key}", paths.0);
+            if !common.lenient {
+                return Err(Failure::invalid(msg));
+            }
+        }
+        let at: Vec<R> = if shared_at && tracks > 1 {
+            at.iter().cycle().take(tracks * m).map(|&x| R::from_f64(x)).collect()
+        } else {
+            at.iter().map(|&x| R::from_f64(x)).collect()
+        };
+        let offsets: Vec<usize> = (0..=tracks).map(|i| i * m).collect();
+        let (mut out, st) = if matrix {
+            let mut o = vec![[R::default(); 9]; at.len()];
+            let st = engine.sample_matrix(&tr, method, &at, &offsets, &mut o)?;
+            (o.into_flattened(), st)
+        } else {
+            let mut o = vec![[R::default(); 4]; at.len()];
+            let st = engine.sample(&tr, method, &at, &offsets, &mut o)?;
+            (o.into_flattened(), st)
+        };
+        io::check_status(&st, &[], common)?;
+        if !matrix && common.scalar_first {
+            io::to_scalar_first(&mut out);
+        }
+        if let Some(sd) = paths.2 {
+            sd.write(shapes.1, &st.bits)?;
+        }
+        paths.1.write(shapes.0, &out)
+    }
+    let dims = (tracks, m, shared_at);
+    let paths = (kt_path.as_str(), &dest, &status_dest);
+    let shapes = (out_shape.as_slice(), status_shape.as_slice());
+    if f64 {
+        job::<f64>(&engine, &times, &keys, &at, dims, method, matrix, &common, paths, shapes)
+    } else {
+        job::<f32>(&engine, &times, &keys, &at, dims, method, matrix, &common, paths, shapes)
+    }
+}
+
+/// The help text of each command in this module, or None.
+pub fn help(cmd: &str) -> Option<String> {
+    let text = match cmd {
+        "interpolate" => INTERPOLATE_HELP,
+        "power" => POWER_HELP,
+        "sample" => SAMPLE_HELP,
+        _ => return None,
+    };
+    Some(format!("{text}{COMMON_HELP}"))
+}
