@@ -38,7 +38,11 @@ fn mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
 
 /// Extrinsic xyz Euler angles to a quaternion: q_z(c) q_y(b) q_x(a).
 fn xyz(a: f64, b: f64, c: f64) -> [f64; 4] {
-    let (x, y, z) = (axis_angle([1.0, 0.0, 0.0], a), axis_angle([0.0, 1.0, 0.0], b), axis_angle([0.0, 0.0, 1.0], c));
+    let (x, y, z) = (
+        axis_angle([1.0, 0.0, 0.0], a),
+        axis_angle([0.0, 1.0, 0.0], b),
+        axis_angle([0.0, 0.0, 1.0], c),
+    );
     mul(z, mul(y, x))
 }
 
@@ -54,7 +58,9 @@ fn angle(a: [f64; 4], b: [f64; 4]) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "interpolation_speed.svg".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "interpolation_speed.svg".into());
     let engine = Engine::new(Backend::Auto)?;
     let deg = std::f64::consts::PI / 180.0;
     let a_near = axis_angle([1.0, 1.0, 0.0], 0.0);
@@ -64,8 +70,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             xyz(0.0, 40.0 * deg, 0.0),
             xyz(120.0 * deg, 88.0 * deg, 120.0 * deg),
         ),
-        ("near-180° pair (179.9° about (1,1,0))", a_near, axis_angle([1.0, 1.0, 0.0], 179.9 * deg)),
-        ("opposite signs (b = −(60° about z))", axis_angle([0.0, 0.0, 1.0], 10.0 * deg), axis_angle([0.0, 0.0, 1.0], 70.0 * deg).map(|x| -x)),
+        (
+            "near-180° pair (179.9° about (1,1,0))",
+            a_near,
+            axis_angle([1.0, 1.0, 0.0], 179.9 * deg),
+        ),
+        (
+            "opposite signs (b = −(60° about z))",
+            axis_angle([0.0, 0.0, 1.0], 10.0 * deg),
+            axis_angle([0.0, 0.0, 1.0], 70.0 * deg).map(|x| -x),
+        ),
     ];
     let xyz_seq = EulerSeq::parse("xyz").ok_or("sequence")?;
     let methods: [(&str, Method, &str); 8] = [
@@ -74,7 +88,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("nlerp", Method::Nlerp, "#2ca02c"),
         ("lerp", Method::Lerp, "#98df8a"),
         ("matrix-lerp svd", Method::MatrixLerp(Ortho::Svd), "#ff7f0e"),
-        ("matrix-lerp cross", Method::MatrixLerp(Ortho::Cross), "#d62728"),
+        (
+            "matrix-lerp cross",
+            Method::MatrixLerp(Ortho::Cross),
+            "#d62728",
+        ),
         ("euler-lerp:xyz", Method::EulerLerp(xyz_seq), "#9467bd"),
         ("axis-angle", Method::AxisAngle, "#8c564b"),
     ];
@@ -82,9 +100,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (w, h, pad) = (900.0, 300.0, 60.0);
     let mut svg = String::new();
     let height = paths.len() as f64 * h + 60.0;
-    writeln!(svg, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{height}" font-family="sans-serif" font-size="12">"#)?;
+    writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{height}" font-family="sans-serif" font-size="12">"#
+    )?;
     writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#)?;
-    writeln!(svg, r#"<text x="{pad}" y="24" font-size="16">Angular speed over t relative to each method's mean (1 = uniform; clipped at 3); backend {}</text>"#, engine.backend().name())?;
+    writeln!(
+        svg,
+        r#"<text x="{pad}" y="24" font-size="16">Angular speed over t relative to each method's mean (1 = uniform; clipped at 3); backend {}</text>"#,
+        engine.backend().name()
+    )?;
     for (p, (title, a, b)) in paths.iter().enumerate() {
         let y0 = 40.0 + p as f64 * h;
         let (pw, ph) = (w - pad - 200.0, h - 70.0);
@@ -93,7 +118,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|(_, m, _)| -> Result<Vec<f64>, orient::Error> {
                 let mut q = vec![[0.0; 4]; t.len()];
                 engine.interpolate(&[*a], &[*b], &t, *m, &mut q)?;
-                Ok(q.windows(2).map(|s| angle(s[0], s[1]) * STEPS as f64).collect())
+                Ok(q.windows(2)
+                    .map(|s| angle(s[0], s[1]) * STEPS as f64)
+                    .collect())
             })
             .collect::<Result<_, _>>()?;
         // Each method's speed over its own mean: 1 everywhere is uniform.
@@ -105,17 +132,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         let top = 3.0;
-        writeln!(svg, r#"<text x="{pad}" y="{}" font-size="14">{title}</text>"#, y0 + 16.0)?;
+        writeln!(
+            svg,
+            r#"<text x="{pad}" y="{}" font-size="14">{title}</text>"#,
+            y0 + 16.0
+        )?;
         let (gx, gy) = (pad, y0 + 30.0);
-        writeln!(svg, r##"<rect x="{gx}" y="{gy}" width="{pw}" height="{ph}" fill="none" stroke="#888"/>"##)?;
+        writeln!(
+            svg,
+            r##"<rect x="{gx}" y="{gy}" width="{pw}" height="{ph}" fill="none" stroke="#888"/>"##
+        )?;
         for k in 0..=4 {
             let v = top * k as f64 / 4.0;
             let y = gy + ph - ph * k as f64 / 4.0;
-            writeln!(svg, r##"<line x1="{gx}" y1="{y:.1}" x2="{}" y2="{y:.1}" stroke="#eee"/><text x="{}" y="{:.1}" text-anchor="end">{v:.2}</text>"##, gx + pw, gx - 4.0, y + 4.0)?;
+            writeln!(
+                svg,
+                r##"<line x1="{gx}" y1="{y:.1}" x2="{}" y2="{y:.1}" stroke="#eee"/><text x="{}" y="{:.1}" text-anchor="end">{v:.2}</text>"##,
+                gx + pw,
+                gx - 4.0,
+                y + 4.0
+            )?;
         }
         for k in 0..=4 {
             let x = gx + pw * k as f64 / 4.0;
-            writeln!(svg, r#"<text x="{x:.1}" y="{}" text-anchor="middle">t = {:.2}</text>"#, gy + ph + 16.0, k as f64 / 4.0)?;
+            writeln!(
+                svg,
+                r#"<text x="{x:.1}" y="{}" text-anchor="middle">t = {:.2}</text>"#,
+                gy + ph + 16.0,
+                k as f64 / 4.0
+            )?;
         }
         for ((name, _, color), s) in methods.iter().zip(&relative) {
             let mut d = String::new();
@@ -124,17 +169,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let y = gy + ph - ph * (v / top).clamp(0.0, 1.0);
                 write!(d, "{}{x:.1},{y:.1} ", if i == 0 { "M" } else { "L" })?;
             }
-            writeln!(svg, r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.5"><title>{name}</title></path>"#)?;
+            writeln!(
+                svg,
+                r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.5"><title>{name}</title></path>"#
+            )?;
         }
         for (k, (name, _, color)) in methods.iter().enumerate() {
             let (lx, ly) = (gx + pw + 16.0, gy + 12.0 + 18.0 * k as f64);
-            writeln!(svg, r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="3"/><text x="{}" y="{}">{name}</text>"#, lx + 20.0, lx + 26.0, ly + 4.0)?;
+            writeln!(
+                svg,
+                r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="3"/><text x="{}" y="{}">{name}</text>"#,
+                lx + 20.0,
+                lx + 26.0,
+                ly + 4.0
+            )?;
         }
         let uneven: Vec<String> = methods
             .iter()
             .zip(&speeds)
             .map(|((name, _, _), s)| {
-                let (lo, hi) = s.iter().fold((f64::MAX, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+                let (lo, hi) = s
+                    .iter()
+                    .fold((f64::MAX, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
                 format!("{name} {lo:.3}..{hi:.3} rad")
             })
             .collect();

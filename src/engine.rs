@@ -444,15 +444,7 @@ impl Engine {
                     Some(_) => cpu::Twin::Table(R::table_twin(kernel), tables),
                     None => cpu::Twin::Element(R::twin(kernel)),
                 };
-                cpu::run(
-                    flags,
-                    spec,
-                    twin,
-                    &args,
-                    outputs,
-                    &mut status,
-                    threads,
-                );
+                cpu::run(flags, spec, twin, &args, outputs, &mut status, threads);
                 Ok(RunInfo {
                     status: Status { bits: status },
                     kernel_time: None,

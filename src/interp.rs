@@ -235,7 +235,10 @@ impl<R: Real> Tracks<R> {
                 };
                 aligned.extend(q.map(R::from_f64));
                 prev = Some(q);
-                if k > w[0] && !(times[k] > times[k - 1]) && bad.last().map(|b: &(usize, usize)| b.0) != Some(track) {
+                if k > w[0]
+                    && times[k].partial_cmp(&times[k - 1]) != Some(std::cmp::Ordering::Greater)
+                    && bad.last().map(|b: &(usize, usize)| b.0) != Some(track)
+                {
                     bad.push((track, k - w[0]));
                 }
             }
@@ -405,8 +408,14 @@ impl Engine {
                     const NAMES: [&str; 4] = ["key times", "keys", "key offsets", "sample offsets"];
                     let name = (0..4)
                         .find(|t| what.starts_with(&format!("table {t} ")))
-                        .map_or(what, |t| format!("the {} of {} keys", NAMES[t], tracks.times.len()));
-                    Error::TableTooLarge { what: name, bytes, limit }
+                        .map_or(what, |t| {
+                            format!("the {} of {} keys", NAMES[t], tracks.times.len())
+                        });
+                    Error::TableTooLarge {
+                        what: name,
+                        bytes,
+                        limit,
+                    }
                 }
                 e => e,
             })?;

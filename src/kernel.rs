@@ -176,12 +176,15 @@ mod reflected {
             k += 1;
         }
         let s = r.bindings[n];
-        let mut ok = s.width == 1 && s.writable && s.scalar.len() == 3 && s.scalar.as_bytes()[0] == b'u';
+        let mut ok =
+            s.width == 1 && s.writable && s.scalar.len() == 3 && s.scalar.as_bytes()[0] == b'u';
         let mut t = 0;
         while t < tables.len() {
             let b = r.bindings[n + 1 + t];
             let index = matches!(tables[t], super::Column::Index);
-            ok = ok && b.width as usize == tables[t].width() && !b.writable
+            ok = ok
+                && b.width as usize == tables[t].width()
+                && !b.writable
                 && (b.scalar.as_bytes()[0] == b'u') == index;
             t += 1;
         }

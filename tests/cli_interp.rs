@@ -19,7 +19,11 @@ fn run(args: &[&str]) -> Output {
 
 fn ok(args: &[&str]) -> Output {
     let o = run(args);
-    assert!(o.status.success(), "orient {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "orient {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     o
 }
 
@@ -27,7 +31,10 @@ fn fails(args: &[&str], code: i32, text: &str) {
     let o = run(args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(code), "orient {args:?}: {err}");
-    assert!(err.contains(text), "orient {args:?}: {err:?} lacks {text:?}");
+    assert!(
+        err.contains(text),
+        "orient {args:?}: {err:?} lacks {text:?}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 
@@ -35,7 +42,8 @@ struct Dir(PathBuf);
 
 impl Dir {
     fn new(name: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("orient-cli-interp-{name}-{}", std::process::id()));
+        let d =
+            std::env::temp_dir().join(format!("orient-cli-interp-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         Dir(d)
@@ -61,11 +69,25 @@ fn load_f64(path: &str) -> (Vec<usize>, Vec<f64>) {
     (a.shape, a.data.to_f64())
 }
 
+/// Every backend this build has.
+fn backends() -> Vec<&'static str> {
+    let mut b = vec!["cpu", "reference"];
+    if cfg!(feature = "gpu") {
+        b.push("gpu");
+    }
+    b
+}
+
 fn quats(n: usize, seed: u32) -> Vec<[f64; 4]> {
     (0..n)
         .map(|i| {
             let f = (i as u32 * 7 + seed) as f64;
-            let q = [(f * 0.7).sin(), (f * 1.1).cos(), (f * 0.3).sin(), (f * 0.9).cos() + 0.1];
+            let q = [
+                (f * 0.7).sin(),
+                (f * 1.1).cos(),
+                (f * 0.3).sin(),
+                (f * 0.9).cos() + 0.1,
+            ];
             let l = q.iter().map(|x| x * x).sum::<f64>().sqrt();
             q.map(|x| x / l)
         })
@@ -87,41 +109,109 @@ fn interpolate_and_power_match_the_library_on_every_backend() {
         ("lerp", Method::Lerp),
         ("slerp-long", Method::SlerpLong),
         ("matrix-lerp", Method::MatrixLerp(Default::default())),
-        ("euler-lerp:ZYX", Method::parse("euler-lerp:ZYX", Default::default()).unwrap()),
+        (
+            "euler-lerp:ZYX",
+            Method::parse("euler-lerp:ZYX", Default::default()).unwrap(),
+        ),
         ("axis-angle", Method::AxisAngle),
     ] {
         let mut want = vec![[0.0; 4]; 9];
-        reference.interpolate(&a, &b, &t, method, &mut want).unwrap();
-        for backend in ["gpu", "cpu", "reference"] {
+        reference
+            .interpolate(&a, &b, &t, method, &mut want)
+            .unwrap();
+        for backend in backends() {
             let out = d.p(&format!("{name}-{backend}.npy"));
-            ok(&["interpolate", "-a", &d.p("a.npy"), "-b", &d.p("b.npy"), "--t", &d.p("t.npy"),
-                 "--method", name, "--backend", backend, "-o", &out, "--quiet"]);
+            ok(&[
+                "interpolate",
+                "-a",
+                &d.p("a.npy"),
+                "-b",
+                &d.p("b.npy"),
+                "--t",
+                &d.p("t.npy"),
+                "--method",
+                name,
+                "--backend",
+                backend,
+                "-o",
+                &out,
+                "--quiet",
+            ]);
             let (shape, got) = load_f64(&out);
             assert_eq!(shape, vec![9, 4]);
-            let e = got.iter().zip(want.as_flattened()).fold(0.0f64, |e, (x, y)| e.max((x - y).abs()));
+            let e = got
+                .iter()
+                .zip(want.as_flattened())
+                .fold(0.0f64, |e, (x, y)| e.max((x - y).abs()));
             assert!(e < 1e-12, "{name} on {backend}: {e:e}");
         }
     }
     // A number for --t broadcasts; bare inputs give a bare output.
     save(&d.p("a1.npy"), &[4], &a[0]);
     save(&d.p("b1.npy"), &[4], &b[0]);
-    ok(&["interpolate", "-a", &d.p("a1.npy"), "-b", &d.p("b1.npy"), "--t", "0.5", "-o", &d.p("one.npy")]);
+    ok(&[
+        "interpolate",
+        "-a",
+        &d.p("a1.npy"),
+        "-b",
+        &d.p("b1.npy"),
+        "--t",
+        "0.5",
+        "-o",
+        &d.p("one.npy"),
+    ]);
     assert_eq!(load_f64(&d.p("one.npy")).0, vec![4]);
-    ok(&["interpolate", "-a", &d.p("a1.npy"), "-b", &d.p("b.npy"), "--t", "-0.5", "-o", &d.p("clamp.npy"),
-         "--status", &d.p("st.npy")]);
+    ok(&[
+        "interpolate",
+        "-a",
+        &d.p("a1.npy"),
+        "-b",
+        &d.p("b.npy"),
+        "--t",
+        "-0.5",
+        "-o",
+        &d.p("clamp.npy"),
+        "--status",
+        &d.p("st.npy"),
+    ]);
     let st = npy::read_path(&d.p("st.npy")).unwrap();
     assert!(matches!(st.data, Data::U32(ref v) if v.iter().all(|&b| b == 512)));
     // power, f32 in gives f32 out.
     let a32: Vec<f32> = a.as_flattened().iter().map(|&x| x as f32).collect();
     save(&d.p("a32.npy"), &[9, 4], &a32);
-    ok(&["power", "-i", &d.p("a32.npy"), "--t", "0.5", "-o", &d.p("half.npy")]);
+    ok(&[
+        "power",
+        "-i",
+        &d.p("a32.npy"),
+        "--t",
+        "0.5",
+        "-o",
+        &d.p("half.npy"),
+    ]);
     let half = npy::read_path(&d.p("half.npy")).unwrap();
     assert_eq!(half.data.dtype(), npy::Dtype::F32);
     // Scalar-first in and out: the same numbers, reordered.
     let sf: Vec<f64> = a.iter().flat_map(|q| [q[3], q[0], q[1], q[2]]).collect();
     save(&d.p("sf.npy"), &[9, 4], &sf);
-    ok(&["power", "-i", &d.p("sf.npy"), "--t", "0.5", "-o", &d.p("sfh.npy"), "--scalar-first"]);
-    ok(&["power", "-i", &d.p("a.npy"), "--t", "0.5", "-o", &d.p("h.npy")]);
+    ok(&[
+        "power",
+        "-i",
+        &d.p("sf.npy"),
+        "--t",
+        "0.5",
+        "-o",
+        &d.p("sfh.npy"),
+        "--scalar-first",
+    ]);
+    ok(&[
+        "power",
+        "-i",
+        &d.p("a.npy"),
+        "--t",
+        "0.5",
+        "-o",
+        &d.p("h.npy"),
+    ]);
     let (_, x) = load_f64(&d.p("sfh.npy"));
     let (_, y) = load_f64(&d.p("h.npy"));
     for (p, q) in x.chunks(4).zip(y.chunks(4)) {
@@ -137,18 +227,122 @@ fn interpolate_errors_follow_the_contract() {
     save(&d.p("m.npy"), &[3, 3, 3], &[0.0f64; 27]);
     save(&d.p("t.npy"), &[5], &[0.5f64; 5]);
     let a = d.p("a.npy");
-    fails(&["interpolate", "-a", &a, "-b", &d.p("b.npy"), "--t", "0.5", "-o", &d.p("o.npy")], 3, "b.npy");
-    fails(&["interpolate", "-a", &a, "-b", &d.p("m.npy"), "--t", "0.5", "-o", &d.p("o.npy")], 3, "m.npy: shape (3, 3, 3)");
-    fails(&["interpolate", "-a", &a, "-b", &a, "--t", &d.p("t.npy"), "-o", &d.p("o.npy")], 3, "t.npy: 5 values");
-    fails(&["interpolate", "-a", &a, "-b", &a, "--t", "0.5", "--method", "cubic", "-o", &d.p("o.npy")], 2, "--method");
-    fails(&["interpolate", "-a", &a, "-b", &a, "--t", "0.5", "--method", "euler-lerp:xxy", "-o", &d.p("o.npy")], 2, "--method");
-    fails(&["interpolate", "-a", &a, "-b", &a, "--t", "0.5", "-o", &a], 2, "also an input");
+    fails(
+        &[
+            "interpolate",
+            "-a",
+            &a,
+            "-b",
+            &d.p("b.npy"),
+            "--t",
+            "0.5",
+            "-o",
+            &d.p("o.npy"),
+        ],
+        3,
+        "b.npy",
+    );
+    fails(
+        &[
+            "interpolate",
+            "-a",
+            &a,
+            "-b",
+            &d.p("m.npy"),
+            "--t",
+            "0.5",
+            "-o",
+            &d.p("o.npy"),
+        ],
+        3,
+        "m.npy: shape (3, 3, 3)",
+    );
+    fails(
+        &[
+            "interpolate",
+            "-a",
+            &a,
+            "-b",
+            &a,
+            "--t",
+            &d.p("t.npy"),
+            "-o",
+            &d.p("o.npy"),
+        ],
+        3,
+        "t.npy: 5 values",
+    );
+    fails(
+        &[
+            "interpolate",
+            "-a",
+            &a,
+            "-b",
+            &a,
+            "--t",
+            "0.5",
+            "--method",
+            "cubic",
+            "-o",
+            &d.p("o.npy"),
+        ],
+        2,
+        "--method",
+    );
+    fails(
+        &[
+            "interpolate",
+            "-a",
+            &a,
+            "-b",
+            &a,
+            "--t",
+            "0.5",
+            "--method",
+            "euler-lerp:xxy",
+            "-o",
+            &d.p("o.npy"),
+        ],
+        2,
+        "--method",
+    );
+    fails(
+        &["interpolate", "-a", &a, "-b", &a, "--t", "0.5", "-o", &a],
+        2,
+        "also an input",
+    );
     let mut bad = quats(3, 1);
     bad[1] = [0.0; 4];
     save(&d.p("z.npy"), &[3, 4], bad.as_flattened());
-    fails(&["interpolate", "-a", &a, "-b", &d.p("z.npy"), "--t", "0.5", "-o", &d.p("o.npy")], 3, "first at index 1 in");
+    fails(
+        &[
+            "interpolate",
+            "-a",
+            &a,
+            "-b",
+            &d.p("z.npy"),
+            "--t",
+            "0.5",
+            "-o",
+            &d.p("o.npy"),
+        ],
+        3,
+        "first at index 1 in",
+    );
     assert!(!std::path::Path::new(&d.p("o.npy")).exists());
-    ok(&["interpolate", "-a", &a, "-b", &d.p("z.npy"), "--t", "0.5", "-o", &d.p("o.npy"), "--lenient", "--quiet"]);
+    ok(&[
+        "interpolate",
+        "-a",
+        &a,
+        "-b",
+        &d.p("z.npy"),
+        "--t",
+        "0.5",
+        "-o",
+        &d.p("o.npy"),
+        "--lenient",
+        "--quiet",
+    ]);
     let (_, v) = load_f64(&d.p("o.npy"));
     assert!(v[4].is_nan() && v[0].is_finite());
 }
@@ -167,47 +361,176 @@ fn sample_shapes_methods_matrix_and_key_order() {
     let tracks = Tracks::equal(&times, &keys, t).unwrap();
     let all_at: Vec<f64> = at.iter().cycle().take(t * m).copied().collect();
     let offsets: Vec<usize> = (0..=t).map(|i| i * m).collect();
-    for (name, method) in [("slerp", SampleMethod::Slerp), ("nlerp", SampleMethod::Nlerp), ("squad", SampleMethod::Squad)] {
+    for (name, method) in [
+        ("slerp", SampleMethod::Slerp),
+        ("nlerp", SampleMethod::Nlerp),
+        ("squad", SampleMethod::Squad),
+    ] {
         let mut want = vec![[0.0; 4]; t * m];
-        reference.sample(&tracks, method, &all_at, &offsets, &mut want).unwrap();
-        for backend in ["gpu", "cpu"] {
+        reference
+            .sample(&tracks, method, &all_at, &offsets, &mut want)
+            .unwrap();
+        for backend in backends() {
             let out = d.p(&format!("{name}-{backend}.npy"));
-            ok(&["sample", "--times", &d.p("kt.npy"), "--keys", &d.p("kq.npy"), "--at", &d.p("s.npy"),
-                 "--method", name, "--backend", backend, "-o", &out, "--quiet"]);
+            ok(&[
+                "sample",
+                "--times",
+                &d.p("kt.npy"),
+                "--keys",
+                &d.p("kq.npy"),
+                "--at",
+                &d.p("s.npy"),
+                "--method",
+                name,
+                "--backend",
+                backend,
+                "-o",
+                &out,
+                "--quiet",
+            ]);
             let (shape, got) = load_f64(&out);
             assert_eq!(shape, vec![t, m, 4]);
-            let e = got.iter().zip(want.as_flattened()).fold(0.0f64, |e, (x, y)| e.max((x - y).abs()));
+            let e = got
+                .iter()
+                .zip(want.as_flattened())
+                .fold(0.0f64, |e, (x, y)| e.max((x - y).abs()));
             assert!(e < 1e-12, "{name} {backend} {e:e}");
         }
     }
-    ok(&["sample", "--times", &d.p("kt.npy"), "--keys", &d.p("kq.npy"), "--at", &d.p("s.npy"), "--matrix",
-         "-o", &d.p("mat.npy"), "--status", &d.p("st.npy"), "--quiet"]);
+    ok(&[
+        "sample",
+        "--times",
+        &d.p("kt.npy"),
+        "--keys",
+        &d.p("kq.npy"),
+        "--at",
+        &d.p("s.npy"),
+        "--matrix",
+        "-o",
+        &d.p("mat.npy"),
+        "--status",
+        &d.p("st.npy"),
+        "--quiet",
+    ]);
     assert_eq!(load_f64(&d.p("mat.npy")).0, vec![t, m, 3, 3]);
     assert_eq!(npy::read_path(&d.p("st.npy")).unwrap().shape, vec![t, m]);
     // One track: (K,) (K,4) (M,) -> (M,4).
     save(&d.p("kq1.npy"), &[k, 4], &keys.as_flattened()[..k * 4]);
-    ok(&["sample", "--times", &d.p("kt.npy"), "--keys", &d.p("kq1.npy"), "--at", &d.p("s.npy"), "-o", &d.p("one.npy"), "--quiet"]);
+    ok(&[
+        "sample",
+        "--times",
+        &d.p("kt.npy"),
+        "--keys",
+        &d.p("kq1.npy"),
+        "--at",
+        &d.p("s.npy"),
+        "-o",
+        &d.p("one.npy"),
+        "--quiet",
+    ]);
     assert_eq!(load_f64(&d.p("one.npy")).0, vec![m, 4]);
     // Shape errors name the file.
-    fails(&["sample", "--times", &d.p("s.npy"), "--keys", &d.p("kq.npy"), "--at", &d.p("s.npy"), "-o", &d.p("x.npy")], 3, "s.npy: shape (7,)");
-    fails(&["sample", "--times", &d.p("kt.npy"), "--keys", &d.p("kt.npy"), "--at", &d.p("s.npy"), "-o", &d.p("x.npy")], 3, "kt.npy: shape (5,) does not fit --keys");
+    fails(
+        &[
+            "sample",
+            "--times",
+            &d.p("s.npy"),
+            "--keys",
+            &d.p("kq.npy"),
+            "--at",
+            &d.p("s.npy"),
+            "-o",
+            &d.p("x.npy"),
+        ],
+        3,
+        "s.npy: shape (7,)",
+    );
+    fails(
+        &[
+            "sample",
+            "--times",
+            &d.p("kt.npy"),
+            "--keys",
+            &d.p("kt.npy"),
+            "--at",
+            &d.p("s.npy"),
+            "-o",
+            &d.p("x.npy"),
+        ],
+        3,
+        "kt.npy: shape (5,) does not fit --keys",
+    );
     // Non-increasing key times: exit 3 naming track and key; --lenient writes NaN there.
     let mut bad_times: Vec<f64> = (0..t * k).map(|i| (i % k) as f64).collect();
     bad_times[k + 3] = 1.0;
     save(&d.p("bad.npy"), &[t, k], &bad_times);
-    fails(&["sample", "--times", &d.p("bad.npy"), "--keys", &d.p("kq.npy"), "--at", &d.p("s.npy"), "-o", &d.p("x.npy")],
-          3, "bad.npy: key times not increasing in track 1 at key 3");
+    fails(
+        &[
+            "sample",
+            "--times",
+            &d.p("bad.npy"),
+            "--keys",
+            &d.p("kq.npy"),
+            "--at",
+            &d.p("s.npy"),
+            "-o",
+            &d.p("x.npy"),
+        ],
+        3,
+        "bad.npy: key times not increasing in track 1 at key 3",
+    );
     assert!(!std::path::Path::new(&d.p("x.npy")).exists());
-    ok(&["sample", "--times", &d.p("bad.npy"), "--keys", &d.p("kq.npy"), "--at", &d.p("s.npy"), "-o", &d.p("x.npy"), "--lenient", "--quiet"]);
+    ok(&[
+        "sample",
+        "--times",
+        &d.p("bad.npy"),
+        "--keys",
+        &d.p("kq.npy"),
+        "--at",
+        &d.p("s.npy"),
+        "-o",
+        &d.p("x.npy"),
+        "--lenient",
+        "--quiet",
+    ]);
     let (_, v) = load_f64(&d.p("x.npy"));
     assert!(v[m * 4].is_nan() && v[0].is_finite() && v[2 * m * 4].is_finite());
     // An invalid key names the file, track and key.
     let mut zero = keys.clone();
     zero[k + 2] = [0.0; 4];
     save(&d.p("kz.npy"), &[t, k, 4], zero.as_flattened());
-    fails(&["sample", "--times", &d.p("kt.npy"), "--keys", &d.p("kz.npy"), "--at", &d.p("s.npy"), "-o", &d.p("y.npy")],
-          3, "kz.npy: key 2 of track 1");
-    fails(&["sample", "--times", &d.p("kt.npy"), "--keys", &d.p("kq.npy"), "--at", &d.p("s.npy"), "--method", "cubic", "-o", &d.p("y.npy")], 2, "--method");
+    fails(
+        &[
+            "sample",
+            "--times",
+            &d.p("kt.npy"),
+            "--keys",
+            &d.p("kz.npy"),
+            "--at",
+            &d.p("s.npy"),
+            "-o",
+            &d.p("y.npy"),
+        ],
+        3,
+        "kz.npy: key 2 of track 1",
+    );
+    fails(
+        &[
+            "sample",
+            "--times",
+            &d.p("kt.npy"),
+            "--keys",
+            &d.p("kq.npy"),
+            "--at",
+            &d.p("s.npy"),
+            "--method",
+            "cubic",
+            "-o",
+            &d.p("y.npy"),
+        ],
+        2,
+        "--method",
+    );
     let h = ok(&["sample", "--help"]);
     assert!(String::from_utf8_lossy(&h.stdout).contains("own"));
 }

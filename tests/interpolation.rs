@@ -8,7 +8,9 @@ mod common;
 
 use orient::interp::{EulerSeq, Method, Ortho};
 use orient::status::{DEGENERATE, GIMBAL_LOCK, INVALID, NONFINITE, OUT_OF_RANGE};
-use orient::{Engine, Real};
+use orient::Engine;
+#[cfg(feature = "gpu")]
+use orient::Real;
 
 /// Every method, with Euler lerp in a Tait-Bryan and a proper sequence.
 fn methods() -> Vec<Method> {
@@ -40,7 +42,11 @@ fn dot(a: [f64; 4], b: [f64; 4]) -> f64 {
 fn angle_between(a: [f64; 4], b: [f64; 4]) -> f64 {
     let s = if dot(a, b) < 0.0 { -1.0 } else { 1.0 };
     let norm = |f: &dyn Fn(f64, f64) -> f64| {
-        a.iter().zip(&b).map(|(x, y)| f(*x, s * y).powi(2)).sum::<f64>().sqrt()
+        a.iter()
+            .zip(&b)
+            .map(|(x, y)| f(*x, s * y).powi(2))
+            .sum::<f64>()
+            .sqrt()
     };
     4.0 * norm(&|x, y| x - y).atan2(norm(&|x, y| x + y))
 }
@@ -53,10 +59,16 @@ fn hard_pairs() -> Vec<([f64; 4], [f64; 4])> {
         (a, a),
         (a, axis_angle([1.0, 2.0, 3.0], 0.7 + 1e-6)),
         (a, a.map(|c| -c)),
-        (axis_angle([0.0, 0.0, 1.0], 0.1), axis_angle([0.0, 0.0, 1.0], 0.1 + std::f64::consts::PI - 1e-6)),
+        (
+            axis_angle([0.0, 0.0, 1.0], 0.1),
+            axis_angle([0.0, 0.0, 1.0], 0.1 + std::f64::consts::PI - 1e-6),
+        ),
         ([0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0]),
         (a, axis_angle([-2.0, 0.5, 1.0], 2.5)),
-        (axis_angle([0.0, 0.0, 1.0], 1.0), axis_angle([0.0, 0.0, -1.0], 0.5)),
+        (
+            axis_angle([0.0, 0.0, 1.0], 1.0),
+            axis_angle([0.0, 0.0, -1.0], 0.5),
+        ),
     ]
 }
 
@@ -84,12 +96,16 @@ fn slerp_edge_cases_are_finite_unit_exact_at_the_ends_and_constant_speed() {
                 assert!(q.iter().all(|c| c.is_finite()), "{q:?}");
                 assert!((dot(q, q) - 1.0).abs() < 1e-14, "unit at t={t}: {q:?}");
                 let d = angle_between(a, q);
-                assert!((d - t * total).abs() < 1e-9, "constant speed: t={t} d={d} total={total}");
+                assert!(
+                    (d - t * total).abs() < 1e-9,
+                    "constant speed: t={t} d={d} total={total}"
+                );
             }
         }
     }
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn gpu_slerp_edge_cases_agree_with_the_f64_reference() {
     let gpu = common::gpu(Default::default());
@@ -104,11 +120,23 @@ fn gpu_slerp_edge_cases_agree_with_the_f64_reference() {
             assert!(e < 1e-14, "f64 gpu {g:?} vs reference {r:?}");
             let mut g32 = [[0.0f32; 4]];
             let st = gpu
-                .interpolate(&[a.map(|c| c as f32)], &[b.map(|c| c as f32)], &[t as f32], Method::Slerp, &mut g32)
+                .interpolate(
+                    &[a.map(|c| c as f32)],
+                    &[b.map(|c| c as f32)],
+                    &[t as f32],
+                    Method::Slerp,
+                    &mut g32,
+                )
                 .unwrap();
             assert_eq!(st.bits[0] & !4, 0);
-            let e = (0..4).map(|i| (f64::from(g32[0][i]) - r[i]).abs()).fold(0.0, f64::max);
-            assert!(e < 1e-6, "f32 gpu {:?} vs f64 reference {r:?}: {e:e}", g32[0]);
+            let e = (0..4)
+                .map(|i| (f64::from(g32[0][i]) - r[i]).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                e < 1e-6,
+                "f32 gpu {:?} vs f64 reference {r:?}: {e:e}",
+                g32[0]
+            );
         }
     }
     common::assert_no_validation_messages(&gpu);
@@ -130,7 +158,9 @@ fn slerp_equals_p_times_p_inverse_q_to_the_t() {
             let mut r = [[0.0; 4]];
             engine.compose(&[p], &pw, &mut r).unwrap();
             let sign = if dot(s, r[0]) < 0.0 { -1.0 } else { 1.0 };
-            let e = (0..4).map(|i| (s[i] - sign * r[0][i]).abs()).fold(0.0, f64::max);
+            let e = (0..4)
+                .map(|i| (s[i] - sign * r[0][i]).abs())
+                .fold(0.0, f64::max);
             assert!(e < 1e-12, "slerp {s:?} vs p (p^-1 q)^t {:?} at t={t}", r[0]);
         }
     }
@@ -141,7 +171,13 @@ fn power_scales_the_angle_on_the_shortest_branch() {
     let engine = common::reference();
     let q = axis_angle([0.0, 1.0, 0.0], 2.0);
     let mut out = [[0.0; 4]; 3];
-    let st = engine.power(&[q, q.map(|c| -c), [0.0, 0.0, 0.0, 1.0]], &[0.5, 0.5, 3.0], &mut out).unwrap();
+    let st = engine
+        .power(
+            &[q, q.map(|c| -c), [0.0, 0.0, 0.0, 1.0]],
+            &[0.5, 0.5, 3.0],
+            &mut out,
+        )
+        .unwrap();
     assert_eq!(st.union(), 0);
     let half = axis_angle([0.0, 1.0, 0.0], 1.0);
     for o in &out[..2] {
@@ -153,7 +189,10 @@ fn power_scales_the_angle_on_the_shortest_branch() {
 #[test]
 fn long_arc_goes_the_other_way_and_flags_a_equal_b() {
     let engine = common::reference();
-    let (a, b) = (axis_angle([0.0, 0.0, 1.0], 0.0), axis_angle([0.0, 0.0, 1.0], 1.0));
+    let (a, b) = (
+        axis_angle([0.0, 0.0, 1.0], 0.0),
+        axis_angle([0.0, 0.0, 1.0], 1.0),
+    );
     let (mid, st) = interp(&engine, a, b, 0.5, Method::SlerpLong);
     assert_eq!(st, 0);
     // Halfway round the long way: 0.5 - pi about z.
@@ -178,7 +217,13 @@ fn fallbacks_set_bit_128() {
         let (_, st) = interp(&engine, id, flip, 0.25, Method::MatrixLerp(o));
         assert_eq!(st, 0, "{o:?}");
     }
-    let (_, st) = interp(&engine, axis_angle([0.0, 0.0, 1.0], 1.0), axis_angle([0.0, 0.0, -1.0], 1.0), 0.5, Method::AxisAngle);
+    let (_, st) = interp(
+        &engine,
+        axis_angle([0.0, 0.0, 1.0], 1.0),
+        axis_angle([0.0, 0.0, -1.0], 1.0),
+        0.5,
+        Method::AxisAngle,
+    );
     assert_eq!(st, DEGENERATE);
     let (q, st) = interp(&engine, id, id.map(|c| -c), 0.5, Method::Lerp);
     assert_eq!((q, st), ([0.0; 4], DEGENERATE));
@@ -207,7 +252,10 @@ fn euler_conversions_round_trip_in_all_24_sequences() {
     let mut quats: Vec<[f64; 4]> = (0..200)
         .map(|i| {
             let f = i as f64;
-            axis_angle([(f * 0.37).sin(), (f * 1.3).cos(), (f * 0.11).sin() + 0.1], f * 0.1)
+            axis_angle(
+                [(f * 0.37).sin(), (f * 1.3).cos(), (f * 0.11).sin() + 0.1],
+                f * 0.1,
+            )
         })
         .collect();
     for seq in &seqs {
@@ -215,7 +263,11 @@ fn euler_conversions_round_trip_in_all_24_sequences() {
         let (i, j) = (code & 3, (code >> 2) & 3);
         // Gimbal-locked rotations of this sequence: middle angle 0, ±π/2 or π.
         let proper = (code & 3) == (code >> 4) & 3;
-        for mid in if proper { [0.0, std::f64::consts::PI] } else { [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] } {
+        for mid in if proper {
+            [0.0, std::f64::consts::PI]
+        } else {
+            [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2]
+        } {
             let q = euler_to_quat(glam::DVec3::new(0.3, mid, -0.4), code);
             quats.push(q.to_array());
         }
@@ -227,7 +279,10 @@ fn euler_conversions_round_trip_in_all_24_sequences() {
             let (e, gimbal) = quat_to_euler(qv, seq.code());
             let back = euler_to_quat(e, seq.code());
             let d = dot(back.to_array(), *q).abs();
-            assert!(d > 1.0 - 1e-12, "{seq:?} q={q:?} e={e:?} back={back:?} gimbal={gimbal}");
+            assert!(
+                d > 1.0 - 1e-12,
+                "{seq:?} q={q:?} e={e:?} back={back:?} gimbal={gimbal}"
+            );
             assert!(e.x.abs() <= std::f64::consts::PI && e.z.abs() <= std::f64::consts::PI);
             if gimbal {
                 assert_eq!(e.z, 0.0, "third angle 0 at gimbal lock");
@@ -255,6 +310,7 @@ fn every_method_hits_the_ends() {
     }
 }
 
+#[cfg(feature = "gpu")]
 /// GPU against the reference for every method on seeded random pairs plus
 /// the hard pairs, t in [0, 1] (some outside), in f32 and f64.
 fn gpu_vs_reference<R: Real>(tol: f64) {
@@ -262,13 +318,21 @@ fn gpu_vs_reference<R: Real>(tol: f64) {
     let reference = common::reference();
     let n = 700;
     let inputs = common::kernel_inputs::<R>(orient::Kernel::Interpolate, n, 11);
-    let mut a: Vec<[R; 4]> = inputs[0].chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
-    let mut b: Vec<[R; 4]> = inputs[1].chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+    let mut a: Vec<[R; 4]> = inputs[0]
+        .chunks(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .collect();
+    let mut b: Vec<[R; 4]> = inputs[1]
+        .chunks(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .collect();
     for (k, (x, y)) in hard_pairs().into_iter().enumerate() {
         a[k] = x.map(R::from_f64);
         b[k] = y.map(R::from_f64);
     }
-    let t: Vec<R> = (0..n).map(|i| R::from_f64((i as f64 * 0.618_034) % 1.2 - 0.1)).collect();
+    let t: Vec<R> = (0..n)
+        .map(|i| R::from_f64((i as f64 * 0.618_034) % 1.2 - 0.1))
+        .collect();
     for m in methods() {
         let mut g = vec![[R::default(); 4]; n];
         let mut r = g.clone();
@@ -276,21 +340,44 @@ fn gpu_vs_reference<R: Real>(tol: f64) {
         let sr = reference.interpolate(&a, &b, &t, m, &mut r).unwrap();
         common::assert_no_validation_messages(&gpu);
         for i in 0..n {
-            assert_eq!(sg.bits[i], sr.bits[i], "{m:?} {} status of {i}: a={:?} b={:?} t={:?}", R::NAME, a[i], b[i], t[i]);
+            assert_eq!(
+                sg.bits[i],
+                sr.bits[i],
+                "{m:?} {} status of {i}: a={:?} b={:?} t={:?}",
+                R::NAME,
+                a[i],
+                b[i],
+                t[i]
+            );
             let e = (0..4).fold(0.0f64, |e, c| {
                 let (x, y) = (g[i][c].to_f64(), r[i][c].to_f64());
-                if x.is_nan() && y.is_nan() { e } else { e.max((x - y).abs()) }
+                if x.is_nan() && y.is_nan() {
+                    e
+                } else {
+                    e.max((x - y).abs())
+                }
             });
-            assert!(e <= tol, "{m:?} {} element {i}: gpu {:?} vs reference {:?} ({e:e}) a={:?} b={:?} t={:?}", R::NAME, g[i], r[i], a[i], b[i], t[i]);
+            assert!(
+                e <= tol,
+                "{m:?} {} element {i}: gpu {:?} vs reference {:?} ({e:e}) a={:?} b={:?} t={:?}",
+                R::NAME,
+                g[i],
+                r[i],
+                a[i],
+                b[i],
+                t[i]
+            );
         }
     }
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn gpu_vs_reference_every_method_f32() {
     gpu_vs_reference::<f32>(2e-5);
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn gpu_vs_reference_every_method_f64() {
     gpu_vs_reference::<f64>(1e-12);

@@ -9,9 +9,24 @@ mod common;
 
 use orient::interp::{Method, SampleMethod, Tracks};
 use orient::status::{KEYS_NOT_INCREASING, OUT_OF_RANGE};
-use orient::{Backend, Engine, EngineConfig, Error, Real};
+#[cfg(feature = "gpu")]
+use orient::{Backend, EngineConfig, Real};
+use orient::{Engine, Error};
 
-const METHODS: [SampleMethod; 3] = [SampleMethod::Slerp, SampleMethod::Nlerp, SampleMethod::Squad];
+/// The reference, and the GPU when built with it.
+#[allow(unused_mut)]
+fn engines() -> Vec<Engine> {
+    let mut e = vec![common::reference()];
+    #[cfg(feature = "gpu")]
+    e.push(common::gpu(Default::default()));
+    e
+}
+
+const METHODS: [SampleMethod; 3] = [
+    SampleMethod::Slerp,
+    SampleMethod::Nlerp,
+    SampleMethod::Squad,
+];
 
 fn aa(axis: [f64; 3], angle: f64) -> [f64; 4] {
     let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
@@ -23,23 +38,37 @@ fn dot(a: [f64; 4], b: [f64; 4]) -> f64 {
     a.iter().zip(&b).map(|(x, y)| x * y).sum()
 }
 
-fn one_track(engine: &Engine, times: &[f64], keys: &[[f64; 4]], at: &[f64], m: SampleMethod) -> (Vec<[f64; 4]>, Vec<u32>) {
+fn one_track(
+    engine: &Engine,
+    times: &[f64],
+    keys: &[[f64; 4]],
+    at: &[f64],
+    m: SampleMethod,
+) -> (Vec<[f64; 4]>, Vec<u32>) {
     let tracks = Tracks::new(times, keys, &[0, keys.len()]).unwrap();
     let mut out = vec![[0.0; 4]; at.len()];
-    let st = engine.sample(&tracks, m, at, &[0, at.len()], &mut out).unwrap();
+    let st = engine
+        .sample(&tracks, m, at, &[0, at.len()], &mut out)
+        .unwrap();
     (out, st.bits)
 }
 
 #[test]
 fn one_and_two_keys_on_keys_and_outside() {
-    for engine in [common::reference(), common::gpu(Default::default())] {
+    for engine in engines() {
         let q = aa([1.0, 1.0, 0.0], 0.8);
         for m in METHODS {
             let (out, st) = one_track(&engine, &[2.0], &[q], &[1.0, 2.0, 3.0], m);
             assert_eq!(st, vec![OUT_OF_RANGE, 0, OUT_OF_RANGE], "{m:?}");
             assert!(out.iter().all(|o| *o == q), "{m:?} {out:?}");
             let r = aa([0.0, 0.0, 1.0], 2.0);
-            let (out, st) = one_track(&engine, &[0.0, 1.0], &[q, r], &[-1.0, 0.0, 0.5, 1.0, 7.0], m);
+            let (out, st) = one_track(
+                &engine,
+                &[0.0, 1.0],
+                &[q, r],
+                &[-1.0, 0.0, 0.5, 1.0, 7.0],
+                m,
+            );
             assert_eq!(st, vec![OUT_OF_RANGE, 0, 0, 0, OUT_OF_RANGE], "{m:?}");
             assert_eq!(out[0], q);
             assert_eq!(out[1], q);
@@ -52,7 +81,9 @@ fn one_and_two_keys_on_keys_and_outside() {
 
 #[test]
 fn samples_on_every_key_give_the_key() {
-    let keys: Vec<[f64; 4]> = (0..6).map(|k| aa([1.0, k as f64, 2.0], 0.5 * k as f64)).collect();
+    let keys: Vec<[f64; 4]> = (0..6)
+        .map(|k| aa([1.0, k as f64, 2.0], 0.5 * k as f64))
+        .collect();
     let times = [0.0, 0.5, 1.5, 2.0, 4.0, 4.5];
     for m in METHODS {
         let (out, st) = one_track(&common::reference(), &times, &keys, &times, m);
@@ -75,13 +106,28 @@ fn keys_are_sign_aligned_and_slerp_sampling_is_interpolate_on_the_segment() {
     assert!(dot([k[0], k[1], k[2], k[3]], [k[4], k[5], k[6], k[7]]) >= 0.0);
     assert!(dot([k[4], k[5], k[6], k[7]], [k[8], k[9], k[10], k[11]]) >= 0.0);
     let at = [0.25, 0.75, 1.5, 2.9];
-    let (out, _) = one_track(&reference, &[0.0, 1.0, 3.0], &keys, &at, SampleMethod::Slerp);
+    let (out, _) = one_track(
+        &reference,
+        &[0.0, 1.0, 3.0],
+        &keys,
+        &at,
+        SampleMethod::Slerp,
+    );
     let seg = |i: usize| -> [f64; 4] { [k[4 * i], k[4 * i + 1], k[4 * i + 2], k[4 * i + 3]] };
     for (s, o) in at.iter().zip(&out) {
-        let (j, h) = if *s < 1.0 { (0, *s) } else { (1, (s - 1.0) / 2.0) };
+        let (j, h) = if *s < 1.0 {
+            (0, *s)
+        } else {
+            (1, (s - 1.0) / 2.0)
+        };
         let mut want = [[0.0; 4]];
-        reference.interpolate(&[seg(j)], &[seg(j + 1)], &[h], Method::Slerp, &mut want).unwrap();
-        assert!((0..4).all(|c| (o[c] - want[0][c]).abs() < 1e-15), "{o:?} vs {want:?}");
+        reference
+            .interpolate(&[seg(j)], &[seg(j + 1)], &[h], Method::Slerp, &mut want)
+            .unwrap();
+        assert!(
+            (0..4).all(|c| (o[c] - want[0][c]).abs() < 1e-15),
+            "{o:?} vs {want:?}"
+        );
     }
     // Continuous signs: consecutive samples in one hemisphere.
     let at: Vec<f64> = (0..=300).map(|i| i as f64 * 0.01).collect();
@@ -99,34 +145,60 @@ fn non_increasing_times_name_track_and_key() {
         Err(Error::KeysNotIncreasing { track: 1, key: 2 }) => {}
         other => panic!("{other:?}"),
     }
-    for engine in [common::reference(), common::gpu(Default::default())] {
+    for engine in engines() {
         let mut out = vec![[0.0f64; 4]; 4];
         let st = engine
-            .sample(&tracks, SampleMethod::Slerp, &[0.5, 1.5, 0.5, 0.7], &[0, 2, 4], &mut out)
+            .sample(
+                &tracks,
+                SampleMethod::Slerp,
+                &[0.5, 1.5, 0.5, 0.7],
+                &[0, 2, 4],
+                &mut out,
+            )
             .unwrap();
         assert_eq!(st.bits[..2], [0, 0]);
         assert!(st.bits[2..].iter().all(|b| b & KEYS_NOT_INCREASING != 0));
         assert!(out[2][0].is_nan() && out[3][3].is_nan());
     }
-    assert!(Tracks::new(&[0.0], &[q], &[0, 0, 1]).is_err(), "empty track");
-    assert!(Tracks::new(&[0.0, 1.0], &[q], &[0, 1]).is_err(), "length mismatch");
+    assert!(
+        Tracks::new(&[0.0], &[q], &[0, 0, 1]).is_err(),
+        "empty track"
+    );
+    assert!(
+        Tracks::new(&[0.0, 1.0], &[q], &[0, 1]).is_err(),
+        "length mismatch"
+    );
 }
 
 #[test]
 fn squad_passes_through_its_keys_and_is_smooth_at_them() {
-    let keys: Vec<[f64; 4]> = (0..5).map(|k| aa([1.0, (k as f64).sin(), 0.5], 0.6 * k as f64)).collect();
+    let keys: Vec<[f64; 4]> = (0..5)
+        .map(|k| aa([1.0, (k as f64).sin(), 0.5], 0.6 * k as f64))
+        .collect();
     let times = [0.0, 1.0, 2.0, 3.0, 4.0];
     let eps = 1e-5;
     let at = [1.0 - eps, 1.0, 1.0 + eps, 2.0 - eps, 2.0, 2.0 + eps];
-    let (out, _) = one_track(&common::reference(), &times, &keys, &at, SampleMethod::Squad);
+    let (out, _) = one_track(
+        &common::reference(),
+        &times,
+        &keys,
+        &at,
+        SampleMethod::Squad,
+    );
     for c in [0, 3] {
         // Equal one-sided derivatives at the key (C1).
         let d1: Vec<f64> = (0..4).map(|i| (out[c + 1][i] - out[c][i]) / eps).collect();
-        let d2: Vec<f64> = (0..4).map(|i| (out[c + 2][i] - out[c + 1][i]) / eps).collect();
-        assert!((0..4).all(|i| (d1[i] - d2[i]).abs() < 1e-3), "{d1:?} vs {d2:?}");
+        let d2: Vec<f64> = (0..4)
+            .map(|i| (out[c + 2][i] - out[c + 1][i]) / eps)
+            .collect();
+        assert!(
+            (0..4).all(|i| (d1[i] - d2[i]).abs() < 1e-3),
+            "{d1:?} vs {d2:?}"
+        );
     }
 }
 
+#[cfg(feature = "gpu")]
 /// Unequal tracks (1, 2, 3 and 40 keys, one with no samples), times in and
 /// out of range and on keys, non-unit keys.
 fn random_tracks<R: Real>(seed: u64) -> (Tracks<R>, Vec<R>, Vec<usize>) {
@@ -162,9 +234,14 @@ fn random_tracks<R: Real>(seed: u64) -> (Tracks<R>, Vec<R>, Vec<usize>) {
         }
         at_offsets.push(at.len());
     }
-    (Tracks::new(&times, &keys, &offsets).unwrap(), at, at_offsets)
+    (
+        Tracks::new(&times, &keys, &offsets).unwrap(),
+        at,
+        at_offsets,
+    )
 }
 
+#[cfg(feature = "gpu")]
 fn gpu_vs_reference<R: Real>(config: EngineConfig, tol: f64) -> usize {
     let gpu = common::gpu(config);
     let reference = common::reference();
@@ -174,20 +251,42 @@ fn gpu_vs_reference<R: Real>(config: EngineConfig, tol: f64) -> usize {
         let mut g = vec![[R::default(); 4]; at.len()];
         let mut r = g.clone();
         let sg = gpu.sample(&tracks, m, &at, &at_offsets, &mut g).unwrap();
-        let sr = reference.sample(&tracks, m, &at, &at_offsets, &mut r).unwrap();
+        let sr = reference
+            .sample(&tracks, m, &at, &at_offsets, &mut r)
+            .unwrap();
         let mut gm = vec![[R::default(); 9]; at.len()];
         let mut rm = gm.clone();
-        let smg = gpu.sample_matrix(&tracks, m, &at, &at_offsets, &mut gm).unwrap();
-        reference.sample_matrix(&tracks, m, &at, &at_offsets, &mut rm).unwrap();
+        let smg = gpu
+            .sample_matrix(&tracks, m, &at, &at_offsets, &mut gm)
+            .unwrap();
+        reference
+            .sample_matrix(&tracks, m, &at, &at_offsets, &mut rm)
+            .unwrap();
         common::assert_no_validation_messages(&gpu);
         assert_eq!(sg.bits, sr.bits, "{m:?} {}", R::NAME);
         assert_eq!(smg.bits, sr.bits, "{m:?} {}", R::NAME);
         assert!(sr.bits.iter().any(|&b| b & OUT_OF_RANGE != 0));
         for i in 0..at.len() {
-            let e = (0..4).fold(0.0f64, |e, c| e.max((g[i][c].to_f64() - r[i][c].to_f64()).abs()));
-            assert!(e <= tol, "{m:?} {} sample {i}: {:?} vs {:?}", R::NAME, g[i], r[i]);
-            let e = (0..9).fold(0.0f64, |e, c| e.max((gm[i][c].to_f64() - rm[i][c].to_f64()).abs()));
-            assert!(e <= 2.0 * tol, "{m:?} {} matrix {i}: {:?} vs {:?}", R::NAME, gm[i], rm[i]);
+            let e = (0..4).fold(0.0f64, |e, c| {
+                e.max((g[i][c].to_f64() - r[i][c].to_f64()).abs())
+            });
+            assert!(
+                e <= tol,
+                "{m:?} {} sample {i}: {:?} vs {:?}",
+                R::NAME,
+                g[i],
+                r[i]
+            );
+            let e = (0..9).fold(0.0f64, |e, c| {
+                e.max((gm[i][c].to_f64() - rm[i][c].to_f64()).abs())
+            });
+            assert!(
+                e <= 2.0 * tol,
+                "{m:?} {} matrix {i}: {:?} vs {:?}",
+                R::NAME,
+                gm[i],
+                rm[i]
+            );
         }
         // The matrix output is the quaternion output's matrix.
         let mut m2 = vec![[R::default(); 9]; at.len()];
@@ -195,7 +294,9 @@ fn gpu_vs_reference<R: Real>(config: EngineConfig, tol: f64) -> usize {
         reference.normalize(&r, &mut unit).unwrap();
         reference.quat_to_matrix(&unit, &mut m2).unwrap();
         for i in 0..at.len() {
-            let e = (0..9).fold(0.0f64, |e, c| e.max((m2[i][c].to_f64() - rm[i][c].to_f64()).abs()));
+            let e = (0..9).fold(0.0f64, |e, c| {
+                e.max((m2[i][c].to_f64() - rm[i][c].to_f64()).abs())
+            });
             assert!(e <= 2.0 * tol, "matrix of sample {i}");
         }
         let info = gpu
@@ -213,23 +314,30 @@ fn gpu_vs_reference<R: Real>(config: EngineConfig, tol: f64) -> usize {
             )
             .unwrap();
         // Malformed offsets on the low-level call: flagged, never a crash.
-        assert!(info.status.bits.iter().all(|&b| b & KEYS_NOT_INCREASING != 0));
+        assert!(info
+            .status
+            .bits
+            .iter()
+            .all(|&b| b & KEYS_NOT_INCREASING != 0));
         chunks = info.chunks;
     }
     common::assert_no_validation_messages(&gpu);
     chunks
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn gpu_vs_reference_every_method_f32() {
     gpu_vs_reference::<f32>(EngineConfig::default(), 3e-6);
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn gpu_vs_reference_every_method_f64() {
     gpu_vs_reference::<f64>(EngineConfig::default(), 1e-13);
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn tables_are_bound_whole_in_every_chunk() {
     // 256 samples per chunk: the 461 samples take two chunks, each binding
@@ -244,6 +352,7 @@ fn tables_are_bound_whole_in_every_chunk() {
     assert_eq!(chunks, 2);
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn a_table_over_the_binding_limit_is_a_typed_error() {
     let gpu = common::gpu(EngineConfig {
@@ -255,21 +364,37 @@ fn a_table_over_the_binding_limit_is_a_typed_error() {
     let times: Vec<f32> = (0..n).map(|i| i as f32).collect();
     let tracks = Tracks::new(&times, &keys, &[0, n]).unwrap();
     let mut out = vec![[0.0f32; 4]; 3];
-    match gpu.sample(&tracks, SampleMethod::Slerp, &[0.5, 1.0, 2.0], &[0, 3], &mut out) {
-        Err(Error::TableTooLarge { what, bytes: 8000, limit: 4096 }) => {
+    match gpu.sample(
+        &tracks,
+        SampleMethod::Slerp,
+        &[0.5, 1.0, 2.0],
+        &[0, 3],
+        &mut out,
+    ) {
+        Err(Error::TableTooLarge {
+            what,
+            bytes: 8000,
+            limit: 4096,
+        }) => {
             assert_eq!(what, "the key times of 2000 keys")
         }
         other => panic!("{other:?}"),
     }
 }
 
+#[cfg(feature = "gpu")]
 #[test]
 fn a_million_samples_over_ten_thousand_tracks_in_one_call() {
     let (t, k, m) = (10_000usize, 16usize, 100usize);
     let mut keys = Vec::with_capacity(t * k);
     for i in 0..t * k {
         let f = i as f32;
-        keys.push([(f * 0.1).sin(), (f * 0.37).cos(), (f * 0.05).sin(), 1.0 + (f * 0.2).cos()]);
+        keys.push([
+            (f * 0.1).sin(),
+            (f * 0.37).cos(),
+            (f * 0.05).sin(),
+            1.0 + (f * 0.2).cos(),
+        ]);
     }
     let times: Vec<f32> = (0..k).map(|j| j as f32 * 0.5).collect();
     let tracks = Tracks::equal(&times, &keys, t).unwrap();
@@ -279,10 +404,16 @@ fn a_million_samples_over_ten_thousand_tracks_in_one_call() {
     let cpu = Engine::new(Backend::Cpu).unwrap();
     let mut g = vec![[0.0f32; 4]; t * m];
     let mut c = g.clone();
-    let sg = gpu.sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut g).unwrap();
-    let sc = cpu.sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut c).unwrap();
+    let sg = gpu
+        .sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut g)
+        .unwrap();
+    let sc = cpu
+        .sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut c)
+        .unwrap();
     common::assert_no_validation_messages(&gpu);
     assert_eq!(sg.bits, sc.bits);
-    let e = g.iter().zip(&c).fold(0.0f32, |e, (a, b)| (0..4).fold(e, |e, i| e.max((a[i] - b[i]).abs())));
+    let e = g.iter().zip(&c).fold(0.0f32, |e, (a, b)| {
+        (0..4).fold(e, |e, i| e.max((a[i] - b[i]).abs()))
+    });
     assert!(e < 3e-6, "max diff {e}");
 }

@@ -71,7 +71,9 @@ fn param(text: &str) -> Result<Param, Failure> {
     }
     let a = npy::read_path(text).map_err(|e| Failure::invalid(e.to_string()))?;
     if matches!(a.data, Data::U32(_)) {
-        return Err(Failure::invalid(format!("{text}: dtype uint32 is not a float array")));
+        return Err(Failure::invalid(format!(
+            "{text}: dtype uint32 is not a float array"
+        )));
     }
     if a.shape.len() != 1 {
         return Err(Failure::invalid(format!(
@@ -127,7 +129,11 @@ pub fn interpolate(mut args: Args) -> Result<(), Failure> {
     let ortho = match args.value("--orthonormalize")?.as_deref() {
         None | Some("svd") => Ortho::Svd,
         Some("cross") => Ortho::Cross,
-        Some(o) => return Err(Failure::usage(format!("--orthonormalize expects svd or cross, got {o:?}"))),
+        Some(o) => {
+            return Err(Failure::usage(format!(
+                "--orthonormalize expects svd or cross, got {o:?}"
+            )))
+        }
     };
     let method = match method_text.as_deref() {
         None => Method::Slerp,
@@ -161,7 +167,12 @@ pub fn interpolate(mut args: Args) -> Result<(), Failure> {
         let (av, bv) = (a.values::<R>(), b.values::<R>());
         let tv: Vec<R> = t.values.iter().map(|&x| R::from_f64(x)).collect();
         let mut out = vec![R::default(); n * 4];
-        let info = engine.run_with(orient::Kernel::Interpolate, method.flags(), &[&av, &bv, &tv], &mut [&mut out])?;
+        let info = engine.run_with(
+            orient::Kernel::Interpolate,
+            method.flags(),
+            &[&av, &bv, &tv],
+            &mut [&mut out],
+        )?;
         Ok((out, info.status))
     }
     if io::use_f64(&common, &ops) || (common.dtype.is_none() && t.f64_file) {
@@ -187,7 +198,12 @@ pub fn power(mut args: Args) -> Result<(), Failure> {
     let t = param(&t_text)?;
     let (n, bare) = with_param(q.len, q.bare, &t, &q.name)?;
     let engine = common.engine()?;
-    fn job<R: Real + Element>(engine: &Engine, q: &Operand, t: &Param, n: usize) -> Result<(Vec<R>, Status), Failure> {
+    fn job<R: Real + Element>(
+        engine: &Engine,
+        q: &Operand,
+        t: &Param,
+        n: usize,
+    ) -> Result<(Vec<R>, Status), Failure> {
         let qv = q.values::<R>();
         let tv: Vec<R> = t.values.iter().map(|&x| R::from_f64(x)).collect();
         let mut out = vec![R::default(); n * 4];
@@ -206,7 +222,14 @@ pub fn power(mut args: Args) -> Result<(), Failure> {
 fn shape_text(shape: &[usize]) -> String {
     match shape {
         [d] => format!("({d},)"),
-        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     }
 }
 
@@ -228,8 +251,9 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
     let matrix = args.flag("--matrix");
     let method = match args.value("--method")?.as_deref() {
         None => SampleMethod::Slerp,
-        Some(m) => SampleMethod::parse(m)
-            .ok_or_else(|| Failure::usage(format!("--method expects slerp, nlerp or squad, got {m:?}")))?,
+        Some(m) => SampleMethod::parse(m).ok_or_else(|| {
+            Failure::usage(format!("--method expects slerp, nlerp or squad, got {m:?}"))
+        })?,
     };
     let (dest, status_dest) = outputs(&mut args, &common, &[&kt_path, &kq_path, &s_path])?;
     args.finish()?;
@@ -242,13 +266,15 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
         [t, k, 4] => (*t, *k, false),
         other => {
             return Err(Failure::invalid(format!(
-                "{kq_path}: shape {} does not fit --keys: expected (K, 4) for one track or (T, K, 4)",
-                shape_text(other)
-            )))
+            "{kq_path}: shape {} does not fit --keys: expected (K, 4) for one track or (T, K, 4)",
+            shape_text(other)
+        )))
         }
     };
     if tracks == 0 || k == 0 {
-        return Err(Failure::invalid(format!("{kq_path}: every track needs at least one key")));
+        return Err(Failure::invalid(format!(
+            "{kq_path}: every track needs at least one key"
+        )));
     }
     match kt.shape.as_slice() {
         [kk] if *kk == k => {}
@@ -258,7 +284,11 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
                 "{kt_path}: shape {} does not fit --times for keys {}: expected ({k},){}",
                 shape_text(other),
                 shape_text(&kq.shape),
-                if single { String::new() } else { format!(" or ({tracks}, {k})") }
+                if single {
+                    String::new()
+                } else {
+                    format!(" or ({tracks}, {k})")
+                }
             )))
         }
     }
@@ -269,14 +299,20 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
             return Err(Failure::invalid(format!(
                 "{s_path}: shape {} does not fit --at: expected (M,){}",
                 shape_text(other),
-                if single { String::new() } else { format!(" or ({tracks}, M)") }
+                if single {
+                    String::new()
+                } else {
+                    format!(" or ({tracks}, M)")
+                }
             )))
         }
     };
     let shared_at = s.shape.len() == 1;
     let f64 = match common.dtype {
         Some(d) => d == npy::Dtype::F64,
-        None => [&kt, &kq, &s].iter().any(|a| a.data.dtype() == npy::Dtype::F64),
+        None => [&kt, &kq, &s]
+            .iter()
+            .any(|a| a.data.dtype() == npy::Dtype::F64),
     };
     let mut keys = kq.data.to_f64();
     if common.scalar_first {
@@ -316,16 +352,26 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
         shapes: (&[usize], &[usize]),
     ) -> Result<(), Failure> {
         let t: Vec<R> = times.iter().map(|&x| R::from_f64(x)).collect();
-        let q: Vec<[R; 4]> = keys.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]].map(R::from_f64)).collect();
+        let q: Vec<[R; 4]> = keys
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]].map(R::from_f64))
+            .collect();
         let tr = Tracks::equal(&t, &q, tracks)?;
         if let Err(Error::KeysNotIncreasing { track, key }) = tr.check() {
-            let msg = format!("{}: key times not increasing in track {track} at key {key}", paths.0);
+            let msg = format!(
+                "{}: key times not increasing in track {track} at key {key}",
+                paths.0
+            );
             if !common.lenient {
                 return Err(Failure::invalid(msg));
             }
         }
         let at: Vec<R> = if shared_at && tracks > 1 {
-            at.iter().cycle().take(tracks * m).map(|&x| R::from_f64(x)).collect()
+            at.iter()
+                .cycle()
+                .take(tracks * m)
+                .map(|&x| R::from_f64(x))
+                .collect()
         } else {
             at.iter().map(|&x| R::from_f64(x)).collect()
         };
@@ -352,9 +398,13 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
     let paths = (kt_path.as_str(), &dest, &status_dest);
     let shapes = (out_shape.as_slice(), status_shape.as_slice());
     if f64 {
-        job::<f64>(&engine, &times, &keys, &at, dims, method, matrix, &common, paths, shapes)
+        job::<f64>(
+            &engine, &times, &keys, &at, dims, method, matrix, &common, paths, shapes,
+        )
     } else {
-        job::<f32>(&engine, &times, &keys, &at, dims, method, matrix, &common, paths, shapes)
+        job::<f32>(
+            &engine, &times, &keys, &at, dims, method, matrix, &common, paths, shapes,
+        )
     }
 }
 

@@ -139,7 +139,9 @@ crate::cpu::twin! {
         let mut x = m;
         for _ in 0..POLAR_STEPS {
             let det = x[0].dot(x[1].cross(x[2]));
-            if !(det >= SINGULAR_TOL as R) { return None; }
+            if det.is_nan() || det < SINGULAR_TOL as R {
+                return None;
+            }
             let inv_t = [x[1].cross(x[2]) / det, x[2].cross(x[0]) / det, x[0].cross(x[1]) / det];
             let fx = x[0].length_squared() + x[1].length_squared() + x[2].length_squared();
             let fi = inv_t[0].length_squared() + inv_t[1].length_squared() + inv_t[2].length_squared();
@@ -154,11 +156,15 @@ crate::cpu::twin! {
         let ca = V3::new(m[0].x, m[1].x, m[2].x);
         let cc = V3::new(m[0].z, m[1].z, m[2].z);
         let la = ca.length();
-        if !(la >= SINGULAR_TOL as R) { return None; }
+        if la.is_nan() || la < SINGULAR_TOL as R {
+            return None;
+        }
         let ea = ca / la;
         let b = cc.cross(ea);
         let lb = b.length();
-        if !(lb >= SINGULAR_TOL as R) { return None; }
+        if lb.is_nan() || lb < SINGULAR_TOL as R {
+            return None;
+        }
         let eb = b / lb;
         let ec = ea.cross(eb);
         Some([V3::new(ea.x, eb.x, ec.x), V3::new(ea.y, eb.y, ec.y), V3::new(ea.z, eb.z, ec.z)])
@@ -313,7 +319,7 @@ crate::cpu::twin! {
         let mut st = sa | sb;
         let mut t = i[2][0];
         if !t.is_finite() { st |= NONFINITE; }
-        if t < 0.0 || t > 1.0 { st |= OUT_OF_RANGE; t = t.clamp(0.0, 1.0); }
+        if !(0.0..=1.0).contains(&t) && !t.is_nan() { st |= OUT_OF_RANGE; t = t.clamp(0.0, 1.0); }
         if st & INVALID != 0 { return st; }
         let (q, s) = interpolate_unit(v4(a), v4(b), t, flags);
         store(o[0], &q.to_array());
@@ -410,7 +416,9 @@ crate::cpu::twin! {
             }
             j = lo;
             let dt = times[j + 1] - times[j];
-            if !(dt > 0.0) { st |= KEYS_NOT_INCREASING; }
+            if dt.is_nan() || dt <= 0.0 {
+                st |= KEYS_NOT_INCREASING;
+            }
             h = ((s - times[j]) / dt).clamp(0.0, 1.0);
         }
         let j1 = (j + 1).min(k1 - 1);
