@@ -314,9 +314,40 @@ fn every_method_hits_the_ends() {
 /// GPU against the reference for every method on seeded random pairs plus
 /// the hard pairs, t in [0, 1] (some outside), in f32 and f64.
 fn gpu_vs_reference<R: Real>(tol: f64) {
+    gpu_vs_reference_for::<R>(&methods(), 700, tol);
+}
+
+#[cfg(feature = "gpu")]
+/// The 24 Euler sequences, as euler-lerp methods.
+fn every_euler_lerp() -> Vec<Method> {
+    let mut v = Vec::new();
+    for a in ["x", "y", "z"] {
+        for b in ["x", "y", "z"] {
+            for c in ["x", "y", "z"] {
+                let s = format!("{a}{b}{c}");
+                if let Some(seq) = EulerSeq::parse(&s) {
+                    v.push(Method::EulerLerp(seq));
+                    v.push(Method::EulerLerp(
+                        EulerSeq::parse(&s.to_uppercase()).unwrap(),
+                    ));
+                }
+            }
+        }
+    }
+    v
+}
+
+#[cfg(feature = "gpu")]
+#[test]
+fn gpu_vs_reference_euler_lerp_in_all_24_sequences() {
+    gpu_vs_reference_for::<f32>(&every_euler_lerp(), 150, 2e-5);
+    gpu_vs_reference_for::<f64>(&every_euler_lerp(), 150, 1e-12);
+}
+
+#[cfg(feature = "gpu")]
+fn gpu_vs_reference_for<R: Real>(methods: &[Method], n: usize, tol: f64) {
     let gpu = common::gpu(Default::default());
     let reference = common::reference();
-    let n = 700;
     let inputs = common::kernel_inputs::<R>(orient::Kernel::Interpolate, n, 11);
     let mut a: Vec<[R; 4]> = inputs[0]
         .chunks(4)
@@ -333,7 +364,7 @@ fn gpu_vs_reference<R: Real>(tol: f64) {
     let t: Vec<R> = (0..n)
         .map(|i| R::from_f64((i as f64 * 0.618_034) % 1.2 - 0.1))
         .collect();
-    for m in methods() {
+    for &m in methods {
         let mut g = vec![[R::default(); 4]; n];
         let mut r = g.clone();
         let sg = gpu.interpolate(&a, &b, &t, m, &mut g).unwrap();

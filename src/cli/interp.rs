@@ -126,7 +126,8 @@ pub fn interpolate(mut args: Args) -> Result<(), Failure> {
     let b_path = required(&mut args, "-b")?;
     let t_text = required(&mut args, "--t")?;
     let method_text = args.value("--method")?;
-    let ortho = match args.value("--orthonormalize")?.as_deref() {
+    let ortho_text = args.value("--orthonormalize")?;
+    let ortho = match ortho_text.as_deref() {
         None | Some("svd") => Ortho::Svd,
         Some("cross") => Ortho::Cross,
         Some(o) => {
@@ -143,6 +144,11 @@ pub fn interpolate(mut args: Args) -> Result<(), Failure> {
             ))
         })?,
     };
+    if ortho_text.is_some() && !matches!(method, Method::MatrixLerp(_)) {
+        return Err(Failure::usage(
+            "--orthonormalize applies to --method matrix-lerp only",
+        ));
+    }
     let mut inputs = vec![a_path.as_str(), b_path.as_str()];
     if t_text.trim().parse::<f64>().is_err() {
         inputs.push(t_text.as_str());
