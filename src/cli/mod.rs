@@ -24,10 +24,10 @@ commands:
   invert     inverse rotations
   normalize  unit quaternions
   convert    between quat and matrix
-  interpolate  between rotations: slerp, nlerp, lerp, slerp-long, matrix-lerp,
-             euler-lerp:SEQ, axis-angle
-  power      rotations raised to t
-  sample     keyframe tracks at times (slerp, nlerp, squad)
+  interpolate          between rotations (slerp, nlerp, lerp, slerp-long, matrix-lerp,
+                       euler-lerp:SEQ, axis-angle)
+  power                rotations raised to t
+  sample               keyframe tracks at times (slerp, nlerp, squad)
   info [--json]        list Vulkan devices, their limits and the chosen one
   demo [--n N]         run every kernel on the GPU and the glam reference on N random
                        elements (default 4194304) and print max error and throughput
