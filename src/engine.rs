@@ -4,7 +4,7 @@ use std::sync::OnceLock;
 use std::time::Duration;
 
 use crate::cpu::{self, Arg};
-use crate::kernel::{Elem, Kernel};
+use crate::kernel::{Column, Elem, Kernel, Table};
 use crate::status::Status;
 use crate::{Error, Real, Result};
 
@@ -377,6 +377,24 @@ impl Engine {
         inputs: &[&[R]],
         outputs: &mut [&mut [R]],
     ) -> Result<RunInfo> {
+        self.run_tables(kernel, flags, inputs, &[], outputs)
+    }
+
+    /// [`Engine::run_with`] for a kernel with tables
+    /// ([`KernelSpec::tables`](crate::kernel::KernelSpec::tables)): each
+    /// table is bound whole in every chunk, its length is the caller's
+    /// business (the kernel's documentation says what it expects), and the
+    /// twin sees it whole. A table must fit the device's
+    /// maxStorageBufferRange and, with one chunk of elements, the memory
+    /// budget ([`Error::TableTooLarge`] otherwise).
+    pub fn run_tables<R: Real>(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        inputs: &[&[R]],
+        tables: &[Table<'_, R>],
+        outputs: &mut [&mut [R]],
+    ) -> Result<RunInfo> {
         const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
         const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
         let spec = kernel.spec();
@@ -388,6 +406,21 @@ impl Engine {
                 spec.outputs.len(),
                 inputs.len(),
                 outputs.len()
+            )));
+        }
+        if tables.len() != spec.tables.len()
+            || tables.iter().zip(spec.tables).any(|(t, c)| {
+                matches!(
+                    (t, c),
+                    (Table::Real(_), Column::Index) | (Table::Index(_), Column::Elem(_))
+                )
+            })
+        {
+            return Err(Error::Config(format!(
+                "kernel {} takes tables {:?}, got {} table(s) of other types",
+                spec.name,
+                spec.tables,
+                tables.len()
             )));
         }
         let mut lens = Vec::with_capacity(inputs.len());
@@ -418,7 +451,9 @@ impl Engine {
             Backend::Auto => self.choose::<R>(kernel, n),
             b => b,
         };
-        self.execute(backend, kernel, flags, n, inputs, &broadcast, outputs)
+        self.execute(
+            backend, kernel, flags, n, inputs, &broadcast, tables, outputs,
+        )
     }
 
     /// Runs a checked job on `backend`.
@@ -431,6 +466,7 @@ impl Engine {
         n: usize,
         inputs: &[&[R]],
         broadcast: &[bool],
+        tables: &[Table<'_, R>],
         outputs: &mut [&mut [R]],
     ) -> Result<RunInfo> {
         let spec = kernel.spec();
@@ -447,7 +483,8 @@ impl Engine {
                         broadcast: b,
                     })
                     .collect();
-                let r = gpu.run(kernel, flags, n, &args, outputs, &mut status)?;
+                let table_bytes: Vec<&[u8]> = tables.iter().map(|t| t.bytes()).collect();
+                let r = gpu.run(kernel, flags, n, &args, &table_bytes, outputs, &mut status)?;
                 Ok(RunInfo {
                     status: Status { bits: status },
                     kernel_time: r.kernel_time,
@@ -469,19 +506,14 @@ impl Engine {
                         broadcast: b,
                     })
                     .collect();
-                cpu::run(
-                    flags,
-                    spec,
-                    if backend == Backend::Cpu {
-                        R::fast(kernel).unwrap_or(R::block(kernel))
-                    } else {
-                        R::block(kernel)
-                    },
-                    &args,
-                    outputs,
-                    &mut status,
-                    threads,
-                );
+                let twin = match spec.table_twins {
+                    Some(_) => cpu::Twin::Table(R::table_twin(kernel), tables),
+                    None if backend == Backend::Cpu => {
+                        cpu::Twin::Block(R::fast(kernel).unwrap_or(R::block(kernel)))
+                    }
+                    None => cpu::Twin::Block(R::block(kernel)),
+                };
+                cpu::run(flags, spec, twin, &args, outputs, &mut status, threads);
                 Ok(RunInfo {
                     status: Status { bits: status },
                     kernel_time: None,
@@ -505,6 +537,16 @@ impl Engine {
         {
             if n < crate::calibrate::MIN_GPU_N {
                 return Backend::Cpu;
+            }
+            // Kernels with tables are not calibrated (their cost depends on
+            // the tables): the GPU from 16 x MIN_GPU_N elements on.
+            if !kernel.spec().tables.is_empty() {
+                let big = n >= 16 * crate::calibrate::MIN_GPU_N;
+                return if big && self.gpu().is_some() {
+                    Backend::Gpu
+                } else {
+                    Backend::Cpu
+                };
             }
             let threshold = match self.calibration.threshold(kernel, R::IS_F64) {
                 Some(t) => t,

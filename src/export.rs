@@ -115,7 +115,7 @@ pub struct Skipped {
 pub fn export(format: ShaderFormat) -> (Vec<ExportedShader>, Vec<Skipped>) {
     let mut done = Vec::new();
     let mut skipped = Vec::new();
-    for &kernel in Kernel::ALL {
+    for &kernel in Kernel::ALL.iter().chain(Kernel::WITH_TABLES) {
         let r = kernel.reflected();
         for (precision, f64) in [("f32", false), ("f64", true)] {
             let code = match format {
@@ -163,6 +163,7 @@ pub fn description_json(format: ShaderFormat) -> String {
     let q = |s: &str| format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""));
     let kernels: Vec<String> = Kernel::ALL
         .iter()
+        .chain(Kernel::WITH_TABLES)
         .map(|&k| {
             let spec = k.spec();
             let r = k.reflected();
@@ -182,10 +183,17 @@ pub fn description_json(format: ShaderFormat) -> String {
                     e.width()
                 ));
             }
+            let status_binding = spec.inputs.len() + spec.outputs.len();
             bindings.push(format!(
-                "{{\"binding\":{},\"role\":\"status\",\"element\":\"u32\",\"scalars\":1,\"writable\":true}}",
-                spec.inputs.len() + spec.outputs.len()
+                "{{\"binding\":{status_binding},\"role\":\"status\",\"element\":\"u32\",\"scalars\":1,\"writable\":true}}"
             ));
+            for (t, c) in spec.tables.iter().enumerate() {
+                bindings.push(format!(
+                    "{{\"binding\":{},\"role\":\"table\",\"element\":{},\"writable\":false}}",
+                    status_binding + 1 + t,
+                    q(&format!("{c:?}"))
+                ));
+            }
             let files: Vec<String> = done
                 .iter()
                 .filter(|s| s.kernel == k)

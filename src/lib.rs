@@ -53,6 +53,7 @@ mod engine;
 mod error;
 #[cfg(feature = "gpu")]
 pub mod export;
+pub mod interp;
 pub mod kernel;
 pub mod npy;
 mod real;

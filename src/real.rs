@@ -34,6 +34,10 @@ pub trait Real:
     /// The fast CPU path of `kernel`, if it has one.
     #[doc(hidden)]
     fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>>;
+    /// The table twin of `kernel` in this precision (a placeholder that
+    /// flags every element invalid for kernels without tables).
+    #[doc(hidden)]
+    fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self>;
 }
 
 mod private {
@@ -61,6 +65,12 @@ impl Real for f32 {
     fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>> {
         crate::cpu::fast::block_f32(kernel)
     }
+    fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self> {
+        kernel
+            .spec()
+            .table_twins
+            .map_or(crate::cpu::no_table_twin::<Self>, |t| t.0)
+    }
 }
 
 impl Real for f64 {
@@ -81,5 +91,11 @@ impl Real for f64 {
     }
     fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>> {
         crate::cpu::fast::block_f64(kernel)
+    }
+    fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self> {
+        kernel
+            .spec()
+            .table_twins
+            .map_or(crate::cpu::no_table_twin::<Self>, |t| t.1)
     }
 }

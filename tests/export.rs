@@ -9,7 +9,10 @@ use orient::Kernel;
 fn exported_wgsl_validates() {
     let (shaders, skipped) = export(ShaderFormat::Wgsl);
     assert!(skipped.is_empty(), "{skipped:?}");
-    assert_eq!(shaders.len(), Kernel::ALL.len() * 2);
+    assert_eq!(
+        shaders.len(),
+        (Kernel::ALL.len() + Kernel::WITH_TABLES.len()) * 2
+    );
     for s in &shaders {
         let orient::export::ShaderCode::Text(text) = s.code else {
             panic!("WGSL is text")
@@ -34,12 +37,14 @@ fn exported_wgsl_validates() {
 #[test]
 fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
     let (msl, skipped) = export(ShaderFormat::Msl);
-    assert_eq!(msl.len(), Kernel::ALL.len());
+    assert_eq!(msl.len(), Kernel::ALL.len() + Kernel::WITH_TABLES.len());
     assert!(skipped
         .iter()
         .all(|s| s.precision == "f64" && s.reason.contains("64-bit")));
     let (hlsl, skipped) = export(ShaderFormat::Hlsl);
-    assert!(skipped.is_empty() && hlsl.len() == Kernel::ALL.len() * 2);
+    assert!(
+        skipped.is_empty() && hlsl.len() == (Kernel::ALL.len() + Kernel::WITH_TABLES.len()) * 2
+    );
     let json = description_json(ShaderFormat::Msl);
     assert!(json.contains("\"not_exported\":[{"));
 }
@@ -61,7 +66,7 @@ fn cli_writes_every_shader_and_the_description() {
     let spv = std::fs::read(dir.join("rotate.f32.spv")).unwrap();
     assert_eq!(&spv[..4], &0x0723_0203u32.to_le_bytes(), "SPIR-V magic");
     let json = std::fs::read_to_string(dir.join("kernels.json")).unwrap();
-    for k in Kernel::ALL {
+    for k in Kernel::ALL.iter().chain(Kernel::WITH_TABLES) {
         assert!(json.contains(&format!("\"name\":\"{}\"", k.spec().name)));
     }
     assert_eq!(

@@ -6,6 +6,7 @@
 mod bench;
 mod demo;
 mod info;
+mod interp;
 mod interrupt;
 mod io;
 mod json;
@@ -32,6 +33,10 @@ commands:
                        memory ceiling, then throughput of every op, size and backend
   shaders --format spirv|wgsl|msl|hlsl -o DIR
                        every kernel translated by naga, with kernels.json (interfaces)
+  interpolate          between rotations (slerp, nlerp, lerp, slerp-long, matrix-lerp,
+                       euler-lerp:SEQ, axis-angle)
+  power                rotations raised to t
+  sample               keyframe tracks at times (slerp, nlerp, squad)
   info [--json]        list Vulkan devices, their limits and the chosen one
   demo [--n N] [--kernels K,...]
                        run every kernel (or those named) on the GPU and the glam reference
@@ -90,7 +95,8 @@ impl From<Error> for Failure {
         let code = match e {
             Error::LengthMismatch { .. }
             | Error::InvalidElement { .. }
-            | Error::OutputLength { .. } => 3,
+            | Error::OutputLength { .. }
+            | Error::KeysNotIncreasing { .. } => 3,
             Error::Config(_) => 2,
             _ => 4,
         };
@@ -193,6 +199,7 @@ pub fn main(argv: Vec<String>) -> i32 {
         #[cfg(feature = "gpu")]
         "shaders" => args.wants_help().then(|| shaders::HELP.to_string()),
         "info" | "demo" | "bench" => args.wants_help().then(|| USAGE.to_string()),
+        "interpolate" | "power" | "sample" if args.wants_help() => interp::help(&cmd),
         _ => None,
     };
     if let Some(h) = command_help {
@@ -205,6 +212,9 @@ pub fn main(argv: Vec<String>) -> i32 {
         "invert" => ops::invert(args),
         "normalize" => ops::normalize(args),
         "convert" => ops::convert(args),
+        "interpolate" => interp::interpolate(args),
+        "power" => interp::power(args),
+        "sample" => interp::sample(args),
         "-h" | "--help" | "help" => {
             print!("{USAGE}");
             Ok(())

@@ -7,7 +7,7 @@
 //! backend runs the twins on one thread; [`Cpu`](crate::Backend::Cpu) runs the
 //! same twins on every core.
 
-use crate::kernel::{BlockFn, KernelSpec, MAX_IO};
+use crate::kernel::{BlockFn, KernelSpec, Table, TableFn, MAX_IO};
 use crate::real::Real;
 use crate::status::INVALID;
 
@@ -67,6 +67,12 @@ pub mod common;
 pub mod fast;
 pub mod trig;
 
+pub mod interp;
+pub mod interpolate;
+pub mod power;
+pub mod sample;
+pub mod sample_matrix;
+
 pub mod compose;
 pub mod invert;
 pub mod magnitude;
@@ -76,6 +82,32 @@ pub mod quat_to_matrix;
 pub mod rigid_matrix;
 pub mod rigid_quat;
 pub mod rotate;
+
+/// The per-element twin slot of a kernel with tables: such kernels run
+/// only through their table twin, so this marks the element invalid.
+pub fn needs_tables<R>(_flags: u32, _inputs: &[&[R]], _outputs: &mut [&mut [R]]) -> u32 {
+    INVALID
+}
+
+/// The table-twin slot of a kernel without tables (never called by the
+/// engine, which runs those through their element twins).
+pub fn no_table_twin<R>(
+    _flags: u32,
+    _index: usize,
+    _tables: &[Table<'_, R>],
+    _inputs: &[&[R]],
+    _outputs: &mut [&mut [R]],
+) -> u32 {
+    INVALID
+}
+
+/// A twin as the loops run it: a kernel's block function (its element twin
+/// inlined into the loop), or a table twin with the job's tables.
+#[derive(Clone, Copy)]
+pub(crate) enum Twin<'a, R> {
+    Block(BlockFn<R>),
+    Table(TableFn<R>, &'a [Table<'a, R>]),
+}
 
 /// One argument of a call: its scalars and whether it is broadcast (one
 /// element shared by all).
@@ -140,11 +172,68 @@ pub fn run_range<
     }
 }
 
+/// Runs a table twin over the elements `first..first + status.len()`:
+/// each element also sees its global index and the job's whole tables.
+#[allow(clippy::too_many_arguments)]
+fn run_table_range<R: Real>(
+    flags: u32,
+    f: TableFn<R>,
+    tables: &[Table<'_, R>],
+    spec: &KernelSpec,
+    inputs: &[Arg<'_, R>],
+    outputs: &mut [&mut [R]],
+    status: &mut [u32],
+    first: usize,
+) {
+    let widths_in: Vec<usize> = spec.inputs.iter().map(|e| e.width()).collect();
+    let widths_out: Vec<usize> = spec.outputs.iter().map(|e| e.width()).collect();
+    for (local, st_out) in status.iter_mut().enumerate() {
+        let i = first + local;
+        let mut ins: [&[R]; MAX_IO] = [&[]; MAX_IO];
+        for (k, arg) in inputs.iter().enumerate() {
+            let w = widths_in[k];
+            let j = if arg.broadcast { 0 } else { i };
+            ins[k] = &arg.data[j * w..(j + 1) * w];
+        }
+        let mut outs: [&mut [R]; MAX_IO] = Default::default();
+        for (k, o) in outputs.iter_mut().enumerate() {
+            let w = widths_out[k];
+            outs[k] = &mut o[local * w..(local + 1) * w];
+        }
+        let outs_k = &mut outs[..widths_out.len()];
+        let st = f(flags, i, tables, &ins[..inputs.len()], outs_k);
+        if st & INVALID != 0 {
+            for o in outs_k.iter_mut() {
+                o.fill(R::NAN);
+            }
+        }
+        *st_out = st;
+    }
+}
+
+/// Runs either kind of twin over a range of elements on this thread.
+fn run_twin<R: Real>(
+    flags: u32,
+    twin: Twin<'_, R>,
+    spec: &KernelSpec,
+    inputs: &[Arg<'_, R>],
+    outputs: &mut [&mut [R]],
+    status: &mut [u32],
+    first: usize,
+) {
+    match twin {
+        Twin::Block(block) => block(flags, spec, inputs, outputs, status, first),
+        Twin::Table(f, tables) => {
+            run_table_range(flags, f, tables, spec, inputs, outputs, status, first)
+        }
+    }
+}
+
 /// Runs a kernel's CPU twin over `n` elements on `threads` threads.
 pub(crate) fn run<R: Real>(
     flags: u32,
     spec: &KernelSpec,
-    block: BlockFn<R>,
+    twin: Twin<'_, R>,
     inputs: &[Arg<'_, R>],
     outputs: &mut [&mut [R]],
     status: &mut [u32],
@@ -153,7 +242,7 @@ pub(crate) fn run<R: Real>(
     let n = status.len();
     let threads = threads.clamp(1, n.div_ceil(4096).max(1));
     if threads == 1 {
-        block(flags, spec, inputs, outputs, status, 0);
+        run_twin(flags, twin, spec, inputs, outputs, status, 0);
         return;
     }
     let per = n.div_ceil(threads);
@@ -179,7 +268,7 @@ pub(crate) fn run<R: Real>(
     }
     std::thread::scope(|s| {
         for (first, mut outs, st) in parts {
-            s.spawn(move || block(flags, spec, inputs, &mut outs, st, first));
+            s.spawn(move || run_twin(flags, twin, spec, inputs, &mut outs, st, first));
         }
     });
 }
