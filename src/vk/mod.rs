@@ -72,8 +72,11 @@ unsafe extern "system" fn debug_callback(
 
 /// The loader and a `VkInstance`, with the debug messenger when validating.
 pub(crate) struct Instance {
-    entry: ash::Entry,
+    /// The loader, when orient loaded it (a caller's instance keeps its own).
+    entry: Option<ash::Entry>,
     raw: ash::Instance,
+    /// False for a caller's instance, which orient never destroys.
+    owned: bool,
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     messages: Box<MessageLog>,
 }
@@ -151,11 +154,23 @@ impl Instance {
             None
         };
         Ok(Arc::new(Instance {
-            entry,
+            entry: Some(entry),
             raw,
+            owned: true,
             debug,
             messages,
         }))
+    }
+
+    /// Wraps a caller's instance without taking ownership.
+    pub(crate) fn external(raw: ash::Instance) -> Arc<Self> {
+        Arc::new(Instance {
+            entry: None,
+            raw,
+            owned: false,
+            debug: None,
+            messages: Box::default(),
+        })
     }
 
     /// Takes the validation messages collected so far.
@@ -237,6 +252,9 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if !self.owned {
+            return; // the caller's instance: never destroyed here
+        }
         // SAFETY: every device created from this instance holds an Arc to it,
         // so none is alive now; the messenger goes before the instance.
         unsafe {
@@ -261,6 +279,10 @@ pub(crate) struct Device {
     max_allocation: u64,
     timestamp_bits: u32,
     lost: AtomicBool,
+    /// False for a caller's device, which orient never destroys.
+    owned: bool,
+    /// minStorageBufferOffsetAlignment (for recorded bindings).
+    min_offset_alignment: u64,
 }
 
 impl Device {
@@ -301,26 +323,6 @@ impl Device {
             .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
             .ok_or_else(|| Error::NoDevice(format!("{} has no compute queue", info.name)))?
             as u32;
-        let timestamp_bits = families[queue_family as usize].timestamp_valid_bits;
-        // SAFETY: as above.
-        let mem = unsafe { raw_i.get_physical_device_memory_properties(phys) };
-        let want = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
-        let types = &mem.memory_types[..mem.memory_type_count as usize];
-        let memory_type = types
-            .iter()
-            .position(|t| {
-                t.property_flags
-                    .contains(want | vk::MemoryPropertyFlags::DEVICE_LOCAL)
-            })
-            .or_else(|| types.iter().position(|t| t.property_flags.contains(want)))
-            .ok_or_else(|| Error::NoDevice("no host-visible coherent memory".into()))?
-            as u32;
-        let heap_size = mem.memory_heaps[types[memory_type as usize].heap_index as usize].size;
-        let mut maint3 = vk::PhysicalDeviceMaintenance3Properties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maint3);
-        // SAFETY: as above; the chained struct outlives the call.
-        unsafe { raw_i.get_physical_device_properties2(phys, &mut props2) };
-        let max_allocation = maint3.max_memory_allocation_size;
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
@@ -335,6 +337,87 @@ impl Device {
             .map_err(|r| map_err("vkCreateDevice", r))?;
         // SAFETY: family and index 0 were requested in `queue_info`.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+        Self::wrap(instance, phys, info, raw, queue, queue_family, true)
+    }
+
+    /// Wraps a caller's device and queue without taking ownership.
+    ///
+    /// # Safety
+    /// `phys` and `raw` belong to `instance`; `queue_family` and
+    /// `queue_index` name a queue created with `raw` (see
+    /// `Engine::from_external` for the whole contract).
+    pub(crate) unsafe fn external(
+        instance: Arc<Instance>,
+        phys: vk::PhysicalDevice,
+        raw: ash::Device,
+        queue_family: u32,
+        queue_index: u32,
+        shader_f64: bool,
+    ) -> Result<Arc<Self>> {
+        let mut info = instance.describe(0, phys);
+        // SAFETY: a plain query on the caller's live physical device.
+        let api = unsafe { instance.raw.get_physical_device_properties(phys) }.api_version;
+        if vk::api_version_major(api) == 1 && vk::api_version_minor(api) < 1 {
+            return Err(Error::Unsupported(format!(
+                "{}: Vulkan 1.1 or later (the device reports {})",
+                info.name, info.api_version
+            )));
+        }
+        // SAFETY: a plain query on the caller's live physical device.
+        let families = unsafe { instance.raw.get_physical_device_queue_family_properties(phys) };
+        let family = families.get(queue_family as usize).ok_or_else(|| {
+            Error::Config(format!("queue family {queue_family} does not exist on {}", info.name))
+        })?;
+        if !family.queue_flags.contains(vk::QueueFlags::COMPUTE) {
+            return Err(Error::Config(format!(
+                "queue family {queue_family} of {} has no compute capability",
+                info.name
+            )));
+        }
+        if queue_index >= family.queue_count {
+            return Err(Error::Config(format!(
+                "queue family {queue_family} has {} queue(s); index {queue_index} does not exist",
+                family.queue_count
+            )));
+        }
+        // f64 kernels only if the caller enabled shaderFloat64 on its device.
+        info.shader_f64 &= shader_f64;
+        // SAFETY: the caller guarantees the queue was created with `raw`.
+        let queue = unsafe { raw.get_device_queue(queue_family, queue_index) };
+        Self::wrap(instance, phys, info, raw, queue, queue_family, false)
+    }
+
+    /// Reads the memory and timing properties orient needs, and wraps.
+    fn wrap(
+        instance: Arc<Instance>,
+        phys: vk::PhysicalDevice,
+        info: crate::DeviceInfo,
+        raw: ash::Device,
+        queue: vk::Queue,
+        queue_family: u32,
+        owned: bool,
+    ) -> Result<Arc<Self>> {
+        let raw_i = &instance.raw;
+        // SAFETY: plain queries on a live physical device of this instance.
+        let families = unsafe { raw_i.get_physical_device_queue_family_properties(phys) };
+        let timestamp_bits = families[queue_family as usize].timestamp_valid_bits;
+        // SAFETY: as above.
+        let mem = unsafe { raw_i.get_physical_device_memory_properties(phys) };
+        let want = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
+        let types = &mem.memory_types[..mem.memory_type_count as usize];
+        let memory_type = types
+            .iter()
+            .position(|t| t.property_flags.contains(want | vk::MemoryPropertyFlags::DEVICE_LOCAL))
+            .or_else(|| types.iter().position(|t| t.property_flags.contains(want)))
+            .ok_or_else(|| Error::NoDevice("no host-visible coherent memory".into()))?
+            as u32;
+        let heap_size = mem.memory_heaps[types[memory_type as usize].heap_index as usize].size;
+        let mut maint3 = vk::PhysicalDeviceMaintenance3Properties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maint3);
+        // SAFETY: as above; the chained struct outlives the call.
+        unsafe { raw_i.get_physical_device_properties2(phys, &mut props2) };
+        let min_offset_alignment = props2.properties.limits.min_storage_buffer_offset_alignment;
+        let max_allocation = maint3.max_memory_allocation_size;
         Ok(Arc::new(Device {
             instance,
             raw,
@@ -346,6 +429,8 @@ impl Device {
             max_allocation,
             timestamp_bits,
             lost: AtomicBool::new(false),
+            owned,
+            min_offset_alignment,
         }))
     }
 
@@ -360,6 +445,9 @@ impl Device {
 
 impl Drop for Device {
     fn drop(&mut self) {
+        if !self.owned {
+            return; // the caller's device: never destroyed here
+        }
         // SAFETY: every object created from this device is owned by a `Gpu`,
         // which holds an Arc to this device and is therefore gone; waiting
         // for idle first covers work a failed job may have left queued.
@@ -448,6 +536,11 @@ impl Gpu {
             .clone()
             .or_else(|| std::env::var("ORIENT_DEVICE").ok());
         let device = Device::new(instance, selector.as_deref())?;
+        Self::on_device(device, config)
+    }
+
+    /// The command state and limits of an engine on `device`.
+    pub(crate) fn on_device(device: Arc<Device>, config: &EngineConfig) -> Result<Self> {
         let d = &device.raw;
         let lim = &device.info;
         let max_binding_bytes = config
