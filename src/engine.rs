@@ -569,6 +569,12 @@ impl Engine {
     pub fn magnitude<R: Real>(&self, q: &[[R; 4]], out: &mut [R]) -> Result<Status> {
         self.run_typed(Kernel::Magnitude, &[flat(q)], &mut [out])
     }
+
+    /// Angles in radians, in [0, π], of the rotations between `a` and `b`
+    /// (the magnitude of `a⁻¹ b`).
+    pub fn distance<R: Real>(&self, a: &[[R; 4]], b: &[[R; 4]], out: &mut [R]) -> Result<Status> {
+        self.run_typed(Kernel::Distance, &[flat(a), flat(b)], &mut [out])
+    }
 }
 
 #[allow(dead_code)]

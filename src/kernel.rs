@@ -192,4 +192,24 @@ kernel_table! {
     MatrixToQuat = matrix_to_quat(Mat3) -> (Quat);
     /// Rotation angle in [0, π].
     Magnitude = magnitude(Quat) -> (Real);
+    /// Convert rotation vectors or Euler angles to rotation vectors or Euler angles (flags: see [`crate::rep`]).
+    ConvertVec3Vec3 = convert_vec3_vec3(Vec3) -> (Vec3);
+    /// Convert rotation vectors or Euler angles to quaternions or axis-angle (flags: see [`crate::rep`]).
+    ConvertVec3Quat = convert_vec3_quat(Vec3) -> (Quat);
+    /// Convert rotation vectors or Euler angles to matrices (flags: see [`crate::rep`]).
+    ConvertVec3Mat3 = convert_vec3_mat3(Vec3) -> (Mat3);
+    /// Convert quaternions or axis-angle to rotation vectors or Euler angles (flags: see [`crate::rep`]).
+    ConvertQuatVec3 = convert_quat_vec3(Quat) -> (Vec3);
+    /// Convert quaternions or axis-angle to quaternions or axis-angle (flags: see [`crate::rep`]).
+    ConvertQuatQuat = convert_quat_quat(Quat) -> (Quat);
+    /// Convert quaternions or axis-angle to matrices (flags: see [`crate::rep`]).
+    ConvertQuatMat3 = convert_quat_mat3(Quat) -> (Mat3);
+    /// Convert matrices to rotation vectors or Euler angles (flags: see [`crate::rep`]).
+    ConvertMat3Vec3 = convert_mat3_vec3(Mat3) -> (Vec3);
+    /// Convert matrices to quaternions or axis-angle (flags: see [`crate::rep`]).
+    ConvertMat3Quat = convert_mat3_quat(Mat3) -> (Quat);
+    /// Convert matrices to matrices (flags: see [`crate::rep`]).
+    ConvertMat3Mat3 = convert_mat3_mat3(Mat3) -> (Mat3);
+    /// Angle in [0, π] of the rotation between a and b.
+    Distance = distance(Quat, Quat) -> (Real);
 }

@@ -52,6 +52,7 @@ mod error;
 pub mod kernel;
 pub mod npy;
 mod real;
+pub mod rep;
 pub mod status;
 #[cfg(feature = "gpu")]
 #[allow(unsafe_code)]

@@ -1,0 +1,6 @@
+#version 460
+// convert_vec3_quat: rotation vectors or Euler angles to quaternions or axis-angle, as pc.flags says
+// (see lib/rep.glsl).
+#define IN_W 3
+#define OUT_W 4
+#include "lib/convert_kernel.glsl"

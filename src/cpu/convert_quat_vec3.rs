@@ -1,0 +1,3 @@
+//! Twin of `shaders/convert_quat_vec3.comp`: [`rep::convert`](super::rep::f64::convert)
+//! on one quat element into one vec3 element.
+super::rep::convert_twin!("The twin of `convert_quat_vec3` in this precision.");

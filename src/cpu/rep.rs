@@ -1,0 +1,323 @@
+//! Twin of `shaders/lib/rep.glsl`: every representation to and from a unit
+//! quaternion, operation for operation as the shader does it. The option
+//! word's layout is [`crate::rep`]'s (`flags` of the `convert_*` kernels).
+
+crate::cpu::twin! {
+    use crate::status::{GIMBAL_LOCK, INVALID, NONFINITE, NON_UNIT, SINGULAR, ZERO_NORM, ZERO_NORM2, SINGULAR_TOL};
+    use crate::rep::flags::{IN_ALT, OUT_ALT, DEGREES, ORTHO_SHIFT, ORTHO_SVD, ORTHO_CROSS};
+
+    const PI: R = core::f64::consts::PI as R;
+    const HALF_PI: R = core::f64::consts::FRAC_PI_2 as R;
+    const SEQ_FIRST: u32 = 0xa50a50;
+    const SEQ_SECOND: u32 = 0x489489;
+    const SEQ_THIRD: u32 = 0xa50126;
+    /// Gimbal-lock threshold on the middle angle (scipy's 1e-7 in f64).
+    pub const GIMBAL_TOL: R = if <R as crate::Real>::IS_F64 { 1e-7 as R } else { 1e-6 as R };
+    const POLAR_TOL2: R = if <R as crate::Real>::IS_F64 { 1e-16 as R } else { 1e-8 as R };
+    const SMALL_ANGLE: R = 1e-3;
+    const DEG: R = 0.017_453_292_519_943_295 as R;
+    const RAD_TO_DEG: R = 57.295_779_513_082_32 as R;
+
+    fn seq_axis(packed: u32, seq: u32) -> usize {
+        ((packed >> (2 * (seq & 15).min(11))) & 3) as usize
+    }
+
+    fn qmul(a: V4, b: V4) -> V4 {
+        let (av, bv) = (V3::new(a.x, a.y, a.z), V3::new(b.x, b.y, b.z));
+        let v = a.w * bv + b.w * av + av.cross(bv);
+        V4::new(v.x, v.y, v.z, a.w * b.w - av.dot(bv))
+    }
+
+    fn xyz(q: V4) -> V3 {
+        V3::new(q.x, q.y, q.z)
+    }
+
+    fn elementary(axis: usize, angle: R) -> V4 {
+        let (s, c) = trig::sincos_poly(0.5 * angle);
+        let mut q = V4::new(0.0, 0.0, 0.0, c);
+        q[axis] = s;
+        q
+    }
+
+    /// Euler angles to a quaternion (see `euler_to_quat` in rep.glsl).
+    pub fn euler_to_quat(seq: u32, ang: V3) -> V4 {
+        let qa = elementary(seq_axis(SEQ_FIRST, seq), ang.x);
+        let qb = elementary(seq_axis(SEQ_SECOND, seq), ang.y);
+        let qc = elementary(seq_axis(SEQ_THIRD, seq), ang.z);
+        if seq & 16 != 0 { qmul(qmul(qa, qb), qc) } else { qmul(qc, qmul(qb, qa)) }
+    }
+
+    fn wrap_pi(x: R) -> R {
+        if x < -PI {
+            x + 2.0 * PI
+        } else if x > PI {
+            x - 2.0 * PI
+        } else {
+            x
+        }
+    }
+
+    /// A unit quaternion to Euler angles, Bernardes and Viollet (2022), with
+    /// scipy's ranges and gimbal-lock rule (see `quat_to_euler` in rep.glsl).
+    pub fn quat_to_euler(seq: u32, q: V4) -> (V3, u32) {
+        let extrinsic = seq & 16 == 0;
+        let mut i = seq_axis(SEQ_FIRST, seq);
+        let j = seq_axis(SEQ_SECOND, seq);
+        let mut k = seq_axis(SEQ_THIRD, seq);
+        if !extrinsic {
+            std::mem::swap(&mut i, &mut k);
+        }
+        let proper = i == k;
+        if proper {
+            k = 3 - i - j;
+        }
+        let (ii, jj, kk) = (i as i32, j as i32, k as i32);
+        let sgn = ((ii - jj) * (jj - kk) * (kk - ii) / 2) as R;
+        let (qi, qj, qk) = (q[i], q[j], q[k] * sgn);
+        let (a, b, c, d) = if proper {
+            (q.w, qi, qj, qk)
+        } else {
+            (q.w - qj, qi + qk, qj + q.w, qk - qi)
+        };
+        let mut e1 = 2.0 * trig::atan2_poly((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
+        let lock = if e1.abs() <= GIMBAL_TOL {
+            1
+        } else if (e1 - PI).abs() <= GIMBAL_TOL {
+            2
+        } else {
+            0
+        };
+        let hs = trig::atan2_poly(b, a);
+        let hd = trig::atan2_poly(d, c);
+        let (mut e0, mut e2);
+        if lock == 0 {
+            e0 = hs - hd;
+            e2 = hs + hd;
+        } else {
+            let v = if lock == 1 { 2.0 * hs } else { 2.0 * hd };
+            if extrinsic {
+                e0 = if lock == 1 { v } else { -v };
+                e2 = 0.0;
+            } else {
+                e0 = 0.0;
+                e2 = v;
+            }
+        }
+        if !proper {
+            e2 *= sgn;
+            e1 -= HALF_PI;
+        }
+        if !extrinsic {
+            std::mem::swap(&mut e0, &mut e2);
+        }
+        let st = if lock != 0 { GIMBAL_LOCK } else { 0 };
+        (V3::new(wrap_pi(e0), e1, wrap_pi(e2)), st)
+    }
+
+    /// A rotation vector (any length) to a unit quaternion.
+    pub fn rotvec_to_quat(r: V3) -> V4 {
+        let t2 = r.dot(r);
+        let t = t2.sqrt();
+        let (s, c) = trig::sincos_poly(0.5 * t);
+        let k = if t < SMALL_ANGLE { 0.5 - t2 / 48.0 + t2 * t2 / 3840.0 } else { s / t };
+        let v = k * r;
+        V4::new(v.x, v.y, v.z, c)
+    }
+
+    /// The rotation angle in [0, π] of a canonical unit quaternion.
+    pub fn quat_angle(q: V4) -> R {
+        2.0 * trig::atan2_poly(xyz(q).length(), q.w)
+    }
+
+    /// A canonical unit quaternion to its rotation vector, |r| ≤ π.
+    pub fn quat_to_rotvec(q: V4) -> V3 {
+        let angle = quat_angle(q);
+        let a2 = angle * angle;
+        let k = if angle < SMALL_ANGLE {
+            2.0 + a2 / 12.0 + 7.0 * a2 * a2 / 2880.0
+        } else {
+            angle / xyz(q).length()
+        };
+        k * xyz(q)
+    }
+
+    /// The polar factor (nearest rotation) of a matrix with det > 0, by
+    /// Higham's scaled Newton iteration (see `polar_rows` in rep.glsl).
+    pub fn polar_rows(r: &mut [V3; 3]) {
+        for _ in 0..20 {
+            let c = [r[1].cross(r[2]), r[2].cross(r[0]), r[0].cross(r[1])];
+            let det = r[0].dot(c[0]);
+            let nx = r[0].dot(r[0]) + r[1].dot(r[1]) + r[2].dot(r[2]);
+            let nc = c[0].dot(c[0]) + c[1].dot(c[1]) + c[2].dot(c[2]);
+            let g = ((nc / nx).sqrt() / det.abs()).sqrt();
+            let h = 1.0 / (g * det);
+            let n = [0.5 * (g * r[0] + h * c[0]), 0.5 * (g * r[1] + h * c[1]), 0.5 * (g * r[2] + h * c[2])];
+            let d = [n[0] - r[0], n[1] - r[1], n[2] - r[2]];
+            let delta = d[0].dot(d[0]) + d[1].dot(d[1]) + d[2].dot(d[2]);
+            *r = n;
+            if delta < POLAR_TOL2 {
+                break;
+            }
+        }
+    }
+
+    /// The lecture's cross-product re-orthonormalization with the sign
+    /// corrected (see `cross_rows` in rep.glsl); `SINGULAR` where it fails.
+    pub fn cross_rows(r: &mut [V3; 3]) -> u32 {
+        let ca = V3::new(r[0].x, r[1].x, r[2].x);
+        let cc = V3::new(r[0].z, r[1].z, r[2].z);
+        let cb = cc.cross(ca);
+        let (na, nb) = (ca.dot(ca), cb.dot(cb));
+        let tol = SINGULAR_TOL as R;
+        if na < ZERO_NORM2 as R || nb <= tol * tol * na * cc.dot(cc) {
+            return SINGULAR;
+        }
+        let a = ca * (1.0 / na.sqrt());
+        let b = cb * (1.0 / nb.sqrt());
+        let c = a.cross(b);
+        *r = [V3::new(a.x, b.x, c.x), V3::new(a.y, b.y, c.y), V3::new(a.z, b.z, c.z)];
+        0
+    }
+
+    // The largest-pivot quaternion, as `matrix_to_quat::shepperd` (the twin
+    // macro cannot name the other module's instantiation of this precision).
+    fn shepperd(m: &[R; 9]) -> Q {
+        let [m00, m01, m02, m10, m11, m12, m20, m21, m22] = *m;
+        let tr = m00 + m11 + m22;
+        let q = if tr >= m00 && tr >= m11 && tr >= m22 {
+            V4::new(m21 - m12, m02 - m20, m10 - m01, 1.0 + tr)
+        } else if m00 >= m11 && m00 >= m22 {
+            V4::new(1.0 + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12)
+        } else if m11 >= m22 {
+            V4::new(m01 + m10, 1.0 + m11 - m00 - m22, m12 + m21, m02 - m20)
+        } else {
+            V4::new(m02 + m20, m12 + m21, 1.0 + m22 - m00 - m11, m10 - m01)
+        };
+        Q::from_vec4(q / q.dot(q).sqrt())
+    }
+
+    fn rows_flat(r: &[V3; 3]) -> [R; 9] {
+        [r[0].x, r[0].y, r[0].z, r[1].x, r[1].y, r[1].z, r[2].x, r[2].y, r[2].z]
+    }
+
+    /// Any representation (its width is `e.len()`: 3, 4 or 9) to a unit
+    /// quaternion, with the status bits (see `rep_to_quat` in rep.glsl).
+    pub fn rep_to_quat(flags: u32, e: &[R]) -> (V4, u32) {
+        let nan = V4::splat(R::NAN);
+        let alt = flags & IN_ALT != 0;
+        let scale = if flags & DEGREES != 0 { DEG } else { 1.0 };
+        match e.len() {
+            3 => {
+                let v = load3(e);
+                if !v.is_finite() {
+                    return (nan, NONFINITE);
+                }
+                let q = if alt { euler_to_quat(flags & 31, scale * v) } else { rotvec_to_quat(scale * v) };
+                (q, 0)
+            }
+            4 if !alt => {
+                let (q, st) = quat_check(load4(e));
+                (V4::from(q.to_array()), st)
+            }
+            4 => {
+                let axis = load3(e);
+                if !axis.is_finite() || !e[3].is_finite() {
+                    return (nan, NONFINITE);
+                }
+                let n2 = axis.dot(axis);
+                let angle = scale * e[3];
+                if n2 < ZERO_NORM2 as R {
+                    if angle != 0.0 {
+                        return (nan, ZERO_NORM);
+                    }
+                    return (V4::new(0.0, 0.0, 0.0, 1.0), 0);
+                }
+                let st = if (n2 - 1.0).abs() > UNIT_TOL_R { NON_UNIT } else { 0 };
+                let (s, c) = trig::sincos_poly(0.5 * angle);
+                let v = axis * (s / n2.sqrt());
+                (V4::new(v.x, v.y, v.z, c), st)
+            }
+            _ => {
+                let mut st = matrix_check(mat3_from_rows(e));
+                if st & INVALID != 0 {
+                    return (nan, st);
+                }
+                let mut r = [load3(&e[0..3]), load3(&e[3..6]), load3(&e[6..9])];
+                let mode = (flags >> ORTHO_SHIFT) & 3;
+                if mode == ORTHO_SVD {
+                    polar_rows(&mut r);
+                } else if mode == ORTHO_CROSS {
+                    st |= cross_rows(&mut r);
+                }
+                if st & INVALID != 0 {
+                    return (nan, st);
+                }
+                let q = shepperd(&rows_flat(&r));
+                (V4::from(q.to_array()), st)
+            }
+        }
+    }
+
+    /// A unit quaternion to the representation of width `o.len()`, written
+    /// into `o`; returns status bits (gimbal lock).
+    pub fn quat_to_rep(flags: u32, q: V4, o: &mut [R]) -> u32 {
+        let alt = flags & OUT_ALT != 0;
+        let scale = if flags & DEGREES != 0 { RAD_TO_DEG } else { 1.0 };
+        let q = V4::from(canonical(Q::from_vec4(q)).to_array());
+        match o.len() {
+            3 => {
+                if alt {
+                    let (e, st) = quat_to_euler((flags >> 5) & 31, q);
+                    store(o, &(scale * e).to_array());
+                    st
+                } else {
+                    store(o, &(scale * quat_to_rotvec(q)).to_array());
+                    0
+                }
+            }
+            4 if !alt => {
+                store(o, &q.to_array());
+                0
+            }
+            4 => {
+                let n = xyz(q).length();
+                let axis = if n > 0.0 { xyz(q) / n } else { V3::new(1.0, 0.0, 0.0) };
+                store(o, &[axis.x, axis.y, axis.z, scale * quat_angle(q)]);
+                0
+            }
+            _ => {
+                mat3_to_rows(M3::from_quat(Q::from_vec4(q)), o);
+                0
+            }
+        }
+    }
+
+    /// One `convert_*` element: `input` to `output`, widths from the slices.
+    pub fn convert(flags: u32, input: &[R], output: &mut [R]) -> u32 {
+        let (q, st) = rep_to_quat(flags, input);
+        let out_st = quat_to_rep(flags, q, output);
+        if st & INVALID != 0 { st } else { st | out_st }
+    }
+}
+
+/// Instantiates a `convert_*` kernel's twin: both precisions call
+/// [`convert`](f32::convert) with the kernel's input and output element.
+macro_rules! convert_twin {
+    ($doc:literal) => {
+        #[doc = $doc]
+        pub mod f32 {
+            /// One element: `i[0]` converted into `o[0]` as `flags` says.
+            pub fn element(flags: u32, i: &[&[f32]], o: &mut [&mut [f32]]) -> u32 {
+                crate::cpu::rep::f32::convert(flags, i[0], o[0])
+            }
+        }
+        #[doc = $doc]
+        pub mod f64 {
+            /// One element: `i[0]` converted into `o[0]` as `flags` says.
+            pub fn element(flags: u32, i: &[&[f64]], o: &mut [&mut [f64]]) -> u32 {
+                crate::cpu::rep::f64::convert(flags, i[0], o[0])
+            }
+        }
+    };
+}
+pub(crate) use convert_twin;
