@@ -15,8 +15,8 @@ crate::cpu::twin! {
     pub const GIMBAL_TOL: R = if <R as crate::Real>::IS_F64 { 1e-7 as R } else { 1e-6 as R };
     const POLAR_TOL2: R = if <R as crate::Real>::IS_F64 { 1e-16 as R } else { 1e-8 as R };
     const SMALL_ANGLE: R = 1e-3;
-    const DEG: R = 0.017_453_292_519_943_295 as R;
-    const RAD_TO_DEG: R = 57.295_779_513_082_32 as R;
+    const DEG: R = (core::f64::consts::PI / 180.0) as R;
+    const RAD_TO_DEG: R = (180.0 / core::f64::consts::PI) as R;
 
     fn seq_axis(packed: u32, seq: u32) -> usize {
         ((packed >> (2 * (seq & 15).min(11))) & 3) as usize
