@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use super::{Args, Failure};
 use orient::npy::{self, Data, Element};
+use orient::rep::{ConvertOptions, EulerSeq, Orthonormalize, Rep};
 use orient::status::{self, Status};
 use orient::{Backend, Engine, Real};
 
@@ -19,6 +20,10 @@ pub struct Common {
     pub lenient: bool,
     pub quiet: bool,
     pub status_path: Option<String>,
+    /// `--degrees`: every angle read or written is in degrees.
+    pub degrees: bool,
+    /// `--orthonormalize svd|cross|none` for matrix input.
+    pub orthonormalize: Orthonormalize,
 }
 
 impl Common {
@@ -41,7 +46,17 @@ impl Common {
                 )))
             }
         };
+        let orthonormalize = match args.value("--orthonormalize")?.as_deref() {
+            None => Orthonormalize::Svd,
+            Some(m) => Orthonormalize::parse(m).ok_or_else(|| {
+                Failure::usage(format!(
+                    "--orthonormalize expects svd, cross or none, got {m:?}"
+                ))
+            })?,
+        };
         Ok(Common {
+            degrees: args.flag("--degrees"),
+            orthonormalize,
             backend,
             dtype,
             scalar_first: args.flag("--scalar-first"),
@@ -62,6 +77,14 @@ impl Common {
         }
         Ok(engine)
     }
+
+    /// The conversion options (`--degrees`, `--orthonormalize`).
+    pub fn convert_options(&self) -> ConvertOptions {
+        ConvertOptions {
+            degrees: self.degrees,
+            orthonormalize: self.orthonormalize,
+        }
+    }
 }
 
 /// What an operand's elements are.
@@ -73,6 +96,16 @@ pub enum Kind {
     Quat,
     /// Rotation matrices, (N, 3, 3), row-major.
     Matrix,
+    /// Rotation vectors, (N, 3).
+    Rotvec,
+    /// Unit axis and angle, (N, 4).
+    AxisAngle,
+    /// Euler angles in a sequence, (N, 3).
+    Euler(EulerSeq),
+    /// Rigid transforms, (N, 4, 4) when `rows4`, else (N, 3, 4).
+    Rigid { rows4: bool },
+    /// One angle per element, (N,).
+    Angle,
 }
 
 impl Kind {
@@ -81,6 +114,44 @@ impl Kind {
             Kind::Vec3 => &[3],
             Kind::Quat => &[4],
             Kind::Matrix => &[3, 3],
+            Kind::Rotvec | Kind::Euler(_) => &[3],
+            Kind::AxisAngle => &[4],
+            Kind::Rigid { rows4: true } => &[4, 4],
+            Kind::Rigid { rows4: false } => &[3, 4],
+            Kind::Angle => &[],
+        }
+    }
+
+    /// The rotation representation this kind stores (rigid: its rotation).
+    pub fn rep(self) -> Option<Rep> {
+        match self {
+            Kind::Quat => Some(Rep::Quat),
+            Kind::Matrix | Kind::Rigid { .. } => Some(Rep::Matrix),
+            Kind::Rotvec => Some(Rep::Rotvec),
+            Kind::AxisAngle => Some(Rep::AxisAngle),
+            Kind::Euler(s) => Some(Rep::Euler(s)),
+            Kind::Vec3 | Kind::Angle => None,
+        }
+    }
+
+    /// The kind that stores `rep`.
+    pub fn of(rep: Rep) -> Kind {
+        match rep {
+            Rep::Quat => Kind::Quat,
+            Rep::Matrix => Kind::Matrix,
+            Rep::Rotvec => Kind::Rotvec,
+            Rep::AxisAngle => Kind::AxisAngle,
+            Rep::Euler(s) => Kind::Euler(s),
+        }
+    }
+
+    /// The name `--rep` takes.
+    pub fn name(self) -> String {
+        match self {
+            Kind::Rigid { .. } => "rigid".into(),
+            Kind::Vec3 => "points".into(),
+            Kind::Angle => "angles".into(),
+            k => k.rep().map_or_else(String::new, |r| r.name()),
         }
     }
 
@@ -153,14 +224,23 @@ impl Operand {
         what: &str,
         common: &Common,
     ) -> Result<Operand, Failure> {
+        let kind = match kind {
+            Kind::Rigid { .. } => Kind::Rigid {
+                rows4: shape.len() >= 2 && shape[shape.len() - 2] == 4,
+            },
+            k => k,
+        };
         let elem = kind.elem_shape();
         let (len, bare) = if shape == elem {
             (1, true)
         } else if shape.len() == elem.len() + 1 && &shape[1..] == elem {
             (shape[0], false)
         } else {
-            let want = shape_text(&[&[usize::MAX][..], elem].concat())
+            let mut want = shape_text(&[&[usize::MAX][..], elem].concat())
                 .replace(&usize::MAX.to_string(), "N");
+            if let Kind::Rigid { .. } = kind {
+                want = "(N, 4, 4), (N, 3, 4)".into();
+            }
             return Err(Failure::invalid(format!(
                 "{name}: shape {} does not fit {what}: expected {want} or {}",
                 shape_text(&shape),
@@ -415,14 +495,21 @@ fn element_bits(o: &Operand, i: usize) -> u32 {
         return status::NONFINITE;
     }
     match o.kind {
-        Kind::Vec3 => 0,
+        Kind::Vec3 | Kind::Angle => 0,
         Kind::Quat => {
             let (_, st) = orient::cpu::common::f64::quat_check(glam::DVec4::from_slice(&e));
             st
         }
-        Kind::Matrix => {
-            orient::cpu::common::f64::matrix_check(orient::cpu::common::f64::mat3_from_rows(&e))
+        Kind::Matrix | Kind::Rigid { .. } => {
+            let m: Vec<f64> = (0..9)
+                .map(|k| e[k / 3 * o.kind.elem_shape()[1] + k % 3])
+                .collect();
+            orient::cpu::common::f64::matrix_check(orient::cpu::common::f64::mat3_from_rows(&m))
         }
+        k => k.rep().map_or(0, |r| {
+            let flags = orient::rep::convert_flags(r, Rep::Quat, &ConvertOptions::default());
+            orient::cpu::rep::f64::rep_to_quat(flags, &e).1
+        }),
     }
 }
 

@@ -22,7 +22,10 @@ commands:
   compose    a * b (b applied first)
   invert     inverse rotations
   normalize  unit quaternions
-  convert    between quat and matrix
+  convert    between representations: quat, matrix, rotvec, axis-angle, euler:SEQ
+  magnitude  rotation angle of each element
+  distance   angle between rotations a and b
+  random     rotations uniform over SO(3)
   info [--json]        list Vulkan devices, their limits and the chosen one
   demo [--n N]         run every kernel on the GPU and the glam reference on N random
                        elements (default 4194304) and print max error and throughput
@@ -41,6 +44,8 @@ exit codes: 0 success, 2 usage error, 3 invalid input, 4 device or runtime failu
 examples:
   orient rotate -i points.npy --quat 0,0,0.7071068,0.7071068 -o rotated.npy
   orient convert --from matrix --to quat -i R.npy -o q.npy
+  orient convert --from quat --to euler:ZYX --degrees -i q.npy -o ypr.npy
+  orient random --n 1000 --seed 7 -o q.npy
   orient info --json
   orient demo --n 1000000
 ";
@@ -142,7 +147,7 @@ impl Args {
 
 /// Global options may come before the command: move them after it.
 fn command_first(argv: Vec<String>) -> Option<(String, Vec<String>)> {
-    const WITH_VALUE: [&str; 3] = ["--backend", "--dtype", "--status"];
+    const WITH_VALUE: [&str; 4] = ["--backend", "--dtype", "--status", "--orthonormalize"];
     let mut before = Vec::new();
     let mut it = argv.into_iter();
     while let Some(a) = it.next() {
@@ -178,6 +183,9 @@ pub fn main(argv: Vec<String>) -> i32 {
         "invert" => help(ops::INVERT_HELP, &args),
         "normalize" => help(ops::NORMALIZE_HELP, &args),
         "convert" => help(ops::CONVERT_HELP, &args),
+        "magnitude" => help(ops::MAGNITUDE_HELP, &args),
+        "distance" => help(ops::DISTANCE_HELP, &args),
+        "random" => help(ops::RANDOM_HELP, &args),
         "info" | "demo" => args.wants_help().then(|| USAGE.to_string()),
         _ => None,
     };
@@ -191,6 +199,9 @@ pub fn main(argv: Vec<String>) -> i32 {
         "invert" => ops::invert(args),
         "normalize" => ops::normalize(args),
         "convert" => ops::convert(args),
+        "magnitude" => ops::magnitude(args),
+        "distance" => ops::distance(args),
+        "random" => ops::random(args),
         "-h" | "--help" | "help" => {
             print!("{USAGE}");
             Ok(())

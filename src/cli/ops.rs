@@ -4,25 +4,28 @@
 use super::io::{self, Common, Kind, Operand, Output};
 use super::{Args, Failure};
 use orient::npy::Element;
+use orient::rep::{Orthonormalize, Rep};
 use orient::{Engine, Kernel, Real};
 
-/// `--rep`: how rotations are written in files.
-fn rep(args: &mut Args, flag: &str) -> Result<Kind, Failure> {
+/// `--rep` (or `--from`, `--to`): how rotations are written in files.
+/// `rigid` (4x4 or 3x4 transforms) only where `rigid_ok`.
+fn rep(args: &mut Args, flag: &str, rigid_ok: bool) -> Result<Kind, Failure> {
     match args.value(flag)?.as_deref() {
-        None | Some("quat") => Ok(Kind::Quat),
-        Some("matrix") => Ok(Kind::Matrix),
-        Some(other) => Err(Failure::usage(format!(
-            "{flag} expects quat or matrix, got {other:?}"
-        ))),
+        None => Ok(Kind::Quat),
+        Some("rigid") if rigid_ok => Ok(Kind::Rigid { rows4: true }),
+        Some(s) => match Rep::parse(s) {
+            Ok(r) => Ok(Kind::of(r)),
+            Err(_) => Err(Failure::usage(format!(
+                "{flag} expects quat, matrix, rotvec, axis-angle, euler:SEQ (SEQ one of xyz xzy yxz \
+                 yzx zxy zyx xyx xzx yxy yzy zxz zyz, upper case intrinsic){}, got {s:?}",
+                if rigid_ok { " or rigid" } else { "" }
+            ))),
+        },
     }
 }
 
-fn rep_name(k: Kind) -> &'static str {
-    match k {
-        Kind::Quat => "quat",
-        Kind::Matrix => "matrix",
-        Kind::Vec3 => "points",
-    }
+fn rep_name(k: Kind) -> String {
+    k.name()
 }
 
 fn required(args: &mut Args, flag: &str) -> Result<String, Failure> {
@@ -45,26 +48,106 @@ fn run<R: Real>(
     Ok(out)
 }
 
-/// Rotations of `op` as quaternions (matrices converted on the device).
-fn to_quat<R: Real>(engine: &Engine, op: &Operand, status: &mut [u32]) -> Result<Vec<R>, Failure> {
+/// Converts `n_in` elements of `input` from `from` to `to` in one dispatch.
+fn convert_run<R: Real>(
+    engine: &Engine,
+    from: Rep,
+    to: Rep,
+    common: &Common,
+    input: &[R],
+    status: &mut [u32],
+) -> Result<Vec<R>, Failure> {
+    let n_in = input.len() / from.elem().width();
+    let mut out = vec![R::default(); n_in * to.elem().width()];
+    let st = engine.convert(from, to, &common.convert_options(), input, &mut out)?;
+    io::merge(status, &st);
+    Ok(out)
+}
+
+/// A rigid operand's rotations (row-major 3x3) and translations. A 4x4
+/// element's bottom row must be 0, 0, 0, 1 (a non-finite one is flagged).
+fn split_rigid<R: Real>(op: &Operand, status: &mut [u32]) -> Result<(Vec<R>, Vec<R>), Failure> {
     let v = op.values::<R>();
+    let w = op.kind.width();
+    let mut m = Vec::with_capacity(op.len * 9);
+    let mut t = Vec::with_capacity(op.len * 3);
+    for (i, e) in v.chunks_exact(w).enumerate() {
+        for r in 0..3 {
+            m.extend_from_slice(&e[r * 4..r * 4 + 3]);
+            t.push(e[r * 4 + 3]);
+        }
+        if w == 16 {
+            let bottom: Vec<f64> = e[12..16].iter().map(|x| x.to_f64()).collect();
+            if bottom.iter().any(|x| !x.is_finite()) {
+                if op.len == 1 {
+                    status
+                        .iter_mut()
+                        .for_each(|b| *b |= orient::status::NONFINITE);
+                } else {
+                    status[i] |= orient::status::NONFINITE;
+                }
+            } else if bottom != [0.0, 0.0, 0.0, 1.0] {
+                return Err(Failure::invalid(format!(
+                    "{}: element {i} has bottom row {bottom:?}, expected [0, 0, 0, 1] (a rigid transform)",
+                    op.name
+                )));
+            }
+        }
+    }
+    Ok((m, t))
+}
+
+/// Rigid transforms from row-major rotations and translations.
+fn join_rigid<R: Real>(m: &[R], t: &[R], rows4: bool) -> Vec<R> {
+    let zero = R::default();
+    let one = R::from_f64(1.0);
+    let mut out = Vec::with_capacity(m.len() / 9 * if rows4 { 16 } else { 12 });
+    for (mi, ti) in m.chunks_exact(9).zip(t.chunks_exact(3)) {
+        for r in 0..3 {
+            out.extend_from_slice(&mi[r * 3..r * 3 + 3]);
+            out.push(ti[r]);
+        }
+        if rows4 {
+            out.extend([zero, zero, zero, one]);
+        }
+    }
+    out
+}
+
+/// Rotations of `op` as quaternions (other representations converted on
+/// the device, in one dispatch).
+fn to_quat<R: Real>(
+    engine: &Engine,
+    op: &Operand,
+    common: &Common,
+    status: &mut [u32],
+) -> Result<Vec<R>, Failure> {
     match op.kind {
-        Kind::Matrix => run(engine, Kernel::MatrixToQuat, &[&v], op.len, status),
-        _ => Ok(v),
+        Kind::Quat => Ok(op.values::<R>()),
+        Kind::Rigid { .. } => {
+            let (m, _) = split_rigid::<R>(op, status)?;
+            convert_run(engine, Rep::Matrix, Rep::Quat, common, &m, status)
+        }
+        k => {
+            let rep = k
+                .rep()
+                .ok_or_else(|| Failure::usage(format!("{} is not a rotation", op.name)))?;
+            convert_run(engine, rep, Rep::Quat, common, &op.values::<R>(), status)
+        }
     }
 }
 
-/// Quaternions written as `kind` (matrices converted on the device).
+/// Quaternions written as `kind` (converted on the device).
 fn from_quat<R: Real>(
     engine: &Engine,
     kind: Kind,
     q: Vec<R>,
-    n: usize,
+    common: &Common,
     status: &mut [u32],
 ) -> Result<Vec<R>, Failure> {
-    match kind {
-        Kind::Matrix => run(engine, Kernel::QuatToMatrix, &[&q], n, status),
-        _ => Ok(q),
+    match kind.rep() {
+        None | Some(Rep::Quat) => Ok(q),
+        Some(rep) => convert_run(engine, Rep::Quat, rep, common, &q, status),
     }
 }
 
@@ -137,19 +220,30 @@ macro_rules! by_precision {
 pub const ROTATE_HELP: &str = "\
 orient rotate: rotate points (and translate: a rigid transform R x + t)
 
-usage: orient rotate -i POINTS.npy (--quat X,Y,Z,W | --rotations R.npy) [--rep quat|matrix]
+usage: orient rotate -i POINTS.npy (--quat X,Y,Z,W | --rotations R.npy) [--rep REP]
                      [--translation TX,TY,TZ | --translations T.npy] -o OUT.npy [options]
 
   -i POINTS.npy         (N,3) points, or (3,) for one; '-' reads stdin
   --quat X,Y,Z,W        one rotation for all points (W,X,Y,Z with --scalar-first)
-  --rotations R.npy     (N,4) quaternions or, with --rep matrix, (N,3,3) row-major matrices
+  --rotations R.npy     rotations in --rep (default quat (N,4)); with --rep rigid, (N,4,4)
+                        or (N,3,4) transforms [R | t] applied as R p + t
   --translation/--translations   added after rotating: out = R p + t
   -o OUT.npy            (N,3) result; '-' writes stdout
 ";
 
 pub const COMMON_HELP: &str = "
+representations (--rep, --from, --to):
+  quat (N,4) x,y,z,w | matrix (N,3,3) row-major | rotvec (N,3) axis*angle
+  axis-angle (N,4) unit axis, angle in [0,pi] | euler:SEQ (N,3), SEQ one of xyz xzy yxz
+  yzx zxy zyx xyx xzx yxy yzy zxz zyz: lower case extrinsic (fixed axes), upper case
+  intrinsic (moving axes); XYZ(a,b,c) = Rx(a) Ry(b) Rz(c), xyz(a,b,c) = Rz(c) Ry(b) Rx(a)
+  rigid (N,4,4) or (N,3,4) [R | t] (rotate, compose, invert, normalize, magnitude, distance)
+
 options (every command):
-  --rep quat|matrix     how rotations are stored (default quat, x,y,z,w)
+  --rep REP             how rotations are stored (default quat)
+  --degrees             angles read and written in degrees (Euler, axis-angle, rotvec, angles)
+  --orthonormalize M    matrix input: svd (default, nearest rotation), cross (the lecture's
+                        cross-product method), none (as given; bit 8 still warns)
   --scalar-first        quaternions in files and --quat are w,x,y,z
   --dtype f32|f64       compute and output precision (default: f64 if any input file is f64)
   --backend B           auto (default), gpu, cpu or reference
@@ -162,7 +256,7 @@ exit codes: 0 ok, 2 usage, 3 invalid input, 4 device or write failure
 
 pub fn rotate(mut args: Args) -> Result<(), Failure> {
     let common = Common::parse(&mut args)?;
-    let kind = rep(&mut args, "--rep")?;
+    let kind = rep(&mut args, "--rep", true)?;
     let input = required(&mut args, "-i")?;
     let quat = args.value("--quat")?;
     let rotations = args.value("--rotations")?;
@@ -179,13 +273,19 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
     let (dest, status_dest) = outputs(&mut args, &common, &files)?;
     args.finish()?;
     let rep_text = format!("--rep {}", rep_name(kind));
+    if matches!(kind, Kind::Rigid { .. }) && (translation.is_some() || translations.is_some()) {
+        return Err(Failure::usage(
+            "--rep rigid transforms carry their translations; drop --translation(s)",
+        ));
+    }
     // Usage errors (literals, flag combinations) before any file is read.
     let literal_rot = match (&quat, &rotations) {
         (Some(q), None) => {
             if kind != Kind::Quat {
-                return Err(Failure::usage(
-                    "--quat takes a quaternion; use --rotations with --rep matrix",
-                ));
+                return Err(Failure::usage(format!(
+                    "--quat takes a quaternion; use --rotations with --rep {}",
+                    rep_name(kind)
+                )));
             }
             Some(Operand::literal("--quat", q, Kind::Quat, &common)?)
         }
@@ -222,29 +322,46 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
         rot: &Operand,
         trans: Option<&Operand>,
         n: usize,
+        common: &Common,
     ) -> Result<(Vec<R>, Vec<u32>), Failure> {
         let mut status = vec![0u32; n];
         let p = points.values::<R>();
-        let r = rot.values::<R>();
+        let as_given = common.orthonormalize == Orthonormalize::None;
         let out = match (rot.kind, trans) {
-            (Kind::Quat, None) => run(engine, Kernel::Rotate, &[&p, &r], n, &mut status)?,
-            (Kind::Quat, Some(t)) => run(
-                engine,
-                Kernel::RigidQuat,
-                &[&p, &r, &t.values::<R>()],
-                n,
-                &mut status,
-            )?,
-            (_, t) => {
+            (Kind::Rigid { .. }, _) => {
+                let (m, t) = split_rigid::<R>(rot, &mut status)?;
+                if as_given {
+                    run(engine, Kernel::RigidMatrix, &[&p, &m, &t], n, &mut status)?
+                } else {
+                    let q = convert_run(engine, Rep::Matrix, Rep::Quat, common, &m, &mut status)?;
+                    run(engine, Kernel::RigidQuat, &[&p, &q, &t], n, &mut status)?
+                }
+            }
+            (Kind::Matrix, t) if as_given => {
+                let r = rot.values::<R>();
                 let t = t.map_or_else(|| vec![R::default(); 3], |t| t.values::<R>());
                 run(engine, Kernel::RigidMatrix, &[&p, &r, &t], n, &mut status)?
+            }
+            (_, None) => {
+                let q = to_quat::<R>(engine, rot, common, &mut status)?;
+                run(engine, Kernel::Rotate, &[&p, &q], n, &mut status)?
+            }
+            (_, Some(t)) => {
+                let q = to_quat::<R>(engine, rot, common, &mut status)?;
+                run(
+                    engine,
+                    Kernel::RigidQuat,
+                    &[&p, &q, &t.values::<R>()],
+                    n,
+                    &mut status,
+                )?
             }
         };
         Ok((out, status))
     }
     let f64 = io::use_f64(&common, &ops);
     if f64 {
-        let (out, st) = job::<f64>(&engine, &points, &rot, trans.as_ref(), n)?;
+        let (out, st) = job::<f64>(&engine, &points, &rot, trans.as_ref(), n, &common)?;
         finish(
             out,
             Kind::Vec3,
@@ -257,7 +374,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
             &status_dest,
         )
     } else {
-        let (out, st) = job::<f32>(&engine, &points, &rot, trans.as_ref(), n)?;
+        let (out, st) = job::<f32>(&engine, &points, &rot, trans.as_ref(), n, &common)?;
         finish(
             out,
             Kind::Vec3,
@@ -275,14 +392,16 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
 pub const COMPOSE_HELP: &str = "\
 orient compose: compose rotations, out = a * b (b applied first, as scipy's a * b)
 
-usage: orient compose -a A.npy -b B.npy -o OUT.npy [--rep quat|matrix] [options]
+usage: orient compose -a A.npy -b B.npy -o OUT.npy [--rep REP] [options]
+with --rep rigid: R_a R_b and R_a t_b + t_a (b applied first)
 example: orient compose -a yaw.npy -b pitch.npy -o both.npy
 ";
 
 pub const INVERT_HELP: &str = "\
-orient invert: the inverse rotations (conjugate quaternions; transposed matrices)
+orient invert: the inverse rotations (conjugate quaternions; transposed matrices;
+with --rep rigid R^T and -R^T t)
 
-usage: orient invert -i Q.npy -o OUT.npy [--rep quat|matrix] [options]
+usage: orient invert -i Q.npy -o OUT.npy [--rep REP] [options]
 example: orient invert -i poses.npy -o inverse.npy
 ";
 
@@ -290,34 +409,48 @@ pub const NORMALIZE_HELP: &str = "\
 orient normalize: unit quaternions (sign kept), or matrices re-orthonormalized through
 the quaternion
 
-usage: orient normalize -i Q.npy -o OUT.npy [--rep quat|matrix] [options]
+usage: orient normalize -i Q.npy -o OUT.npy [--rep REP] [options]
 example: orient normalize -i drifted.npy -o unit.npy
 ";
 
 pub const CONVERT_HELP: &str = "\
-orient convert: convert rotations between representations (quaternions written
-canonical: w >= 0, at w = 0 the first nonzero of x,y,z positive)
+orient convert: convert rotations between representations, in one GPU dispatch
+(quaternions written canonical: w >= 0, at w = 0 the first nonzero of x,y,z positive;
+Euler angles in scipy's ranges: first and third in [-pi, pi], second in [-pi/2, pi/2]
+or [0, pi] for proper orders; at gimbal lock the third is 0 and status bit 64 is set)
 
-usage: orient convert --from quat|matrix --to quat|matrix -i IN.npy -o OUT.npy [options]
-example: orient convert --from matrix --to quat -i R.npy -o q.npy
+usage: orient convert --from REP --to REP -i IN.npy -o OUT.npy [--unwrap] [options]
+  --unwrap              with --to euler:SEQ: make consecutive rows continuous (each row
+                        takes the equivalent angles nearest the previous row)
+example: orient convert --from matrix --to euler:ZYX --degrees -i R.npy -o ypr.npy
+";
+
+pub const MAGNITUDE_HELP: &str = "\
+orient magnitude: the rotation angle of each element, in [0, pi] (radians unless --degrees)
+
+usage: orient magnitude -i R.npy -o OUT.npy [--rep REP] [options]
+example: orient magnitude --rep matrix -i R.npy -o angle.npy
+";
+
+pub const DISTANCE_HELP: &str = "\
+orient distance: the angle of the rotation between a and b (magnitude of a^-1 b), in [0, pi]
+
+usage: orient distance -a A.npy -b B.npy -o OUT.npy [--rep REP] [options]
+example: orient distance -a estimate.npy -b truth.npy -o err.npy
+";
+
+pub const RANDOM_HELP: &str = "\
+orient random: rotations uniform over SO(3) (Shoemake's method, seeded), written in --rep
+(f32 unless --dtype f64; quaternions canonical)
+
+usage: orient random --n N [--seed S] -o OUT.npy [--rep REP] [options]
+example: orient random --n 1000 --seed 7 --rep euler:xyz -o angles.npy
 ";
 
 /// A unary or binary rotation command on quaternions, in any `--rep`.
-fn quat_command(
-    mut args: Args,
-    names: &[&str],
-    kernel: Option<Kernel>,
-    convert: bool,
-) -> Result<(), Failure> {
+fn quat_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failure> {
     let common = Common::parse(&mut args)?;
-    let (from, to) = if convert {
-        let f = rep(&mut args, "--from")?;
-        let t = rep(&mut args, "--to")?;
-        (f, t)
-    } else {
-        let k = rep(&mut args, "--rep")?;
-        (k, k)
-    };
+    let kind = rep(&mut args, "--rep", true)?;
     let paths: Vec<String> = names
         .iter()
         .map(|n| required(&mut args, n))
@@ -325,14 +458,10 @@ fn quat_command(
     let refs: Vec<&str> = paths.iter().map(|s| s.as_str()).collect();
     let (dest, status_dest) = outputs(&mut args, &common, &refs)?;
     args.finish()?;
-    let what = format!(
-        "{} {}",
-        if convert { "--from" } else { "--rep" },
-        rep_name(from)
-    );
+    let what = format!("--rep {}", rep_name(kind));
     let ops: Vec<Operand> = paths
         .iter()
-        .map(|p| Operand::load(p, from, &what, &common))
+        .map(|p| Operand::load(p, kind, &what, &common))
         .collect::<Result<_, _>>()?;
     let op_refs: Vec<&Operand> = ops.iter().collect();
     let (n, bare) = io::broadcast(&op_refs)?;
@@ -340,24 +469,73 @@ fn quat_command(
     fn job<R: Real + Element>(
         engine: &Engine,
         ops: &[&Operand],
-        kernel: Option<Kernel>,
-        to: Kind,
-        canonical: bool,
+        kernel: Kernel,
+        common: &Common,
         n: usize,
     ) -> Result<(Vec<R>, Vec<u32>), Failure> {
         let mut status = vec![0u32; n];
         let quats: Vec<Vec<R>> = ops
             .iter()
-            .map(|o| to_quat::<R>(engine, o, &mut status))
+            .map(|o| to_quat::<R>(engine, o, common, &mut status))
             .collect::<Result<_, _>>()?;
         let refs: Vec<&[R]> = quats.iter().map(|q| q.as_slice()).collect();
-        let kernel = kernel.unwrap_or(Kernel::Normalize);
-        let mut q = run(engine, kernel, &refs, n, &mut status)?;
-        if canonical && to == Kind::Quat {
-            canonicalize(&mut q);
-        }
-        let out = from_quat(engine, to, q, n, &mut status)?;
-        Ok((out, status))
+        let q = run(engine, kernel, &refs, n, &mut status)?;
+        let kind = ops[0].kind;
+        let Kind::Rigid { rows4 } = kind else {
+            return Ok((from_quat(engine, kind, q, common, &mut status)?, status));
+        };
+        // Translations: compose R_a t_b + t_a, invert -R^T t, normalize t.
+        let ts: Vec<Vec<R>> = ops
+            .iter()
+            .map(|o| split_rigid::<R>(o, &mut status).map(|(_, t)| t))
+            .collect::<Result<_, _>>()?;
+        let t = match kernel {
+            Kernel::Compose => run(
+                engine,
+                Kernel::RigidQuat,
+                &[&ts[1], &quats[0], &ts[0]],
+                n,
+                &mut status,
+            )?,
+            Kernel::Invert => run(engine, Kernel::Rotate, &[&ts[0], &q], n, &mut status)?
+                .into_iter()
+                .map(|x| R::from_f64(-x.to_f64()))
+                .collect(),
+            _ => {
+                let t0 = &ts[0];
+                if t0.len() == 3 * n {
+                    t0.clone()
+                } else {
+                    t0.repeat(n)
+                }
+            }
+        };
+        let m = convert_run(engine, Rep::Quat, Rep::Matrix, common, &q, &mut status)?;
+        Ok((join_rigid(&m, &t, rows4), status))
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn job_and_finish<R: Real + Element>(
+        engine: &Engine,
+        ops: &[&Operand],
+        kernel: Kernel,
+        n: usize,
+        bare: bool,
+        common: &Common,
+        dest: &Output,
+        status_dest: &Option<Output>,
+    ) -> Result<(), Failure> {
+        let (out, st) = job::<R>(engine, ops, kernel, common, n)?;
+        finish(
+            out,
+            ops[0].kind,
+            st,
+            n,
+            bare,
+            ops,
+            common,
+            dest,
+            status_dest,
+        )
     }
     let f64 = io::use_f64(&common, &op_refs);
     by_precision!(
@@ -366,46 +544,211 @@ fn quat_command(
             &engine,
             &op_refs,
             kernel,
-            to,
-            convert,
             n,
             bare,
             &common,
             &dest,
             &status_dest
         )
-    )?;
+    )
+}
+
+/// `convert --from A --to B`: one dispatch of a convert kernel.
+pub fn convert(mut args: Args) -> Result<(), Failure> {
+    let common = Common::parse(&mut args)?;
+    let from = rep(&mut args, "--from", false)?;
+    let to = rep(&mut args, "--to", false)?;
+    let unwrap = args.flag("--unwrap");
+    let input = required(&mut args, "-i")?;
+    let (dest, status_dest) = outputs(&mut args, &common, &[&input])?;
+    args.finish()?;
+    let (Some(from_rep), Some(to_rep)) = (from.rep(), to.rep()) else {
+        return Err(Failure::usage(
+            "--from and --to take rotation representations",
+        ));
+    };
+    let seq = match to_rep {
+        Rep::Euler(s) => Some(s),
+        _ if unwrap => return Err(Failure::usage("--unwrap needs --to euler:SEQ")),
+        _ => None,
+    };
+    let op = Operand::load(&input, from, &format!("--from {}", rep_name(from)), &common)?;
+    let ops = [&op];
+    let (n, bare) = io::broadcast(&ops)?;
+    let engine = common.engine()?;
     #[allow(clippy::too_many_arguments)]
-    fn job_and_finish<R: Real + Element>(
+    fn job<R: Real + Element>(
         engine: &Engine,
-        ops: &[&Operand],
-        kernel: Option<Kernel>,
-        to: Kind,
-        canonical: bool,
+        op: &Operand,
+        from: Rep,
+        to: Rep,
+        unwrap: Option<orient::rep::EulerSeq>,
         n: usize,
         bare: bool,
         common: &Common,
         dest: &Output,
         status_dest: &Option<Output>,
     ) -> Result<(), Failure> {
-        let (out, st) = job::<R>(engine, ops, kernel, to, canonical, n)?;
-        finish(out, to, st, n, bare, ops, common, dest, status_dest)
+        let mut status = vec![0u32; n];
+        let mut out = convert_run(engine, from, to, common, &op.values::<R>(), &mut status)?;
+        if let Some(seq) = unwrap {
+            orient::rep::unwrap_euler(&mut out, seq, common.degrees);
+        }
+        finish(
+            out,
+            Kind::of(to),
+            status,
+            n,
+            bare,
+            &[op],
+            common,
+            dest,
+            status_dest,
+        )
     }
-    Ok(())
+    let unwrap = seq.filter(|_| unwrap);
+    let f64 = io::use_f64(&common, &ops);
+    by_precision!(
+        f64,
+        job(
+            &engine,
+            &op,
+            from_rep,
+            to_rep,
+            unwrap,
+            n,
+            bare,
+            &common,
+            &dest,
+            &status_dest
+        )
+    )
+}
+
+/// `magnitude` (one operand) and `distance` (two): an angle per element.
+fn angle_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failure> {
+    let common = Common::parse(&mut args)?;
+    let kind = rep(&mut args, "--rep", true)?;
+    let paths: Vec<String> = names
+        .iter()
+        .map(|n| required(&mut args, n))
+        .collect::<Result<_, _>>()?;
+    let refs: Vec<&str> = paths.iter().map(|s| s.as_str()).collect();
+    let (dest, status_dest) = outputs(&mut args, &common, &refs)?;
+    args.finish()?;
+    let what = format!("--rep {}", rep_name(kind));
+    let ops: Vec<Operand> = paths
+        .iter()
+        .map(|p| Operand::load(p, kind, &what, &common))
+        .collect::<Result<_, _>>()?;
+    let op_refs: Vec<&Operand> = ops.iter().collect();
+    let (n, bare) = io::broadcast(&op_refs)?;
+    let engine = common.engine()?;
+    #[allow(clippy::too_many_arguments)]
+    fn job<R: Real + Element>(
+        engine: &Engine,
+        ops: &[&Operand],
+        kernel: Kernel,
+        n: usize,
+        bare: bool,
+        common: &Common,
+        dest: &Output,
+        status_dest: &Option<Output>,
+    ) -> Result<(), Failure> {
+        let mut status = vec![0u32; n];
+        let quats: Vec<Vec<R>> = ops
+            .iter()
+            .map(|o| to_quat::<R>(engine, o, common, &mut status))
+            .collect::<Result<_, _>>()?;
+        let refs: Vec<&[R]> = quats.iter().map(|q| q.as_slice()).collect();
+        let mut out = run(engine, kernel, &refs, n, &mut status)?;
+        if common.degrees {
+            out.iter_mut()
+                .for_each(|x| *x = R::from_f64(x.to_f64().to_degrees()));
+        }
+        finish(
+            out,
+            Kind::Angle,
+            status,
+            n,
+            bare,
+            ops,
+            common,
+            dest,
+            status_dest,
+        )
+    }
+    let f64 = io::use_f64(&common, &op_refs);
+    by_precision!(
+        f64,
+        job(
+            &engine,
+            &op_refs,
+            kernel,
+            n,
+            bare,
+            &common,
+            &dest,
+            &status_dest
+        )
+    )
+}
+
+pub fn magnitude(args: Args) -> Result<(), Failure> {
+    angle_command(args, &["-i"], Kernel::Magnitude)
+}
+
+pub fn distance(args: Args) -> Result<(), Failure> {
+    angle_command(args, &["-a", "-b"], Kernel::Distance)
+}
+
+/// `random --n N --seed S`: rotations uniform over SO(3) in `--rep`.
+pub fn random(mut args: Args) -> Result<(), Failure> {
+    let common = Common::parse(&mut args)?;
+    let kind = rep(&mut args, "--rep", false)?;
+    let n_text = required(&mut args, "--n")?;
+    let n: usize = n_text
+        .parse()
+        .map_err(|_| Failure::usage(format!("--n expects a count, got {n_text:?}")))?;
+    let seed_text = args.value("--seed")?.unwrap_or_else(|| "0".into());
+    let seed: u64 = seed_text
+        .parse()
+        .map_err(|_| Failure::usage(format!("--seed expects an integer, got {seed_text:?}")))?;
+    let (dest, status_dest) = outputs(&mut args, &common, &[])?;
+    args.finish()?;
+    let engine = common.engine()?;
+    #[allow(clippy::too_many_arguments)]
+    fn job<R: Real + Element>(
+        engine: &Engine,
+        kind: Kind,
+        n: usize,
+        seed: u64,
+        common: &Common,
+        dest: &Output,
+        status_dest: &Option<Output>,
+    ) -> Result<(), Failure> {
+        let mut rng = super::rng::Rng::new(seed);
+        let mut q: Vec<R> = (0..n).flat_map(|_| rng.quat()).map(R::from_f64).collect();
+        canonicalize(&mut q);
+        let mut status = vec![0u32; n];
+        let out = from_quat(engine, kind, q, common, &mut status)?;
+        finish(out, kind, status, n, false, &[], common, dest, status_dest)
+    }
+    let f64 = io::use_f64(&common, &[]);
+    by_precision!(
+        f64,
+        job(&engine, kind, n, seed, &common, &dest, &status_dest)
+    )
 }
 
 pub fn compose(args: Args) -> Result<(), Failure> {
-    quat_command(args, &["-a", "-b"], Some(Kernel::Compose), false)
+    quat_command(args, &["-a", "-b"], Kernel::Compose)
 }
 
 pub fn invert(args: Args) -> Result<(), Failure> {
-    quat_command(args, &["-i"], Some(Kernel::Invert), false)
+    quat_command(args, &["-i"], Kernel::Invert)
 }
 
 pub fn normalize(args: Args) -> Result<(), Failure> {
-    quat_command(args, &["-i"], Some(Kernel::Normalize), false)
-}
-
-pub fn convert(args: Args) -> Result<(), Failure> {
-    quat_command(args, &["-i"], None, true)
+    quat_command(args, &["-i"], Kernel::Normalize)
 }
