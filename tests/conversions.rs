@@ -629,12 +629,18 @@ fn error_table() {
             let mut m = [0.0f64; 4];
             for &f in froms {
                 for &t in tos {
-                    if froms.len() > 1
-                        && tos.len() > 1
-                        && f != t
-                        && !matches!((f, t), (Rep::Euler(a), Rep::Euler(b)) if a.intrinsic() != b.intrinsic())
-                    {
-                        continue; // euler → euler: same sequence, and each to its reverse family
+                    // euler → euler: each sequence to itself and to its
+                    // reversed twin (XYZ ↔ zyx), 48 pairs.
+                    if let (Rep::Euler(a), Rep::Euler(b)) = (f, t) {
+                        let rev: String = a.name().chars().rev().collect();
+                        let twin = if a.intrinsic() {
+                            rev.to_lowercase()
+                        } else {
+                            rev.to_uppercase()
+                        };
+                        if a != b && b.name() != twin {
+                            continue;
+                        }
                     }
                     m[0] = m[0].max(worst::<f32>(&gpu, f, t, &exact));
                     m[1] = m[1].max(worst::<f32>(&cpu, f, t, &exact));
