@@ -22,6 +22,11 @@
 //!   get NaN outputs, and [`Status::check`](status::Status::check) turns them
 //!   into [`Error::InvalidElement`].
 //!
+//! ## Representations
+//! Quaternions, matrices, rotation vectors, axis-angle and Euler angles in
+//! all 24 conventions (scipy's), converted in one dispatch in any direction:
+//! see [`rep`] and [`Engine::convert`].
+//!
 //! ## Backends
 //! [`Backend::Gpu`] runs the SPIR-V kernels compiled from `shaders/`;
 //! [`Backend::Reference`] runs the glam twins on one thread;

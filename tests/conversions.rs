@@ -185,6 +185,7 @@ fn tol<R: Real>() -> f64 {
     }
 }
 
+#[cfg(feature = "gpu")]
 fn gpu_vs_reference<R: Real>() {
     let gpu = gpu(Default::default());
     let reference = reference();
@@ -622,8 +623,9 @@ fn error_table() {
             .map(|i| angle_between(&q[i * 4..i * 4 + 4], &exact[i * 4..i * 4 + 4]))
             .fold(0.0, f64::max)
     }
-    println!("| from → to | GPU f32 | CPU f32 | GPU f64 | CPU f64 |");
-    println!("|---|---:|---:|---:|---:|");
+    let mut table = String::from(
+        "| from → to | GPU f32 | CPU f32 | GPU f64 | CPU f64 |\n|---|---:|---:|---:|---:|\n",
+    );
     for (fname, froms) in &classes {
         for (tname, tos) in &classes {
             let mut m = [0.0f64; 4];
@@ -648,34 +650,25 @@ fn error_table() {
                     m[3] = m[3].max(worst::<f64>(&cpu, f, t, &exact));
                 }
             }
-            println!(
-                "| {fname} → {tname} | {:.1e} | {:.1e} | {:.1e} | {:.1e} |",
+            table.push_str(&format!(
+                "| {fname} → {tname} | {:.1e} | {:.1e} | {:.1e} | {:.1e} |\n",
                 m[0], m[1], m[2], m[3]
-            );
+            ));
         }
     }
-    // Per-angle Euler error of quat → euler, away from gimbal lock (middle
-    // angle more than 0.01 rad from it): the largest |angle - exact angle|.
-    let mut m = [0.0f64; 4];
+    // Per-angle Euler error of quat → euler in f32, away from gimbal lock
+    // (middle angle more than 0.01 rad from it), against the f64 angles.
+    let mut m = [0.0f64; 2];
     for seq in EulerSeq::all() {
         let to = Rep::Euler(seq);
         let (ex, _) = reference()
             .convert_vec(Rep::Quat, to, &opts(), &exact)
             .unwrap();
-        for (k, (e, f64p)) in [(&gpu, false), (&cpu, false), (&gpu, true), (&cpu, true)]
-            .into_iter()
-            .enumerate()
-        {
-            let got: Vec<f64> = if f64p {
-                e.convert_vec(Rep::Quat, to, &opts(), &exact).unwrap().0
-            } else {
-                e.convert_vec(Rep::Quat, to, &opts(), &cast::<f32>(&exact))
-                    .unwrap()
-                    .0
-                    .iter()
-                    .map(|&x| f64::from(x))
-                    .collect()
-            };
+        for (k, e) in [&gpu, &cpu].into_iter().enumerate() {
+            let got = e
+                .convert_vec(Rep::Quat, to, &opts(), &cast::<f32>(&exact))
+                .unwrap()
+                .0;
             for (g, x) in got.chunks(3).zip(ex.chunks(3)) {
                 let lock = if seq.proper() {
                     x[1].min(PI - x[1])
@@ -684,13 +677,17 @@ fn error_table() {
                 };
                 if lock > 0.01 {
                     for j in 0..3 {
-                        let d = (g[j] - x[j]).abs();
+                        let d = (f64::from(g[j]) - x[j]).abs();
                         m[k] = m[k].max(d.min(2.0 * PI - d));
                     }
                 }
             }
         }
     }
-    println!("| quat → euler, per angle, 0.01 rad or more from gimbal lock | {:.1e} | {:.1e} | {:.1e} | {:.1e} |", m[0], m[1], m[2], m[3]);
+    table.push_str(&format!(
+        "| quat → euler (24), largest per-angle error, ≥ 0.01 rad from gimbal lock | {:.1e} | {:.1e} | – | – |\n",
+        m[0], m[1]
+    ));
+    println!("{table}");
     assert_no_validation_messages(&gpu);
 }
