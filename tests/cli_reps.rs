@@ -35,7 +35,12 @@ fn fails(args: &[&str], code: i32, needle: &str) {
         err.contains(needle),
         "orient {args:?}: {err:?} lacks {needle:?}"
     );
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // One line (besides the CPU-only build's fallback notice).
+    let lines = err
+        .lines()
+        .filter(|l| !l.contains("no GPU backend"))
+        .count();
+    assert_eq!(lines, 1, "{err}");
 }
 
 struct Dir(std::path::PathBuf);

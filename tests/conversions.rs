@@ -185,9 +185,10 @@ fn tol<R: Real>() -> f64 {
     }
 }
 
-#[cfg(feature = "gpu")]
-fn gpu_vs_reference<R: Real>() {
-    let gpu = gpu(Default::default());
+/// Every direction on `gpu` (or any backend) against the reference twin:
+/// equal status, NaN exactly where invalid, finite elsewhere, the same
+/// rotation within [`tol`].
+fn gpu_vs_reference<R: Real>(gpu: &Engine) {
     let reference = reference();
     let reps = all_reps();
     for (k, &from) in reps.iter().enumerate() {
@@ -195,7 +196,7 @@ fn gpu_vs_reference<R: Real>() {
         for &to in &reps {
             let (a, sa) = gpu.convert_vec(from, to, &opts(), &input).unwrap();
             let (b, sb) = reference.convert_vec(from, to, &opts(), &input).unwrap();
-            assert_no_validation_messages(&gpu);
+            assert_no_validation_messages(gpu);
             let w = to.elem().width();
             let (qa, qb) = (as_quats(to, &a), as_quats(to, &b));
             for i in 0..sa.bits.len() {
@@ -233,13 +234,22 @@ fn gpu_vs_reference<R: Real>() {
 #[cfg(feature = "gpu")]
 #[test]
 fn gpu_matches_reference_every_direction_f32() {
-    gpu_vs_reference::<f32>();
+    gpu_vs_reference::<f32>(&gpu(Default::default()));
 }
 
 #[cfg(feature = "gpu")]
 #[test]
 fn gpu_matches_reference_every_direction_f64() {
-    gpu_vs_reference::<f64>();
+    gpu_vs_reference::<f64>(&gpu(Default::default()));
+}
+
+/// The multi-threaded CPU backend on the same inputs (and the CPU-only
+/// build's check that no hard case panics or leaks NaN).
+#[test]
+fn cpu_matches_reference_every_direction() {
+    let cpu = Engine::new(orient::Backend::Cpu).unwrap();
+    gpu_vs_reference::<f32>(&cpu);
+    gpu_vs_reference::<f64>(&cpu);
 }
 
 /// A → B → A on random and hard rotations recomposes to the exact rotation.
