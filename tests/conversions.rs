@@ -701,3 +701,77 @@ fn error_table() {
     println!("{table}");
     assert_no_validation_messages(&gpu);
 }
+
+/// Writes inputs and orient's outputs for `scripts/scipy_check.py`, which
+/// compares them with scipy's `Rotation` (offline; not part of CI):
+/// `ORIENT_SCIPY_DIR=/tmp/s cargo test --test conversions scipy_dump --
+/// --ignored && python3 scripts/scipy_check.py /tmp/s`.
+#[test]
+#[ignore]
+fn scipy_dump() {
+    let dir = std::env::var("ORIENT_SCIPY_DIR").expect("set ORIENT_SCIPY_DIR");
+    std::fs::create_dir_all(&dir).unwrap();
+    let save = |name: &str, shape: &[usize], d: &[f64]| {
+        let mut f = std::fs::File::create(format!("{dir}/{name}.npy")).unwrap();
+        orient::npy::write(&mut f, shape, d).unwrap();
+    };
+    let e = reference();
+    let n = 300;
+    let q = rotations(n, 1);
+    save("q", &[n, 4], &q);
+    for seq in EulerSeq::all() {
+        let (a, _) = e
+            .convert_vec(Rep::Quat, Rep::Euler(seq), &opts(), &q)
+            .unwrap();
+        save(&format!("e_{}", seq.name()), &[n, 3], &a);
+        // Exactly at gimbal lock: orient's angles (third 0) and quaternion.
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let g: Vec<f64> = (0..20)
+            .flat_map(|k| {
+                let lock = match (seq.proper(), k % 2) {
+                    (true, 0) => 0.0,
+                    (true, _) => PI,
+                    (false, 0) => FRAC_PI_2,
+                    (false, _) => -FRAC_PI_2,
+                };
+                [
+                    rng.random_range(-3.0..3.0),
+                    lock,
+                    rng.random_range(-3.0..3.0),
+                ]
+            })
+            .collect();
+        save(&format!("gin_{}", seq.name()), &[20, 3], &g);
+        let (gq, _) = e
+            .convert_vec(Rep::Euler(seq), Rep::Quat, &opts(), &g)
+            .unwrap();
+        save(&format!("gq_{}", seq.name()), &[20, 4], &gq);
+        let (ge, st) = e
+            .convert_vec(Rep::Euler(seq), Rep::Euler(seq), &opts(), &g)
+            .unwrap();
+        assert!(st.bits.iter().all(|b| b & GIMBAL_LOCK != 0));
+        save(&format!("ge_{}", seq.name()), &[20, 3], &ge);
+    }
+    for (name, rep) in [
+        ("rv", Rep::Rotvec),
+        ("aa", Rep::AxisAngle),
+        ("m", Rep::Matrix),
+    ] {
+        let (v, _) = e.convert_vec(Rep::Quat, rep, &opts(), &q).unwrap();
+        let shape = if rep == Rep::Matrix {
+            vec![n, 3, 3]
+        } else {
+            vec![n, rep.elem().width()]
+        };
+        save(name, &shape, &v);
+    }
+    // Non-orthogonal matrices (det > 0) and their nearest rotations.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let (m, _) = e.convert_vec(Rep::Quat, Rep::Matrix, &opts(), &q).unwrap();
+    let noisy: Vec<f64> = m.iter().map(|x| x + rng.random_range(-0.2..0.2)).collect();
+    save("mn", &[n, 3, 3], &noisy);
+    let (mq, _) = e
+        .convert_vec(Rep::Matrix, Rep::Quat, &opts(), &noisy)
+        .unwrap();
+    save("mnq", &[n, 4], &mq);
+}
