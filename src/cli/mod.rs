@@ -28,7 +28,10 @@ commands:
   compose    a * b (b applied first)
   invert     inverse rotations
   normalize  unit quaternions
-  convert    between quat and matrix
+  convert    between representations: quat, matrix, rotvec, axis-angle, euler:SEQ
+  magnitude  rotation angle of each element
+  distance   angle between rotations a and b
+  random     rotations uniform over SO(3)
   bench [--ops LIST] [--n LIST] [--dtype f32|f64] [--json] [--plot FILE.svg]
                        memory ceiling, then throughput of every op, size and backend
   shaders --format spirv|wgsl|msl|hlsl -o DIR
@@ -57,6 +60,8 @@ exit codes: 0 success, 2 usage error, 3 invalid input, 4 device or runtime failu
 examples:
   orient rotate -i points.npy --quat 0,0,0.7071068,0.7071068 -o rotated.npy
   orient convert --from matrix --to quat -i R.npy -o q.npy
+  orient convert --from quat --to euler:ZYX --degrees -i q.npy -o ypr.npy
+  orient random --n 1000 --seed 7 -o q.npy
   orient info --json
   orient demo --n 1000000
 ";
@@ -159,7 +164,7 @@ impl Args {
 
 /// Global options may come before the command: move them after it.
 fn command_first(argv: Vec<String>) -> Option<(String, Vec<String>)> {
-    const WITH_VALUE: [&str; 3] = ["--backend", "--dtype", "--status"];
+    const WITH_VALUE: [&str; 4] = ["--backend", "--dtype", "--status", "--orthonormalize"];
     let mut before = Vec::new();
     let mut it = argv.into_iter();
     while let Some(a) = it.next() {
@@ -200,6 +205,9 @@ pub fn main(argv: Vec<String>) -> i32 {
         "shaders" => args.wants_help().then(|| shaders::HELP.to_string()),
         "info" | "demo" | "bench" => args.wants_help().then(|| USAGE.to_string()),
         "interpolate" | "power" | "sample" if args.wants_help() => interp::help(&cmd),
+        "magnitude" => help(ops::MAGNITUDE_HELP, &args),
+        "distance" => help(ops::DISTANCE_HELP, &args),
+        "random" => help(ops::RANDOM_HELP, &args),
         _ => None,
     };
     if let Some(h) = command_help {
@@ -215,6 +223,9 @@ pub fn main(argv: Vec<String>) -> i32 {
         "interpolate" => interp::interpolate(args),
         "power" => interp::power(args),
         "sample" => interp::sample(args),
+        "magnitude" => ops::magnitude(args),
+        "distance" => ops::distance(args),
+        "random" => ops::random(args),
         "-h" | "--help" | "help" => {
             print!("{USAGE}");
             Ok(())

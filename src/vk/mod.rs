@@ -163,6 +163,7 @@ impl Instance {
     }
 
     /// Wraps a caller's instance without taking ownership.
+    #[allow(dead_code)] // used by the embedding API
     pub(crate) fn external(raw: ash::Instance) -> Arc<Self> {
         Arc::new(Instance {
             entry: None,
@@ -282,6 +283,7 @@ pub(crate) struct Device {
     /// False for a caller's device, which orient never destroys.
     owned: bool,
     /// minStorageBufferOffsetAlignment (for recorded bindings).
+    #[allow(dead_code)] // used by the embedding API
     min_offset_alignment: u64,
 }
 
@@ -346,6 +348,7 @@ impl Device {
     /// `phys` and `raw` belong to `instance`; `queue_family` and
     /// `queue_index` name a queue created with `raw` (see
     /// `Engine::from_external` for the whole contract).
+    #[allow(dead_code)] // used by the embedding API
     pub(crate) unsafe fn external(
         instance: Arc<Instance>,
         phys: vk::PhysicalDevice,
@@ -364,9 +367,16 @@ impl Device {
             )));
         }
         // SAFETY: a plain query on the caller's live physical device.
-        let families = unsafe { instance.raw.get_physical_device_queue_family_properties(phys) };
+        let families = unsafe {
+            instance
+                .raw
+                .get_physical_device_queue_family_properties(phys)
+        };
         let family = families.get(queue_family as usize).ok_or_else(|| {
-            Error::Config(format!("queue family {queue_family} does not exist on {}", info.name))
+            Error::Config(format!(
+                "queue family {queue_family} does not exist on {}",
+                info.name
+            ))
         })?;
         if !family.queue_flags.contains(vk::QueueFlags::COMPUTE) {
             return Err(Error::Config(format!(
@@ -407,7 +417,10 @@ impl Device {
         let types = &mem.memory_types[..mem.memory_type_count as usize];
         let memory_type = types
             .iter()
-            .position(|t| t.property_flags.contains(want | vk::MemoryPropertyFlags::DEVICE_LOCAL))
+            .position(|t| {
+                t.property_flags
+                    .contains(want | vk::MemoryPropertyFlags::DEVICE_LOCAL)
+            })
             .or_else(|| types.iter().position(|t| t.property_flags.contains(want)))
             .ok_or_else(|| Error::NoDevice("no host-visible coherent memory".into()))?
             as u32;

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Offline cross-check of orient's interpolation against scipy (not part of
 the test suite, which needs no Python): slerp, power, euler-lerp in all 24
-sequences and keyframe sampling. Usage: scripts/scipy_check.py [ORIENT_BIN]"""
+sequences and keyframe sampling. Usage: scripts/scipy_check_interp.py [ORIENT_BIN]"""
 import itertools, os, subprocess, sys, tempfile
 import numpy as np
 from scipy.spatial.transform import Rotation as R, Slerp
