@@ -240,6 +240,24 @@ impl Engine {
         Ok(engine)
     }
 
+    /// An engine on an already created GPU backend (external devices).
+    #[cfg(feature = "gpu")]
+    pub(crate) fn with_gpu(gpu: crate::vk::Gpu, config: EngineConfig) -> Engine {
+        let engine = Engine {
+            backend: Backend::Gpu,
+            threads: config
+                .threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+                .max(1),
+            config,
+            notice: OnceLock::new(),
+            gpu: OnceLock::new(),
+            calibration: crate::calibrate::Calibration::load(),
+        };
+        let _ = engine.gpu.set(Some(gpu));
+        engine
+    }
+
     #[cfg(feature = "gpu")]
     fn attach_gpu(&self) -> Result<()> {
         let gpu = crate::vk::Gpu::new(&self.config)?;

@@ -68,7 +68,11 @@ pub mod status;
 #[allow(unsafe_code)]
 mod vk;
 
+#[cfg(feature = "gpu")]
+pub use ash;
 pub use engine::{devices, Backend, DeviceInfo, DeviceKind, Engine, EngineConfig, RunInfo};
 pub use error::{Error, Result};
 pub use kernel::Kernel;
 pub use real::Real;
+#[cfg(feature = "gpu")]
+pub use vk::embed;

@@ -25,6 +25,8 @@ use std::time::Duration;
 use ash::vk;
 
 use crate::kernel::{Kernel, KernelSpec};
+
+pub mod embed;
 use crate::{EngineConfig, Error, Real, Result};
 
 /// Maps a failed Vulkan call to orient's error, in one place.
@@ -123,12 +125,17 @@ impl Instance {
             )
             .pfn_user_callback(Some(debug_callback))
             .user_data(user);
+        // Synchronization validation too: hazards between orient's own
+        // dispatches and host accesses are errors in tests.
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
         let mut info = vk::InstanceCreateInfo::default()
             .application_info(&app)
             .enabled_layer_names(&layers)
             .enabled_extension_names(&extensions);
         if validation {
-            info = info.push_next(&mut debug_info);
+            info = info.push_next(&mut debug_info).push_next(&mut features);
         }
         // SAFETY: every pointer in `info` (names, layers, the chained messenger
         // info and its user data) lives until this call returns.
@@ -163,7 +170,6 @@ impl Instance {
     }
 
     /// Wraps a caller's instance without taking ownership.
-    #[allow(dead_code)] // used by the embedding API
     pub(crate) fn external(raw: ash::Instance) -> Arc<Self> {
         Arc::new(Instance {
             entry: None,
@@ -283,7 +289,6 @@ pub(crate) struct Device {
     /// False for a caller's device, which orient never destroys.
     owned: bool,
     /// minStorageBufferOffsetAlignment (for recorded bindings).
-    #[allow(dead_code)] // used by the embedding API
     min_offset_alignment: u64,
 }
 
@@ -348,7 +353,6 @@ impl Device {
     /// `phys` and `raw` belong to `instance`; `queue_family` and
     /// `queue_index` name a queue created with `raw` (see
     /// `Engine::from_external` for the whole contract).
-    #[allow(dead_code)] // used by the embedding API
     pub(crate) unsafe fn external(
         instance: Arc<Instance>,
         phys: vk::PhysicalDevice,
@@ -498,6 +502,10 @@ struct State {
     queries: vk::QueryPool,
     pipelines: HashMap<(Kernel, bool), Pipeline>,
     slots: Vec<Option<Buffer>>,
+    /// Descriptor pools and sets of recorded dispatches (see `embed`): one
+    /// set per distinct binding of caller buffers, never updated again.
+    record_pools: Vec<vk::DescriptorPool>,
+    record_sets: HashMap<embed::RecordKey, vk::DescriptorSet>,
 }
 
 // SAFETY: the raw mapped pointers in `Buffer` are only dereferenced while
@@ -594,6 +602,8 @@ impl Gpu {
                 queries: vk::QueryPool::null(),
                 pipelines: HashMap::new(),
                 slots: Vec::new(),
+                record_pools: Vec::new(),
+                record_sets: HashMap::new(),
             };
             let gpu_err = |s: State, e: Error| {
                 destroy_state(&device.raw, s);
@@ -1229,6 +1239,9 @@ unsafe fn destroy_state(d: &ash::Device, state: State) {
         for b in state.slots.into_iter().flatten() {
             destroy_buffer(d, b);
         }
+        for p in state.record_pools {
+            d.destroy_descriptor_pool(p, None);
+        }
         d.destroy_query_pool(state.queries, None);
         d.destroy_fence(state.fence, None);
         d.destroy_command_pool(state.command_pool, None);
@@ -1258,6 +1271,8 @@ fn empty_state() -> State {
         queries: vk::QueryPool::null(),
         pipelines: HashMap::new(),
         slots: Vec::new(),
+        record_pools: Vec::new(),
+        record_sets: HashMap::new(),
     }
 }
 
