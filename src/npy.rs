@@ -246,7 +246,13 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
     }
     let raw = &bytes[end..end + count * dtype.size()];
     let order = |n| c_order_index(&header.shape, header.fortran, n);
+    // The common case, little-endian C order on a little-endian host: one
+    // copy of the bytes (alignment-safe).
+    let plain = !big && cfg!(target_endian = "little") && (!header.fortran || header.shape.len() < 2);
     let data = match dtype {
+        Dtype::F32 if plain => Data::F32(copy_plain(raw)),
+        Dtype::F64 if plain => Data::F64(copy_plain(raw)),
+        Dtype::U32 if plain => Data::U32(copy_plain(raw)),
         Dtype::F32 => Data::F32(decode(raw, count, order, |b| {
             let a = [b[0], b[1], b[2], b[3]];
             if big {
@@ -276,6 +282,13 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
         shape: header.shape,
         data,
     })
+}
+
+/// The values of little-endian bytes on a little-endian host, by one copy.
+fn copy_plain<T: bytemuck::Pod>(raw: &[u8]) -> Vec<T> {
+    let mut v = vec![T::zeroed(); raw.len() / std::mem::size_of::<T>()];
+    bytemuck::cast_slice_mut::<T, u8>(&mut v).copy_from_slice(raw);
+    v
 }
 
 /// Decodes `count` elements; `order(c)` gives the file position of the
