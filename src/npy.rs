@@ -248,7 +248,8 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
     let order = |n| c_order_index(&header.shape, header.fortran, n);
     // The common case, little-endian C order on a little-endian host: one
     // copy of the bytes (alignment-safe).
-    let plain = !big && cfg!(target_endian = "little") && (!header.fortran || header.shape.len() < 2);
+    let plain =
+        !big && cfg!(target_endian = "little") && (!header.fortran || header.shape.len() < 2);
     let data = match dtype {
         Dtype::F32 if plain => Data::F32(copy_plain(raw)),
         Dtype::F64 if plain => Data::F64(copy_plain(raw)),

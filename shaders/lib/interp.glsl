@@ -7,6 +7,7 @@
 #ifndef ORIENT_INTERP_GLSL
 #define ORIENT_INTERP_GLSL
 #include "quat.glsl"
+#include "matrix.glsl"
 #include "trig.glsl"
 #include "euler_interp.glsl"
 
@@ -36,7 +37,6 @@ const REAL SINC_SERIES = REAL(2e-2);
 const REAL ARC_TOL = REAL(1e-3);
 const REAL AXIS_TOL = REAL(1e-3);
 #endif
-const int POLAR_STEPS = 10;
 
 REAL sinc(REAL x) {
     REAL x2 = x * x;
@@ -87,62 +87,23 @@ VEC4 slerp_long(VEC4 a, VEC4 b, REAL t, inout uint st) {
     return normalized(slerp_arc(a, -b, t));
 }
 
-VEC4 rows_to_quat(VEC3 r0, VEC3 r1, VEC3 r2) {
-    REAL m00 = r0.x, m01 = r0.y, m02 = r0.z;
-    REAL m10 = r1.x, m11 = r1.y, m12 = r1.z;
-    REAL m20 = r2.x, m21 = r2.y, m22 = r2.z;
-    REAL tr = m00 + m11 + m22;
-    VEC4 q;
-    if (tr >= m00 && tr >= m11 && tr >= m22) q = VEC4(m21 - m12, m02 - m20, m10 - m01, REAL(1) + tr);
-    else if (m00 >= m11 && m00 >= m22) q = VEC4(REAL(1) + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12);
-    else if (m11 >= m22) q = VEC4(m01 + m10, REAL(1) + m11 - m00 - m22, m12 + m21, m02 - m20);
-    else q = VEC4(m02 + m20, m12 + m21, REAL(1) + m22 - m00 - m11, m10 - m01);
-    return q / sqrt(dot(q, q));
-}
-
-// Nearest rotation (the polar factor U V^T of the SVD) by Higham's scaled
-// Newton iteration X <- (g X + X^-T / g) / 2, g = sqrt(|X^-1|_F / |X|_F).
-bool polar(inout VEC3 x0, inout VEC3 x1, inout VEC3 x2) {
-    for (int s = 0; s < POLAR_STEPS; s++) {
-        REAL det = dot(x0, cross(x1, x2));
-        if (!(det >= SINGULAR_TOL)) return false;
-        VEC3 i0 = cross(x1, x2) / det, i1 = cross(x2, x0) / det, i2 = cross(x0, x1) / det;
-        REAL fx = dot(x0, x0) + dot(x1, x1) + dot(x2, x2);
-        REAL fi = dot(i0, i0) + dot(i1, i1) + dot(i2, i2);
-        REAL g = sqrt(sqrt(fi / fx));
-        x0 = (x0 * g + i0 / g) * REAL(0.5);
-        x1 = (x1 * g + i1 / g) * REAL(0.5);
-        x2 = (x2 * g + i2 / g) * REAL(0.5);
-    }
-    return true;
-}
-
-// Columns a', c' made a right-handed frame: a = a'/|a'|, b = (c' x a)^, c = a x b.
-bool cross_frame(inout VEC3 r0, inout VEC3 r1, inout VEC3 r2) {
-    VEC3 ca = VEC3(r0.x, r1.x, r2.x), cc = VEC3(r0.z, r1.z, r2.z);
-    REAL la = length(ca);
-    if (!(la >= SINGULAR_TOL)) return false;
-    VEC3 ea = ca / la;
-    VEC3 b = cross(cc, ea);
-    REAL lb = length(b);
-    if (!(lb >= SINGULAR_TOL)) return false;
-    VEC3 eb = b / lb;
-    VEC3 ec = cross(ea, eb);
-    r0 = VEC3(ea.x, eb.x, ec.x);
-    r1 = VEC3(ea.y, eb.y, ec.y);
-    r2 = VEC3(ea.z, eb.z, ec.z);
-    return true;
-}
-
 VEC4 matrix_lerp(VEC4 a, VEC4 b, REAL t, uint flags, inout uint st) {
     VEC3 a0, a1, a2, b0, b1, b2;
     quat_to_rows(a, a0, a1, a2);
     quat_to_rows(b, b0, b1, b2);
     REAL u = REAL(1) - t;
     VEC3 m0 = a0 * u + b0 * t, m1 = a1 * u + b1 * t, m2 = a2 * u + b2 * t;
-    bool ok = (flags & ORTHO_CROSS) != 0u ? cross_frame(m0, m1, m2) : polar(m0, m1, m2);
+    // The same orthonormalizations as `convert` (matrix.glsl); a lerped
+    // matrix that is (nearly) singular is the degenerate case.
+    bool ok;
+    if ((flags & ORTHO_CROSS) != 0u) {
+        ok = cross_rows(m0, m1, m2) == 0u;
+    } else {
+        ok = dot(m0, cross(m1, m2)) >= SINGULAR_TOL;
+        if (ok) polar_rows(m0, m1, m2);
+    }
     if (!ok) { st |= ST_DEGENERATE; return slerp(a, b, t); }
-    return rows_to_quat(m0, m1, m2);
+    return matrix_to_quat(m0, m1, m2);
 }
 
 VEC3 unit_perpendicular(VEC3 n) {

@@ -45,10 +45,8 @@ const uint SEQ_THIRD = 0xa50126u;
 // Rotation vectors: below SMALL_ANGLE, series replace sin(t/2)/t and t/sin(t/2).
 #ifdef ORIENT_F64
 const REAL GIMBAL_TOL = REAL(1e-7);
-const REAL POLAR_TOL2 = REAL(1e-16);
 #else
 const REAL GIMBAL_TOL = REAL(1e-6);
-const REAL POLAR_TOL2 = REAL(1e-8);
 #endif
 const REAL SMALL_ANGLE = REAL(1e-3);
 const REAL DEG = REAL(0.017453292519943295769);
@@ -152,51 +150,6 @@ VEC3 quat_to_rotvec(VEC4 q) {
 
 // Nearest rotation (Frobenius norm) of a matrix with det > 0: its polar
 // factor U of M = U S, by Newton's iteration X <- (g X + X^-T / g) / 2 with
-// Higham's Frobenius-norm scaling g = sqrt(|X^-1|_F / |X|_F) (N. J. Higham,
-// "Computing the polar decomposition, with applications", SIAM J. Sci. Stat.
-// Comput. 7(4), 1986). For det > 0 the polar factor equals the SVD
-// projection U V^T that scipy's from_matrix uses. Convergence is quadratic
-// once close (error after a step ~ (step)^2 / 2): an orthogonal input takes
-// one step, 1% off takes 3, and condition numbers up to 1e12 take at most
-// ~10; the loop stops when a step changes the matrix by less than 1e-8
-// (f64) or 1e-4 (f32) in Frobenius norm, and after 20 steps in any case.
-// Rows r0, r1, r2; X^-T has rows (r1 x r2, r2 x r0, r0 x r1) / det.
-void polar_rows(inout VEC3 r0, inout VEC3 r1, inout VEC3 r2) {
-    for (int it = 0; it < 20; ++it) {
-        VEC3 c0 = cross(r1, r2), c1 = cross(r2, r0), c2 = cross(r0, r1);
-        REAL det = dot(r0, c0);
-        REAL nx = dot(r0, r0) + dot(r1, r1) + dot(r2, r2);
-        REAL nc = dot(c0, c0) + dot(c1, c1) + dot(c2, c2);
-        REAL g = sqrt(sqrt(nc / nx) / abs(det));
-        REAL h = REAL(1) / (g * det);
-        VEC3 n0 = REAL(0.5) * (g * r0 + h * c0);
-        VEC3 n1 = REAL(0.5) * (g * r1 + h * c1);
-        VEC3 n2 = REAL(0.5) * (g * r2 + h * c2);
-        VEC3 d0 = n0 - r0, d1 = n1 - r1, d2 = n2 - r2;
-        REAL delta = dot(d0, d0) + dot(d1, d1) + dot(d2, d2);
-        r0 = n0; r1 = n1; r2 = n2;
-        if (delta < POLAR_TOL2) break;
-    }
-}
-
-// The lecture's re-orthonormalization with its sign corrected, on the
-// columns a', b', c': a = a'/|a'|, b = (c' x a')/|c' x a'|, c = a x b.
-// Returns ST_SINGULAR where it cannot (a zero column, or a' parallel to c').
-uint cross_rows(inout VEC3 r0, inout VEC3 r1, inout VEC3 r2) {
-    VEC3 ca = VEC3(r0.x, r1.x, r2.x);
-    VEC3 cc = VEC3(r0.z, r1.z, r2.z);
-    VEC3 cb = cross(cc, ca);
-    REAL na = dot(ca, ca), nb = dot(cb, cb);
-    if (na < ZERO_NORM2 || nb <= SINGULAR_TOL * SINGULAR_TOL * na * dot(cc, cc)) return ST_SINGULAR;
-    VEC3 a = ca * inversesqrt(na);
-    VEC3 b = cb * inversesqrt(nb);
-    VEC3 c = cross(a, b);
-    r0 = VEC3(a.x, b.x, c.x);
-    r1 = VEC3(a.y, b.y, c.y);
-    r2 = VEC3(a.z, b.z, c.z);
-    return 0u;
-}
-
 // Any representation of width `w` (3, 4 or 9) to a unit quaternion; NaN
 // where the returned status is invalid.
 uint rep_to_quat(uint flags, uint w, VEC3 e0, VEC3 e1, VEC3 e2, out VEC4 q) {

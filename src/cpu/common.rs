@@ -73,4 +73,66 @@ crate::cpu::twin! { @base
         let e = (m * m.transpose() - M3::IDENTITY).abs().to_cols_array().into_iter().fold(0.0, R::max);
         if e > ORTHO_TOL_R { NON_ORTHOGONAL } else { 0 }
     }
+
+    /// Shepperd's largest-pivot method on a row-major matrix, normalized;
+    /// see `matrix_to_quat` in shaders/lib/matrix.glsl. Shared by every
+    /// twin that turns a matrix into a quaternion.
+    pub fn shepperd(m: &[R]) -> Q {
+        let [m00, m01, m02, m10, m11, m12, m20, m21, m22] = [m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]];
+        let tr = m00 + m11 + m22;
+        let q = if tr >= m00 && tr >= m11 && tr >= m22 {
+            V4::new(m21 - m12, m02 - m20, m10 - m01, 1.0 + tr)
+        } else if m00 >= m11 && m00 >= m22 {
+            V4::new(1.0 + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12)
+        } else if m11 >= m22 {
+            V4::new(m01 + m10, 1.0 + m11 - m00 - m22, m12 + m21, m02 - m20)
+        } else {
+            V4::new(m02 + m20, m12 + m21, 1.0 + m22 - m00 - m11, m10 - m01)
+        };
+        Q::from_vec4(q / q.dot(q).sqrt())
+    }
+
+
+    /// Polar iteration stops when a step changes the matrix by less than
+    /// this (squared Frobenius norm); see matrix.glsl.
+    pub const POLAR_TOL2: R = if <R as crate::Real>::IS_F64 { 1e-16 as R } else { 1e-8 as R };
+
+    /// The polar factor (nearest rotation) of a matrix with det > 0, by
+    /// Higham's scaled Newton iteration (see `polar_rows` in matrix.glsl).
+    pub fn polar_rows(r: &mut [V3; 3]) {
+        for _ in 0..20 {
+            let c = [r[1].cross(r[2]), r[2].cross(r[0]), r[0].cross(r[1])];
+            let det = r[0].dot(c[0]);
+            let nx = r[0].dot(r[0]) + r[1].dot(r[1]) + r[2].dot(r[2]);
+            let nc = c[0].dot(c[0]) + c[1].dot(c[1]) + c[2].dot(c[2]);
+            let g = ((nc / nx).sqrt() / det.abs()).sqrt();
+            let h = 1.0 / (g * det);
+            let n = [0.5 * (g * r[0] + h * c[0]), 0.5 * (g * r[1] + h * c[1]), 0.5 * (g * r[2] + h * c[2])];
+            let d = [n[0] - r[0], n[1] - r[1], n[2] - r[2]];
+            let delta = d[0].dot(d[0]) + d[1].dot(d[1]) + d[2].dot(d[2]);
+            *r = n;
+            if delta < POLAR_TOL2 {
+                break;
+            }
+        }
+    }
+
+    /// The lecture's cross-product re-orthonormalization with the sign
+    /// corrected (see `cross_rows` in matrix.glsl); `SINGULAR` where it fails.
+    pub fn cross_rows(r: &mut [V3; 3]) -> u32 {
+        let ca = V3::new(r[0].x, r[1].x, r[2].x);
+        let cc = V3::new(r[0].z, r[1].z, r[2].z);
+        let cb = cc.cross(ca);
+        let (na, nb) = (ca.dot(ca), cb.dot(cb));
+        let tol = SINGULAR_TOL as R;
+        if na < ZERO_NORM2 as R || nb <= tol * tol * na * cc.dot(cc) {
+            return SINGULAR;
+        }
+        let a = ca * (1.0 / na.sqrt());
+        let b = cb * (1.0 / nb.sqrt());
+        let c = a.cross(b);
+        *r = [V3::new(a.x, b.x, c.x), V3::new(a.y, b.y, c.y), V3::new(a.z, b.z, c.z)];
+        0
+    }
+
 }

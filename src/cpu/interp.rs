@@ -22,7 +22,6 @@ crate::cpu::twin! {
     /// Middle Euler angle within this of 0 or π: gimbal lock.
     pub const GIMBAL_TOL: R = if F64 { 1e-7 } else { 1e-4 };
     /// Newton steps of the polar decomposition.
-    const POLAR_STEPS: usize = 10;
 
     /// Method codes (flags bits 0-3).
     pub const LERP: u32 = 0;
@@ -114,72 +113,28 @@ crate::cpu::twin! {
         ]
     }
 
-    /// Largest-pivot matrix → unit quaternion from rows (see matrix.glsl).
-    pub fn rows_to_quat(r: [V3; 3]) -> V4 {
-        let [m00, m01, m02] = r[0].to_array();
-        let [m10, m11, m12] = r[1].to_array();
-        let [m20, m21, m22] = r[2].to_array();
-        let tr = m00 + m11 + m22;
-        let q = if tr >= m00 && tr >= m11 && tr >= m22 {
-            V4::new(m21 - m12, m02 - m20, m10 - m01, 1.0 + tr)
-        } else if m00 >= m11 && m00 >= m22 {
-            V4::new(1.0 + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12)
-        } else if m11 >= m22 {
-            V4::new(m01 + m10, 1.0 + m11 - m00 - m22, m12 + m21, m02 - m20)
-        } else {
-            V4::new(m02 + m20, m12 + m21, 1.0 + m22 - m00 - m11, m10 - m01)
-        };
-        q / q.dot(q).sqrt()
-    }
-
-    /// Nearest rotation to M (rows) by Higham's scaled Newton iteration
-    /// X ← (γX + X⁻ᵀ/γ)/2, γ = sqrt(|X⁻¹|_F / |X|_F): the polar factor U Vᵀ
-    /// of M's SVD. None when det M < SINGULAR_TOL.
-    pub fn polar(m: [V3; 3]) -> Option<[V3; 3]> {
-        let mut x = m;
-        for _ in 0..POLAR_STEPS {
-            let det = x[0].dot(x[1].cross(x[2]));
-            if det.is_nan() || det < SINGULAR_TOL as R {
-                return None;
-            }
-            let inv_t = [x[1].cross(x[2]) / det, x[2].cross(x[0]) / det, x[0].cross(x[1]) / det];
-            let fx = x[0].length_squared() + x[1].length_squared() + x[2].length_squared();
-            let fi = inv_t[0].length_squared() + inv_t[1].length_squared() + inv_t[2].length_squared();
-            let g = (fi / fx).sqrt().sqrt();
-            x = [(x[0] * g + inv_t[0] / g) * 0.5, (x[1] * g + inv_t[1] / g) * 0.5, (x[2] * g + inv_t[2] / g) * 0.5];
-        }
-        Some(x)
-    }
-
-    /// Columns a', c' of M made a right-handed frame: a = â', b = (c' × a)^, c = a × b.
-    pub fn cross_frame(m: [V3; 3]) -> Option<[V3; 3]> {
-        let ca = V3::new(m[0].x, m[1].x, m[2].x);
-        let cc = V3::new(m[0].z, m[1].z, m[2].z);
-        let la = ca.length();
-        if la.is_nan() || la < SINGULAR_TOL as R {
-            return None;
-        }
-        let ea = ca / la;
-        let b = cc.cross(ea);
-        let lb = b.length();
-        if lb.is_nan() || lb < SINGULAR_TOL as R {
-            return None;
-        }
-        let eb = b / lb;
-        let ec = ea.cross(eb);
-        Some([V3::new(ea.x, eb.x, ec.x), V3::new(ea.y, eb.y, ec.y), V3::new(ea.z, eb.z, ec.z)])
-    }
-
     /// Lerp of the two matrices, orthonormalized; slerp and bit 128 where that fails.
     pub fn matrix_lerp(a: V4, b: V4, t: R, flags: u32) -> (V4, u32) {
         let (ra, rb) = (rows(a), rows(b));
         let u = 1.0 - t;
         let m = [ra[0] * u + rb[0] * t, ra[1] * u + rb[1] * t, ra[2] * u + rb[2] * t];
-        let frame = if flags & ORTHO_CROSS != 0 { cross_frame(m) } else { polar(m) };
-        match frame {
-            Some(f) => (rows_to_quat(f), 0),
-            None => (slerp(a, b, t), DEGENERATE),
+        // The same orthonormalizations as `convert` (common.rs).
+        let mut f = m;
+        let ok = if flags & ORTHO_CROSS != 0 {
+            cross_rows(&mut f) == 0
+        } else {
+            let det = f[0].dot(f[1].cross(f[2]));
+            let ok = det >= SINGULAR_TOL as R;
+            if ok {
+                polar_rows(&mut f);
+            }
+            ok
+        };
+        if !ok {
+            return (slerp(a, b, t), DEGENERATE);
         }
+        let flat = [f[0].x, f[0].y, f[0].z, f[1].x, f[1].y, f[1].z, f[2].x, f[2].y, f[2].z];
+        (V4::from(shepperd(&flat)), 0)
     }
 
     /// The rotation about axis 0, 1 or 2 by `angle`.
