@@ -21,7 +21,6 @@ crate::cpu::twin! {
     pub const AXIS_TOL: R = if F64 { 1e-7 } else { 1e-3 };
     /// Middle Euler angle within this of 0 or π: gimbal lock.
     pub const GIMBAL_TOL: R = if F64 { 1e-7 } else { 1e-4 };
-    /// Newton steps of the polar decomposition.
 
     /// Method codes (flags bits 0-3).
     pub const LERP: u32 = 0;
