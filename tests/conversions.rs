@@ -704,8 +704,8 @@ fn error_table() {
 
 /// Writes inputs and orient's outputs for `scripts/scipy_check_reps.py`, which
 /// compares them with scipy's `Rotation` (offline; not part of CI):
-/// `ORIENT_SCIPY_DIR=/tmp/s cargo test --test conversions scipy_dump --
-/// --ignored && python3 scripts/scipy_check_reps.py /tmp/s`.
+/// `ORIENT_SCIPY_DIR=DIR cargo test --test conversions scipy_dump --
+/// --ignored && python3 scripts/scipy_check_reps.py DIR`.
 #[test]
 #[ignore]
 fn scipy_dump() {
