@@ -161,36 +161,60 @@ pub struct Array {
     pub data: Data,
 }
 
-/// Reads and parses the `.npy` file at `path` (`-` reads stdin).
+/// Reads and parses the `.npy` file at `path` (`-` reads stdin whole).
+/// A file's header is checked against its size before any data is read.
 pub fn read_path(path: &str) -> Result<Array, NpyError> {
     let io = |error| NpyError::Io {
         source_name: path.to_string(),
         error,
     };
-    let bytes = if path == "-" {
-        let mut b = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut b).map_err(io)?;
-        b
-    } else {
-        std::fs::read(path).map_err(io)?
-    };
+    if path != "-" {
+        return NpyFile::open(path)?.read_all();
+    }
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut bytes).map_err(io)?;
     parse(&bytes, path)
 }
 
-/// Parses a whole `.npy` file held in memory; `name` appears in errors.
-pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
+/// Where an array's values lie in its file, from the header: everything
+/// [`NpyFile::read_rows`] needs to read any part of it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Layout {
+    /// The shape (empty for a 0-d array).
+    pub shape: Vec<usize>,
+    /// The element type.
+    pub dtype: Dtype,
+    /// Whether the values are big-endian.
+    pub big_endian: bool,
+    /// Whether the values are in Fortran order (first axis fastest).
+    pub fortran: bool,
+    /// Byte offset of the first value.
+    pub data_offset: u64,
+}
+
+impl Layout {
+    /// Number of scalars (the product of the shape; 1 for 0-d).
+    pub fn count(&self) -> usize {
+        self.shape.iter().product()
+    }
+}
+
+/// Checks the magic and version and returns the header's byte range.
+/// `prefix` is the start of the file (at least 12 bytes when there are),
+/// `total` the file's length.
+fn header_span(prefix: &[u8], total: u64, name: &str) -> Result<(usize, usize), NpyError> {
     let bad = |reason: &str| NpyError::BadHeader {
         source_name: name.to_string(),
         reason: reason.to_string(),
     };
-    if bytes.len() < 8 || &bytes[..6] != MAGIC {
+    if prefix.len() < 8 || &prefix[..6] != MAGIC {
         return Err(NpyError::BadMagic(name.to_string()));
     }
-    let (major, minor) = (bytes[6], bytes[7]);
+    let (major, minor) = (prefix[6], prefix[7]);
     let (header_len, start): (usize, usize) = match major {
-        1 if bytes.len() >= 10 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
-        2 | 3 if bytes.len() >= 12 => (
-            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+        1 if prefix.len() >= 10 => (usize::from(u16::from_le_bytes([prefix[8], prefix[9]])), 10),
+        2 | 3 if prefix.len() >= 12 => (
+            u32::from_le_bytes([prefix[8], prefix[9], prefix[10], prefix[11]]) as usize,
             12,
         ),
         1..=3 => return Err(bad("file ends inside the header")),
@@ -211,9 +235,19 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
     }
     let end = start
         .checked_add(header_len)
-        .filter(|&e| e <= bytes.len())
+        .filter(|&e| e as u64 <= total)
         .ok_or_else(|| bad("header length runs past the end of the file"))?;
-    let text = std::str::from_utf8(&bytes[start..end]).map_err(|_| bad("header is not text"))?;
+    Ok((start, end))
+}
+
+/// Parses the header text (the bytes of `header_span`) into a layout and
+/// checks that the file (`total` bytes) holds all the data it claims.
+fn layout(text: &[u8], end: usize, total: u64, name: &str) -> Result<Layout, NpyError> {
+    let bad = |reason: &str| NpyError::BadHeader {
+        source_name: name.to_string(),
+        reason: reason.to_string(),
+    };
+    let text = std::str::from_utf8(text).map_err(|_| bad("header is not text"))?;
     let header = parse_header(text).map_err(|r| bad(&r))?;
     let (dtype, big) = match header.descr.as_str() {
         "<f4" | "=f4" => (Dtype::F32, false),
@@ -235,7 +269,7 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
         .try_fold(1usize, |a, &d| a.checked_mul(d))
         .ok_or_else(|| bad("shape overflows"))?;
     let need = (count as u128) * dtype.size() as u128;
-    let have = (bytes.len() - end) as u128;
+    let have = u128::from(total.saturating_sub(end as u64));
     if need > have {
         return Err(NpyError::Truncated {
             source_name: name.to_string(),
@@ -244,9 +278,25 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
             found: have as u64,
         });
     }
-    let raw = &bytes[end..end + count * dtype.size()];
-    let order = |n| c_order_index(&header.shape, header.fortran, n);
-    let data = match dtype {
+    Ok(Layout {
+        shape: header.shape,
+        dtype,
+        big_endian: big,
+        fortran: header.fortran,
+        data_offset: end as u64,
+    })
+}
+
+/// Parses a whole `.npy` file held in memory; `name` appears in errors.
+pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
+    let total = bytes.len() as u64;
+    let (start, end) = header_span(bytes, total, name)?;
+    let l = layout(&bytes[start..end], end, total, name)?;
+    let count = l.count();
+    let big = l.big_endian;
+    let raw = &bytes[end..end + count * l.dtype.size()];
+    let order = |n| c_order_index(&l.shape, l.fortran, n);
+    let data = match l.dtype {
         Dtype::F32 => Data::F32(decode(raw, count, order, |b| {
             let a = [b[0], b[1], b[2], b[3]];
             if big {
@@ -273,9 +323,167 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
         })),
     };
     Ok(Array {
-        shape: header.shape,
+        shape: l.shape,
         data,
     })
+}
+
+/// An open `.npy` file whose header has been checked against its size:
+/// any range of rows (along the first axis) can be read with positioned
+/// reads, so arrays larger than memory are read a piece at a time.
+/// (Memory-mapping would need `unsafe`, which orient keeps in `src/vk`.)
+#[derive(Debug)]
+pub struct NpyFile {
+    file: std::fs::File,
+    name: String,
+    layout: Layout,
+}
+
+impl NpyFile {
+    /// Opens `path` and checks its header (magic, version, dtype, shape
+    /// against the file size) without reading the data.
+    pub fn open(path: &str) -> Result<NpyFile, NpyError> {
+        let io = |error| NpyError::Io {
+            source_name: path.to_string(),
+            error,
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let meta = file.metadata().map_err(io)?;
+        if meta.is_dir() {
+            return Err(io(std::io::Error::other("is a directory")));
+        }
+        let total = meta.len();
+        let mut prefix = vec![0u8; total.min(12) as usize];
+        read_at(&file, &mut prefix, 0).map_err(io)?;
+        let (start, end) = header_span(&prefix, total, path)?;
+        let mut text = vec![0u8; end - start];
+        read_at(&file, &mut text, start as u64).map_err(io)?;
+        let layout = layout(&text, end, total, path)?;
+        Ok(NpyFile {
+            file,
+            name: path.to_string(),
+            layout,
+        })
+    }
+
+    /// The header's layout.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Rows along the first axis (1 for a 0-d array).
+    pub fn rows(&self) -> usize {
+        self.layout.shape.first().copied().unwrap_or(1)
+    }
+
+    /// Scalars per row (the product of the shape after the first axis).
+    pub fn row_width(&self) -> usize {
+        self.layout.shape.iter().skip(1).product()
+    }
+
+    /// Reads the whole array.
+    pub fn read_all(&self) -> Result<Array, NpyError> {
+        Ok(Array {
+            shape: self.layout.shape.clone(),
+            data: self.read_rows(0, self.rows())?,
+        })
+    }
+
+    /// Reads rows `start..start + count` in C order, native byte order.
+    /// Fortran-order files are read one column range at a time.
+    pub fn read_rows(&self, start: usize, count: usize) -> Result<Data, NpyError> {
+        let rows = self.rows();
+        if start.checked_add(count).is_none_or(|e| e > rows) {
+            return Err(NpyError::BadHeader {
+                source_name: self.name.clone(),
+                reason: format!(
+                    "rows {start}..{} asked of {rows}",
+                    start.saturating_add(count)
+                ),
+            });
+        }
+        match self.layout.dtype {
+            Dtype::F32 => self
+                .read_typed(start, count, f32::from_le_bytes, f32::from_be_bytes)
+                .map(Data::F32),
+            Dtype::F64 => self
+                .read_typed(start, count, f64::from_le_bytes, f64::from_be_bytes)
+                .map(Data::F64),
+            Dtype::U32 => self
+                .read_typed(start, count, u32::from_le_bytes, u32::from_be_bytes)
+                .map(Data::U32),
+        }
+    }
+
+    fn read_typed<T: bytemuck::Pod + Default, const N: usize>(
+        &self,
+        start: usize,
+        count: usize,
+        le: fn([u8; N]) -> T,
+        be: fn([u8; N]) -> T,
+    ) -> Result<Vec<T>, NpyError> {
+        let io = |error| NpyError::Io {
+            source_name: self.name.clone(),
+            error,
+        };
+        let l = &self.layout;
+        let w = self.row_width();
+        let fix = |v: &mut [T]| {
+            for x in v.iter_mut() {
+                let mut b = [0u8; N];
+                b.copy_from_slice(bytemuck::bytes_of(x));
+                *x = if l.big_endian { be(b) } else { le(b) };
+            }
+        };
+        let mut out = vec![T::default(); count * w];
+        if !l.fortran || l.shape.len() < 2 {
+            let off = l.data_offset + (start * w * N) as u64;
+            read_at(&self.file, bytemuck::cast_slice_mut(&mut out), off).map_err(io)?;
+            fix(&mut out);
+            return Ok(out);
+        }
+        // Fortran order: column p (trailing indices, first fastest) holds
+        // all rows contiguously.
+        let rows = self.rows();
+        let trailing = &l.shape[1..];
+        let mut column = vec![T::default(); count];
+        for p in 0..w {
+            let off = l.data_offset + ((p * rows + start) * N) as u64;
+            read_at(&self.file, bytemuck::cast_slice_mut(&mut column), off).map_err(io)?;
+            fix(&mut column);
+            // C-order position of column p within a row.
+            let (mut rem, mut c, mut stride) = (p, 0, 1);
+            let mut strides = vec![0usize; trailing.len()];
+            for ax in (0..trailing.len()).rev() {
+                strides[ax] = stride;
+                stride *= trailing[ax];
+            }
+            for (ax, &d) in trailing.iter().enumerate() {
+                c += (rem % d.max(1)) * strides[ax];
+                rem /= d.max(1);
+            }
+            for (r, &x) in column.iter().enumerate() {
+                out[r * w + c] = x;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Fills `buf` from `file` at `offset` (a positioned read on Unix).
+#[cfg(unix)]
+fn read_at(file: &std::fs::File, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    file.read_exact_at(buf, offset)
+}
+
+/// Fills `buf` from `file` at `offset` (seek and read elsewhere).
+#[cfg(not(unix))]
+fn read_at(file: &std::fs::File, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = file;
+    f.seek(SeekFrom::Start(offset))?;
+    f.read_exact(buf)
 }
 
 /// Decodes `count` elements; `order(c)` gives the file position of the
@@ -468,6 +676,12 @@ pub fn write<T: Element>(w: &mut impl Write, shape: &[usize], data: &[T]) -> std
         ));
     }
     w.write_all(&header(shape, T::DTYPE))?;
+    write_values(w, data)
+}
+
+/// Writes values little-endian, as the data after a [`header`] (for
+/// writing an array a piece at a time).
+pub fn write_values<T: Element>(w: &mut impl Write, data: &[T]) -> std::io::Result<()> {
     if cfg!(target_endian = "little") {
         w.write_all(bytemuck::cast_slice(data))
     } else {

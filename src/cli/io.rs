@@ -163,7 +163,10 @@ impl Kind {
     }
 }
 
-/// One input array, checked against its kind.
+/// One input array, checked against its kind: held whole (`data`), or
+/// open for streaming (`source`, see [`Operand::open`] and
+/// [`Operand::chunk`]).
+#[derive(Clone)]
 pub struct Operand {
     /// The file (or `-`, or the flag it came from).
     pub name: String,
@@ -176,6 +179,11 @@ pub struct Operand {
     pub data: Data,
     /// Given on the command line (`--quat`), not read from a file.
     pub literal: bool,
+    /// Index of `data`'s first element in the whole array (a chunk's start).
+    pub first: usize,
+    /// The open file when the values are read a chunk at a time (`data`
+    /// is then empty, of the file's dtype).
+    pub source: Option<std::sync::Arc<npy::NpyFile>>,
 }
 
 fn shape_text(shape: &[usize]) -> String {
@@ -217,6 +225,77 @@ impl Operand {
             )));
         }
         Operand::from_array(path, array.shape, array.data, kind, what, common)
+    }
+
+    /// Like [`Operand::load`], but a file with more than one element is
+    /// only opened (header checked against the file size): its values are
+    /// read later, a range at a time, by [`Operand::chunk`]. Stdin (`-`)
+    /// is read whole.
+    pub fn open(path: &str, kind: Kind, what: &str, common: &Common) -> Result<Operand, Failure> {
+        if path == "-" {
+            return Operand::load(path, kind, what, common);
+        }
+        let file = npy::NpyFile::open(path).map_err(|e| Failure::invalid(e.to_string()))?;
+        let layout = file.layout();
+        let empty = match layout.dtype {
+            npy::Dtype::F32 => Data::F32(Vec::new()),
+            npy::Dtype::F64 => Data::F64(Vec::new()),
+            npy::Dtype::U32 => {
+                return Err(Failure::invalid(format!(
+                    "{path}: dtype uint32 is not a float array (supported: float32, float64)"
+                )))
+            }
+        };
+        let probe = Operand::from_array(path, layout.shape.clone(), empty, kind, what, common)?;
+        if probe.len <= 1 {
+            let array = file
+                .read_all()
+                .map_err(|e| Failure::invalid(e.to_string()))?;
+            return Operand::from_array(path, array.shape, array.data, kind, what, common);
+        }
+        Ok(Operand {
+            source: Some(std::sync::Arc::new(file)),
+            ..probe
+        })
+    }
+
+    /// Elements `start..start + count` as an operand held whole (the
+    /// operand itself when it broadcasts: length 1).
+    pub fn chunk(&self, start: usize, count: usize, common: &Common) -> Result<Operand, Failure> {
+        if self.len == 1 {
+            return Ok(self.clone());
+        }
+        let w = self.kind.width();
+        let mut data = match &self.source {
+            Some(f) => f
+                .read_rows(start, count)
+                .map_err(|e| Failure::invalid(e.to_string()))?,
+            None => {
+                let r = start * w..(start + count) * w;
+                match &self.data {
+                    Data::F32(v) => Data::F32(v[r].to_vec()),
+                    Data::F64(v) => Data::F64(v[r].to_vec()),
+                    Data::U32(v) => Data::U32(v[r].to_vec()),
+                }
+            }
+        };
+        if self.source.is_some() && self.kind == Kind::Quat && common.scalar_first {
+            match &mut data {
+                Data::F32(v) => from_scalar_first(v),
+                Data::F64(v) => from_scalar_first(v),
+                Data::U32(_) => {}
+            }
+        }
+        Ok(Operand {
+            name: self.name.clone(),
+            kind: self.kind,
+            len: count,
+            bare: self.bare,
+            data,
+            literal: self.literal,
+            first: start,
+            source: None,
+        })
     }
 
     fn from_array(
@@ -264,6 +343,8 @@ impl Operand {
             bare,
             data,
             literal: false,
+            first: 0,
+            source: None,
         })
     }
 
@@ -301,6 +382,8 @@ impl Operand {
             bare: true,
             data: Data::F64(v),
             literal: true,
+            first: 0,
+            source: None,
         })
     }
 
@@ -398,6 +481,37 @@ impl Output {
         Ok(Output { path: path.into() })
     }
 
+    /// The path given (`-` for stdout).
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// The temporary file to write, and the target to rename it to: beside
+    /// the target, or for stdout (None) in the system's temporary folder.
+    pub fn temporary(&self) -> (PathBuf, Option<PathBuf>) {
+        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let pid = std::process::id();
+        if self.path == "-" {
+            return (
+                std::env::temp_dir().join(format!("orient-stdout-{pid}-{k}.tmp")),
+                None,
+            );
+        }
+        let target = PathBuf::from(&self.path);
+        let dir = target
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let name = target
+            .file_name()
+            .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+        (
+            dir.join(format!(".{name}.orient-{pid}-{k}.tmp")),
+            Some(target),
+        )
+    }
+
     /// Writes the array: to a temporary file beside the target, then
     /// renamed over it, so the target is never partial.
     pub fn write<T: Element>(&self, shape: &[usize], data: &[T]) -> Result<(), Failure> {
@@ -408,15 +522,8 @@ impl Output {
             npy::write(&mut w, shape, data).map_err(fail)?;
             return w.flush().map_err(fail);
         }
-        let target = PathBuf::from(&self.path);
-        let dir = target
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let name = target
-            .file_name()
-            .map_or("out".into(), |n| n.to_string_lossy().into_owned());
-        let tmp = dir.join(format!(".{name}.orient-{}.tmp", std::process::id()));
+        let (tmp, target) = self.temporary();
+        let target = target.unwrap_or_default();
         super::interrupt::register(&tmp);
         let result = (|| {
             let f = std::fs::File::create(&tmp)?;
@@ -493,7 +600,7 @@ pub fn check_status(status: &Status, ops: &[&Operand], common: &Common) -> Resul
 }
 
 /// The status bits of one operand's element on its own (for messages).
-fn element_bits(o: &Operand, i: usize) -> u32 {
+pub fn element_bits(o: &Operand, i: usize) -> u32 {
     let e = o.element_f64(i);
     if e.iter().any(|x| !x.is_finite()) {
         return status::NONFINITE;

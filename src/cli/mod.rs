@@ -15,6 +15,7 @@ mod plot;
 pub mod rng;
 #[cfg(feature = "gpu")]
 mod shaders;
+mod stream;
 
 use orient::Error;
 

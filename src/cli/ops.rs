@@ -2,6 +2,7 @@
 //! library, following the contract in `io`.
 
 use super::io::{self, Common, Kind, Operand, Output};
+use super::stream::{self, Plan};
 use super::{Args, Failure};
 use orient::npy::Element;
 use orient::rep::{Orthonormalize, Rep};
@@ -88,8 +89,9 @@ fn split_rigid<R: Real>(op: &Operand, status: &mut [u32]) -> Result<(Vec<R>, Vec
                 }
             } else if bottom != [0.0, 0.0, 0.0, 1.0] {
                 return Err(Failure::invalid(format!(
-                    "{}: element {i} has bottom row {bottom:?}, expected [0, 0, 0, 1] (a rigid transform)",
-                    op.name
+                    "{}: element {} has bottom row {bottom:?}, expected [0, 0, 0, 1] (a rigid transform)",
+                    op.name,
+                    op.first + i
                 )));
             }
         }
@@ -301,15 +303,15 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
             ))
         }
     };
-    let points = Operand::load(&input, Kind::Vec3, "points", &common)?;
+    let points = Operand::open(&input, Kind::Vec3, "points", &common)?;
     let rot = match (literal_rot, &rotations) {
         (Some(r), _) => r,
-        (None, Some(r)) => Operand::load(r, kind, &rep_text, &common)?,
+        (None, Some(r)) => Operand::open(r, kind, &rep_text, &common)?,
         (None, None) => return Err(Failure::usage("give exactly one of --quat and --rotations")),
     };
     let trans = match (literal_trans, &translations) {
         (Some(t), _) => Some(t),
-        (None, Some(t)) => Some(Operand::load(t, Kind::Vec3, "translations", &common)?),
+        (None, Some(t)) => Some(Operand::open(t, Kind::Vec3, "translations", &common)?),
         (None, None) => None,
     };
     let mut ops = vec![&points, &rot];
@@ -359,36 +361,22 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
         };
         Ok((out, status))
     }
-    let f64 = io::use_f64(&common, &ops);
-    if f64 {
-        let (out, st) = job::<f64>(&engine, &points, &rot, trans.as_ref(), n, &common)?;
-        common.notice(&engine);
-        finish(
-            out,
-            Kind::Vec3,
-            st,
-            n,
-            bare,
-            &ops,
-            &common,
-            &dest,
-            &status_dest,
-        )
-    } else {
-        let (out, st) = job::<f32>(&engine, &points, &rot, trans.as_ref(), n, &common)?;
-        common.notice(&engine);
-        finish(
-            out,
-            Kind::Vec3,
-            st,
-            n,
-            bare,
-            &ops,
-            &common,
-            &dest,
-            &status_dest,
-        )
+    let plan = Plan {
+        engine: &engine,
+        common: &common,
+        ops: &ops,
+        n,
+        bare,
+        out_kind: Kind::Vec3,
+        dest: &dest,
+        status_dest: &status_dest,
+    };
+    fn streamed<R: Real + Element + Send>(plan: &Plan<'_>) -> Result<(), Failure> {
+        stream::run::<R, _>(plan, |ch, m| {
+            job::<R>(plan.engine, &ch[0], &ch[1], ch.get(2), m, plan.common)
+        })
     }
+    by_precision!(io::use_f64(&common, &ops), streamed(&plan))
 }
 
 pub const COMPOSE_HELP: &str = "\
@@ -463,7 +451,7 @@ fn quat_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), Fa
     let what = format!("--rep {}", rep_name(kind));
     let ops: Vec<Operand> = paths
         .iter()
-        .map(|p| Operand::load(p, kind, &what, &common))
+        .map(|p| Operand::open(p, kind, &what, &common))
         .collect::<Result<_, _>>()?;
     let op_refs: Vec<&Operand> = ops.iter().collect();
     let (n, bare) = io::broadcast(&op_refs)?;
@@ -515,44 +503,23 @@ fn quat_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), Fa
         let m = convert_run(engine, Rep::Quat, Rep::Matrix, common, &q, &mut status)?;
         Ok((join_rigid(&m, &t, rows4), status))
     }
-    #[allow(clippy::too_many_arguments)]
-    fn job_and_finish<R: Real + Element>(
-        engine: &Engine,
-        ops: &[&Operand],
-        kernel: Kernel,
-        n: usize,
-        bare: bool,
-        common: &Common,
-        dest: &Output,
-        status_dest: &Option<Output>,
-    ) -> Result<(), Failure> {
-        let (out, st) = job::<R>(engine, ops, kernel, common, n)?;
-        finish(
-            out,
-            ops[0].kind,
-            st,
-            n,
-            bare,
-            ops,
-            common,
-            dest,
-            status_dest,
-        )
+    let plan = Plan {
+        engine: &engine,
+        common: &common,
+        ops: &op_refs,
+        n,
+        bare,
+        out_kind: op_refs[0].kind,
+        dest: &dest,
+        status_dest: &status_dest,
+    };
+    fn streamed<R: Real + Element + Send>(plan: &Plan<'_>, kernel: Kernel) -> Result<(), Failure> {
+        stream::run::<R, _>(plan, |ch, m| {
+            let refs: Vec<&Operand> = ch.iter().collect();
+            job::<R>(plan.engine, &refs, kernel, plan.common, m)
+        })
     }
-    let f64 = io::use_f64(&common, &op_refs);
-    by_precision!(
-        f64,
-        job_and_finish(
-            &engine,
-            &op_refs,
-            kernel,
-            n,
-            bare,
-            &common,
-            &dest,
-            &status_dest
-        )
-    )
+    by_precision!(io::use_f64(&common, &op_refs), streamed(&plan, kernel))
 }
 
 /// `convert --from A --to B`: one dispatch of a convert kernel.
@@ -574,57 +541,60 @@ pub fn convert(mut args: Args) -> Result<(), Failure> {
         _ if unwrap => return Err(Failure::usage("--unwrap needs --to euler:SEQ")),
         _ => None,
     };
-    let op = Operand::load(&input, from, &format!("--from {}", rep_name(from)), &common)?;
+    let op = Operand::open(&input, from, &format!("--from {}", rep_name(from)), &common)?;
     let ops = [&op];
     let (n, bare) = io::broadcast(&ops)?;
     let engine = common.engine()?;
-    #[allow(clippy::too_many_arguments)]
-    fn job<R: Real + Element>(
-        engine: &Engine,
-        op: &Operand,
+    let plan = Plan {
+        engine: &engine,
+        common: &common,
+        ops: &ops,
+        n,
+        bare,
+        out_kind: Kind::of(to_rep),
+        dest: &dest,
+        status_dest: &status_dest,
+    };
+    /// Each chunk converted; with `--unwrap` the previous chunk's last
+    /// finite row goes first, so rows stay continuous across chunks.
+    fn streamed<R: Real + Element + Send>(
+        plan: &Plan<'_>,
         from: Rep,
         to: Rep,
         unwrap: Option<orient::rep::EulerSeq>,
-        n: usize,
-        bare: bool,
-        common: &Common,
-        dest: &Output,
-        status_dest: &Option<Output>,
     ) -> Result<(), Failure> {
-        let mut status = vec![0u32; n];
-        let mut out = convert_run(engine, from, to, common, &op.values::<R>(), &mut status)?;
-        if let Some(seq) = unwrap {
-            orient::rep::unwrap_euler(&mut out, seq, common.degrees);
-        }
-        common.notice(engine);
-        finish(
-            out,
-            Kind::of(to),
-            status,
-            n,
-            bare,
-            &[op],
-            common,
-            dest,
-            status_dest,
-        )
+        let mut last: Option<[R; 3]> = None;
+        stream::run::<R, _>(plan, |ch, m| {
+            let mut status = vec![0u32; m];
+            let mut out = convert_run(
+                plan.engine,
+                from,
+                to,
+                plan.common,
+                &ch[0].values::<R>(),
+                &mut status,
+            )?;
+            if let Some(seq) = unwrap {
+                let mut rows: Vec<R> = last.iter().flatten().copied().collect();
+                let skip = rows.len();
+                rows.extend_from_slice(&out);
+                orient::rep::unwrap_euler(&mut rows, seq, plan.common.degrees);
+                out = rows.split_off(skip);
+                if let Some(r) = out
+                    .chunks_exact(3)
+                    .rev()
+                    .find(|r| r.iter().all(|x| x.to_f64().is_finite()))
+                {
+                    last = Some([r[0], r[1], r[2]]);
+                }
+            }
+            Ok((out, status))
+        })
     }
     let unwrap = seq.filter(|_| unwrap);
-    let f64 = io::use_f64(&common, &ops);
     by_precision!(
-        f64,
-        job(
-            &engine,
-            &op,
-            from_rep,
-            to_rep,
-            unwrap,
-            n,
-            bare,
-            &common,
-            &dest,
-            &status_dest
-        )
+        io::use_f64(&common, &ops),
+        streamed(&plan, from_rep, to_rep, unwrap)
     )
 }
 
@@ -642,22 +612,18 @@ fn angle_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), F
     let what = format!("--rep {}", rep_name(kind));
     let ops: Vec<Operand> = paths
         .iter()
-        .map(|p| Operand::load(p, kind, &what, &common))
+        .map(|p| Operand::open(p, kind, &what, &common))
         .collect::<Result<_, _>>()?;
     let op_refs: Vec<&Operand> = ops.iter().collect();
     let (n, bare) = io::broadcast(&op_refs)?;
     let engine = common.engine()?;
-    #[allow(clippy::too_many_arguments)]
     fn job<R: Real + Element>(
         engine: &Engine,
         ops: &[&Operand],
         kernel: Kernel,
         n: usize,
-        bare: bool,
         common: &Common,
-        dest: &Output,
-        status_dest: &Option<Output>,
-    ) -> Result<(), Failure> {
+    ) -> Result<(Vec<R>, Vec<u32>), Failure> {
         let mut status = vec![0u32; n];
         let quats: Vec<Vec<R>> = ops
             .iter()
@@ -669,32 +635,25 @@ fn angle_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), F
             out.iter_mut()
                 .for_each(|x| *x = R::from_f64(x.to_f64().to_degrees()));
         }
-        finish(
-            out,
-            Kind::Angle,
-            status,
-            n,
-            bare,
-            ops,
-            common,
-            dest,
-            status_dest,
-        )
+        Ok((out, status))
     }
-    let f64 = io::use_f64(&common, &op_refs);
-    by_precision!(
-        f64,
-        job(
-            &engine,
-            &op_refs,
-            kernel,
-            n,
-            bare,
-            &common,
-            &dest,
-            &status_dest
-        )
-    )
+    let plan = Plan {
+        engine: &engine,
+        common: &common,
+        ops: &op_refs,
+        n,
+        bare,
+        out_kind: Kind::Angle,
+        dest: &dest,
+        status_dest: &status_dest,
+    };
+    fn streamed<R: Real + Element + Send>(plan: &Plan<'_>, kernel: Kernel) -> Result<(), Failure> {
+        stream::run::<R, _>(plan, |ch, m| {
+            let refs: Vec<&Operand> = ch.iter().collect();
+            job::<R>(plan.engine, &refs, kernel, m, plan.common)
+        })
+    }
+    by_precision!(io::use_f64(&common, &op_refs), streamed(&plan, kernel))
 }
 
 pub fn magnitude(args: Args) -> Result<(), Failure> {

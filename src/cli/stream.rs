@@ -1,0 +1,376 @@
+//! Streaming element-wise commands over inputs larger than memory.
+//!
+//! The job is cut into chunks of [`chunk_elements`] elements. A reader
+//! thread reads the next chunk of every operand (positioned reads of the
+//! open `.npy` files; broadcast operands are read once and reused) while
+//! the main thread converts and computes the current one and a writer
+//! thread appends the previous result to the temporary output files (the
+//! header first: the output shape is known up front). Peak memory is a few
+//! chunks, whatever the file size.
+//!
+//! The strict policy holds: the first chunk with an invalid element stops
+//! the job and the temporary files are removed, so nothing partial is ever
+//! left. The output is renamed over the target only after the last chunk;
+//! with `-o -` it is spilled to a temporary file and copied to stdout only
+//! after every chunk passed the check (so no byte is written before the
+//! strict check has finished, and memory stays bounded).
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Seek, Write};
+use std::path::PathBuf;
+use std::sync::mpsc::sync_channel;
+use std::time::{Duration, Instant};
+
+use super::io::{self, Common, Kind, Operand, Output};
+use super::Failure;
+use orient::npy::{self, Element};
+use orient::status;
+use orient::{Engine, Real};
+
+/// Elements per chunk: 1 Mi (2^20), or `ORIENT_STREAM_CHUNK` (at least 1;
+/// the tests lower it to cross chunk boundaries with small files).
+pub fn chunk_elements() -> usize {
+    std::env::var("ORIENT_STREAM_CHUNK")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or(1 << 20)
+        .max(1)
+}
+
+/// An output being written a chunk at a time into a temporary file; the
+/// file is removed unless [`Sink::commit`] renames it over the target (or
+/// copies it to stdout).
+pub struct Sink {
+    tmp: PathBuf,
+    /// None: stdout.
+    target: Option<PathBuf>,
+    writer: Option<BufWriter<File>>,
+    name: String,
+}
+
+impl Sink {
+    /// Creates the temporary file for `out` and writes the header.
+    pub fn create(out: &Output, shape: &[usize], dtype: npy::Dtype) -> Result<Sink, Failure> {
+        let (tmp, target) = out.temporary();
+        let name = out.path().to_string();
+        super::interrupt::register(&tmp);
+        let mut sink = Sink {
+            tmp,
+            target,
+            writer: None,
+            name,
+        };
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&sink.tmp)
+            .map_err(|e| sink.fail(e))?;
+        let mut w = BufWriter::with_capacity(1 << 20, f);
+        w.write_all(&npy::header(shape, dtype))
+            .map_err(|e| sink.fail(e))?;
+        sink.writer = Some(w);
+        Ok(sink)
+    }
+
+    fn fail(&self, e: std::io::Error) -> Failure {
+        Failure::runtime(format!("cannot write {}: {e}", self.name))
+    }
+
+    /// Appends values.
+    pub fn write<T: Element>(&mut self, data: &[T]) -> Result<(), Failure> {
+        let r = match self.writer.as_mut() {
+            Some(w) => npy::write_values(w, data),
+            None => Err(std::io::Error::other("output already closed")),
+        };
+        r.map_err(|e| self.fail(e))
+    }
+
+    /// Finishes the file and renames it over the target (or copies it to
+    /// stdout and removes it).
+    pub fn commit(mut self) -> Result<(), Failure> {
+        let w = self
+            .writer
+            .take()
+            .ok_or_else(|| Failure::runtime(format!("cannot write {}", self.name)))?;
+        let result = (|| {
+            let mut f = w.into_inner().map_err(|e| e.into_error())?;
+            match &self.target {
+                Some(t) => {
+                    f.sync_all()?;
+                    std::fs::rename(&self.tmp, t)
+                }
+                None => {
+                    f.rewind()?;
+                    let stdout = std::io::stdout();
+                    let mut out = stdout.lock();
+                    std::io::copy(&mut f, &mut out)?;
+                    out.flush()
+                }
+            }
+        })();
+        result.map_err(|e| self.fail(e))
+    }
+}
+
+impl Drop for Sink {
+    fn drop(&mut self) {
+        // Renamed: nothing there any more; otherwise never left behind.
+        let _ = std::fs::remove_file(&self.tmp);
+        super::interrupt::unregister(&self.tmp);
+    }
+}
+
+/// A progress line on stderr (only on a terminal, and not with `--quiet`).
+struct Progress {
+    on: bool,
+    n: usize,
+    bytes_per_elem: usize,
+    start: Instant,
+    last: Instant,
+}
+
+impl Progress {
+    fn new(common: &Common, n: usize, bytes_per_elem: usize) -> Progress {
+        let now = Instant::now();
+        Progress {
+            on: !common.quiet && std::io::stderr().is_terminal(),
+            n,
+            bytes_per_elem,
+            start: now,
+            last: now,
+        }
+    }
+
+    fn update(&mut self, done: usize) {
+        if !self.on || self.last.elapsed() < Duration::from_millis(200) {
+            return;
+        }
+        self.last = Instant::now();
+        let secs = self.start.elapsed().as_secs_f64().max(1e-9);
+        let pct = 100.0 * done as f64 / self.n.max(1) as f64;
+        let width = 30;
+        let filled = (pct / 100.0 * width as f64) as usize;
+        eprint!(
+            "\rorient: [{}{}] {pct:5.1}% {done}/{} elements, {:.1} M/s, {:.0} MB/s ",
+            "#".repeat(filled.min(width)),
+            "-".repeat(width - filled.min(width)),
+            self.n,
+            done as f64 / secs / 1e6,
+            (done * self.bytes_per_elem) as f64 / secs / 1e6,
+        );
+    }
+
+    fn clear(&self) {
+        if self.on && self.start.elapsed() >= Duration::from_millis(200) {
+            eprint!("\r\x1b[K");
+        }
+    }
+}
+
+/// Counts of each status bit and the first invalid element.
+#[derive(Default)]
+struct Tally {
+    counts: [u64; 10],
+    invalid: u64,
+    first: Option<(usize, u32, String)>,
+}
+
+impl Tally {
+    fn add(&mut self, bits: &[u32], start: usize, ops: &[Operand]) {
+        for (i, &b) in bits.iter().enumerate() {
+            if b == 0 {
+                continue;
+            }
+            for (k, c) in self.counts.iter_mut().enumerate() {
+                *c += u64::from(b >> k & 1);
+            }
+            if b & status::INVALID != 0 {
+                self.invalid += 1;
+                if self.first.is_none() {
+                    let bits = b & status::INVALID;
+                    let culprits: Vec<&str> = ops
+                        .iter()
+                        .filter(|o| io::element_bits(o, i) & bits != 0)
+                        .map(|o| o.name.as_str())
+                        .collect();
+                    let whose = if culprits.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" in {}", culprits.join(", "))
+                    };
+                    self.first = Some((start + i, bits, whose));
+                }
+            }
+        }
+    }
+
+    /// The strict failure after `done` of `n` elements.
+    fn failure(&self, done: usize, n: usize) -> Option<Failure> {
+        let (first, bits, whose) = self.first.as_ref()?;
+        let scope = if done < n {
+            format!(" in the first {done} of {n} (stopped there)")
+        } else {
+            String::new()
+        };
+        Some(Failure::invalid(format!(
+            "{} invalid element(s){scope}; first at index {first}{whose}: {} (pass --lenient to write NaN there instead)",
+            self.invalid,
+            status::describe(*bits)
+        )))
+    }
+
+    /// The lenient warning and the summary of the other bits.
+    fn report(&self, common: &Common) {
+        if common.quiet {
+            return;
+        }
+        if let Some((first, bits, whose)) = &self.first {
+            eprintln!(
+                "orient: warning: {} invalid element(s) written as NaN; first at index {first}{whose}: {}",
+                self.invalid,
+                status::describe(*bits)
+            );
+        }
+        let parts: Vec<String> = (0..10)
+            .filter(|&k| (1u32 << k) & status::INVALID == 0 && self.counts[k] > 0)
+            .map(|k| format!("{} {}", self.counts[k], status::describe(1 << k)))
+            .collect();
+        if !parts.is_empty() {
+            eprintln!("orient: note: {}", parts.join("; "));
+        }
+    }
+}
+
+/// An element-wise job: `n` output elements (of `out_kind`) from `ops`
+/// (each `n` or 1 long), without a leading axis when `bare`.
+pub struct Plan<'a> {
+    pub engine: &'a Engine,
+    pub common: &'a Common,
+    pub ops: &'a [&'a Operand],
+    pub n: usize,
+    pub bare: bool,
+    pub out_kind: Kind,
+    pub dest: &'a Output,
+    pub status_dest: &'a Option<Output>,
+}
+
+/// Runs `job` on each chunk (the chunk's operands and length; it returns
+/// the chunk's output and status words) and writes the results, applying
+/// the strict/lenient policy as in [`io::check_status`].
+pub fn run<R, F>(plan: &Plan<'_>, mut job: F) -> Result<(), Failure>
+where
+    R: Real + Element + Send,
+    F: FnMut(&[Operand], usize) -> Result<(Vec<R>, Vec<u32>), Failure>,
+{
+    let Plan {
+        engine,
+        common,
+        ops,
+        n,
+        bare,
+        out_kind,
+        dest,
+        status_dest,
+    } = *plan;
+    let chunk = chunk_elements();
+    let chunks = n.div_ceil(chunk);
+    let elem = out_kind.elem_shape();
+    let mut sink = Sink::create(dest, &io::out_shape(n, bare, elem), R::DTYPE)?;
+    let mut status_sink = match status_dest {
+        Some(s) => Some(Sink::create(
+            s,
+            &io::out_shape(n, bare, &[]),
+            npy::Dtype::U32,
+        )?),
+        None => None,
+    };
+    let in_bytes: usize = ops
+        .iter()
+        .filter(|o| o.len > 1)
+        .map(|o| o.kind.width() * o.data.dtype().size())
+        .sum();
+    let mut progress = Progress::new(
+        common,
+        n,
+        in_bytes + elem.iter().product::<usize>() * std::mem::size_of::<R>(),
+    );
+    let mut tally = Tally::default();
+    let result = std::thread::scope(|s| -> Result<(), Failure> {
+        // Reader: the next chunk of every operand, one chunk ahead.
+        let (tx_in, rx_in) = sync_channel::<Result<Vec<Operand>, Failure>>(1);
+        s.spawn(move || {
+            for k in 0..chunks {
+                let start = k * chunk;
+                let m = chunk.min(n - start);
+                let read: Result<Vec<Operand>, Failure> =
+                    ops.iter().map(|o| o.chunk(start, m, common)).collect();
+                let failed = read.is_err();
+                if tx_in.send(read).is_err() || failed {
+                    break;
+                }
+            }
+        });
+        // Writer: the previous chunk's results.
+        let (tx_out, rx_out) = sync_channel::<(Vec<R>, Vec<u32>)>(1);
+        let sinks = (&mut sink, &mut status_sink);
+        let writer = s.spawn(move || -> Result<(), Failure> {
+            let (sink, status_sink) = sinks;
+            for (out, st) in rx_out {
+                sink.write(&out)?;
+                if let Some(ss) = status_sink.as_mut() {
+                    ss.write(&st)?;
+                }
+            }
+            Ok(())
+        });
+        let mut computed = Ok(());
+        for k in 0..chunks {
+            let start = k * chunk;
+            let m = chunk.min(n - start);
+            let step = (|| {
+                let chunk_ops = rx_in
+                    .recv()
+                    .map_err(|_| Failure::runtime("the reader thread stopped"))??;
+                let (mut out, st) = job(&chunk_ops, m)?;
+                tally.add(&st, start, &chunk_ops);
+                if !common.lenient {
+                    if let Some(f) = tally.failure(start + m, n) {
+                        return Err(f);
+                    }
+                }
+                if out_kind == Kind::Quat && common.scalar_first {
+                    io::to_scalar_first(&mut out);
+                }
+                Ok((out, st))
+            })();
+            match step {
+                Ok(pair) => {
+                    if tx_out.send(pair).is_err() {
+                        break; // the writer failed: its error is below
+                    }
+                }
+                Err(f) => {
+                    computed = Err(f);
+                    break;
+                }
+            }
+            progress.update(start + m);
+        }
+        drop(tx_out);
+        drop(rx_in);
+        let written = writer
+            .join()
+            .unwrap_or_else(|_| Err(Failure::runtime("the writer thread failed")));
+        computed.and(written)
+    });
+    progress.clear();
+    result?;
+    common.notice(engine);
+    tally.report(common);
+    if let Some(s) = status_sink {
+        s.commit()?;
+    }
+    sink.commit()
+}
