@@ -1,0 +1,446 @@
+//! The streaming CLI: with the chunk lowered to a few elements
+//! (`ORIENT_STREAM_CHUNK`), every element-wise command gives byte-identical
+//! output to the whole-file run, across C and Fortran order, both byte
+//! orders, broadcast operands, `--scalar-first`, `--unwrap`, `--status`
+//! and stdout; a strict failure in a later chunk leaves nothing behind.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+use orient::npy;
+
+fn backends() -> &'static [&'static str] {
+    if cfg!(feature = "gpu") {
+        &["gpu", "cpu", "reference"]
+    } else {
+        &["cpu", "reference"]
+    }
+}
+
+fn bin(chunk: Option<usize>) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_orient"));
+    c.env("ORIENT_VALIDATION", "1");
+    c.env(
+        "ORIENT_CACHE_DIR",
+        std::env::temp_dir().join(format!("orient-stream-cache-{}", std::process::id())),
+    );
+    match chunk {
+        Some(k) => c.env("ORIENT_STREAM_CHUNK", k.to_string()),
+        None => c.env_remove("ORIENT_STREAM_CHUNK"),
+    };
+    c
+}
+
+fn run(chunk: Option<usize>, args: &[&str]) -> Output {
+    bin(chunk).args(args).output().expect("run orient")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Dir {
+        let d = std::env::temp_dir().join(format!("orient-stream-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+    fn p(&self, f: &str) -> String {
+        self.0.join(f).to_string_lossy().into_owned()
+    }
+    fn names(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A float64 `.npy` written by hand: big-endian and/or Fortran order.
+fn save_raw(path: &str, shape: &[usize], c_order: &[f64], big: bool, fortran: bool) {
+    let dims = shape
+        .iter()
+        .map(|d| d.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut dict = format!(
+        "{{'descr': '{}f8', 'fortran_order': {}, 'shape': ({dims},), }}",
+        if big { '>' } else { '<' },
+        if fortran { "True" } else { "False" }
+    );
+    while (10 + dict.len() + 1) % 64 != 0 {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut bytes = npy::MAGIC.to_vec();
+    bytes.extend([1, 0]);
+    bytes.extend((dict.len() as u16).to_le_bytes());
+    bytes.extend(dict.as_bytes());
+    // Fortran: the multi-index with the first axis fastest.
+    let count = c_order.len();
+    let order: Vec<f64> = if fortran {
+        (0..count)
+            .map(|f| {
+                let (mut rem, mut c, mut stride) = (f, 0, 1);
+                let mut strides = vec![0; shape.len()];
+                for ax in (0..shape.len()).rev() {
+                    strides[ax] = stride;
+                    stride *= shape[ax];
+                }
+                for (ax, &d) in shape.iter().enumerate() {
+                    c += (rem % d) * strides[ax];
+                    rem /= d;
+                }
+                c_order[c]
+            })
+            .collect()
+    } else {
+        c_order.to_vec()
+    };
+    for x in order {
+        bytes.extend(if big {
+            x.to_be_bytes()
+        } else {
+            x.to_le_bytes()
+        });
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn seeded(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        })
+        .collect()
+}
+
+/// Runs `args` whole and in chunks of 1, 3 and 4 elements (output file
+/// `{out}` and, when given, status `{st}` substituted) and asserts
+/// byte-identical files.
+fn same_in_chunks(d: &Dir, tag: &str, args: &[&str]) {
+    let mut first: Option<(Vec<u8>, Option<Vec<u8>>)> = None;
+    for chunk in [None, Some(1), Some(3), Some(4)] {
+        let out = d.p(&format!("{tag}-{chunk:?}.npy"));
+        let st = d.p(&format!("{tag}-{chunk:?}-st.npy"));
+        let full: Vec<&str> = args
+            .iter()
+            .map(|a| match *a {
+                "{out}" => out.as_str(),
+                "{st}" => st.as_str(),
+                a => a,
+            })
+            .collect();
+        let o = run(chunk, &full);
+        assert!(o.status.success(), "{tag} {chunk:?}: {}", stderr(&o));
+        let got = (std::fs::read(&out).unwrap(), std::fs::read(&st).ok());
+        // Every output is a valid .npy.
+        npy::parse(&got.0, &out).unwrap();
+        match &first {
+            None => first = Some(got),
+            Some(f) => assert!(
+                *f == got,
+                "{tag}: chunk {chunk:?} differs from the whole run"
+            ),
+        }
+    }
+}
+
+#[test]
+fn chunked_runs_equal_whole_runs() {
+    let d = Dir::new("equal");
+    let n = 11;
+    let pts = seeded(n * 3, 1);
+    let mut quats = seeded(n * 4, 2);
+    quats[4 * 5..4 * 5 + 4].copy_from_slice(&[0.0, 0.0, 0.0, 2.0]); // non-unit
+    let trans = seeded(n * 3, 3);
+    for (k, (big, fortran)) in [(false, false), (true, false), (false, true), (true, true)]
+        .into_iter()
+        .enumerate()
+    {
+        save_raw(&d.p(&format!("p{k}.npy")), &[n, 3], &pts, big, fortran);
+        save_raw(&d.p(&format!("q{k}.npy")), &[n, 4], &quats, big, fortran);
+    }
+    save_raw(&d.p("t.npy"), &[n, 3], &trans, false, true);
+    save_raw(&d.p("q1.npy"), &[1, 4], &[0.1, 0.2, 0.3, 0.9], true, false);
+    save_raw(
+        &d.p("m1.npy"),
+        &[3, 3],
+        &[0., -1., 0., 1., 0., 0., 0., 0., 1.],
+        false,
+        true,
+    );
+    // A slowly turning sequence whose Euler angles wrap: --unwrap must
+    // stay continuous across chunk boundaries.
+    let turning: Vec<f64> = (0..n)
+        .flat_map(|i| {
+            let a = 0.9 * i as f64;
+            [0.0, 0.0, (a / 2.0).sin(), (a / 2.0).cos()]
+        })
+        .collect();
+    save_raw(&d.p("turn.npy"), &[n, 4], &turning, false, false);
+    for backend in backends() {
+        for k in 0..4 {
+            let (p, q) = (d.p(&format!("p{k}.npy")), d.p(&format!("q{k}.npy")));
+            same_in_chunks(
+                &d,
+                &format!("rot-{backend}-{k}"),
+                &[
+                    "rotate",
+                    "-i",
+                    &p,
+                    "--rotations",
+                    &q,
+                    "--translations",
+                    &d.p("t.npy"),
+                    "-o",
+                    "{out}",
+                    "--status",
+                    "{st}",
+                    "--backend",
+                    backend,
+                ],
+            );
+            same_in_chunks(
+                &d,
+                &format!("conv-{backend}-{k}"),
+                &[
+                    "convert",
+                    "--from",
+                    "quat",
+                    "--to",
+                    "matrix",
+                    "-i",
+                    &q,
+                    "-o",
+                    "{out}",
+                    "--scalar-first",
+                    "--backend",
+                    backend,
+                ],
+            );
+        }
+        let p = d.p("p2.npy");
+        same_in_chunks(
+            &d,
+            &format!("bcast-{backend}"),
+            &[
+                "rotate",
+                "-i",
+                &p,
+                "--rotations",
+                &d.p("q1.npy"),
+                "--translation",
+                "1,-2,3",
+                "-o",
+                "{out}",
+                "--backend",
+                backend,
+            ],
+        );
+        same_in_chunks(
+            &d,
+            &format!("matrix-{backend}"),
+            &[
+                "rotate",
+                "-i",
+                &p,
+                "--rep",
+                "matrix",
+                "--rotations",
+                &d.p("m1.npy"),
+                "-o",
+                "{out}",
+                "--backend",
+                backend,
+            ],
+        );
+        same_in_chunks(
+            &d,
+            &format!("unwrap-{backend}"),
+            &[
+                "convert",
+                "--from",
+                "quat",
+                "--to",
+                "euler:xyz",
+                "--unwrap",
+                "-i",
+                &d.p("turn.npy"),
+                "-o",
+                "{out}",
+                "--backend",
+                backend,
+            ],
+        );
+        same_in_chunks(
+            &d,
+            &format!("compose-{backend}"),
+            &[
+                "compose",
+                "-a",
+                &d.p("q3.npy"),
+                "-b",
+                &d.p("q1.npy"),
+                "--scalar-first",
+                "-o",
+                "{out}",
+                "--status",
+                "{st}",
+                "--backend",
+                backend,
+            ],
+        );
+        same_in_chunks(
+            &d,
+            &format!("distance-{backend}"),
+            &[
+                "distance",
+                "-a",
+                &d.p("q0.npy"),
+                "-b",
+                &d.p("q2.npy"),
+                "--degrees",
+                "-o",
+                "{out}",
+                "--backend",
+                backend,
+            ],
+        );
+    }
+    // --unwrap in chunks really is continuous: no jump near 2 pi.
+    let out = npy::read_path(&d.p("unwrap-reference-Some(1).npy")).unwrap();
+    let z: Vec<f64> = out.data.to_f64().chunks(3).map(|e| e[2]).collect();
+    assert!(
+        z.windows(2).all(|w| (w[1] - w[0] - 0.9).abs() < 1e-9),
+        "{z:?}"
+    );
+    // -o - through the spill file, in chunks.
+    let o = run(
+        Some(2),
+        &[
+            "rotate",
+            "-i",
+            &d.p("p1.npy"),
+            "--quat",
+            "0,0,1,0",
+            "-o",
+            "-",
+            "--backend",
+            "cpu",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = npy::parse(&o.stdout, "stdout").unwrap();
+    let want: Vec<f64> = pts.chunks(3).flat_map(|p| [-p[0], -p[1], p[2]]).collect();
+    assert_eq!(a.shape, vec![n, 3]);
+    assert!(a
+        .data
+        .to_f64()
+        .iter()
+        .zip(&want)
+        .all(|(x, y)| (x - y).abs() < 1e-12));
+}
+
+#[test]
+fn strict_failure_in_a_later_chunk_leaves_nothing() {
+    let d = Dir::new("strict");
+    let n = 10;
+    let mut pts = seeded(n * 3, 4);
+    pts[3 * 7] = f64::NAN;
+    save_raw(&d.p("p.npy"), &[n, 3], &pts, false, false);
+    let before = d.names();
+    for backend in backends() {
+        let o = run(
+            Some(3),
+            &[
+                "rotate",
+                "-i",
+                &d.p("p.npy"),
+                "--quat",
+                "0,0,0,1",
+                "-o",
+                &d.p("o.npy"),
+                "--status",
+                &d.p("s.npy"),
+                "--backend",
+                backend,
+            ],
+        );
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        let msg = stderr(&o);
+        assert!(
+            msg.contains("index 7") && msg.contains("non-finite") && msg.contains("p.npy"),
+            "{msg}"
+        );
+        assert_eq!(msg.lines().count(), 1, "{msg}");
+        assert_eq!(
+            d.names(),
+            before,
+            "no output, status or temporary file is left"
+        );
+        // stdout: not a byte before the check has passed.
+        let o = bin(Some(3))
+            .args([
+                "rotate",
+                "-i",
+                &d.p("p.npy"),
+                "--quat",
+                "0,0,0,1",
+                "-o",
+                "-",
+                "--backend",
+                backend,
+            ])
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(3));
+        assert!(o.stdout.is_empty());
+        // Lenient: NaN there, the status bit at the right global index.
+        let o = run(
+            Some(3),
+            &[
+                "rotate",
+                "-i",
+                &d.p("p.npy"),
+                "--quat",
+                "0,0,0,1",
+                "-o",
+                &d.p("o.npy"),
+                "--status",
+                &d.p("s.npy"),
+                "--lenient",
+                "--force",
+                "--backend",
+                backend,
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains("first at index 7"), "{}", stderr(&o));
+        let st = npy::read_path(&d.p("s.npy")).unwrap().data.to_f64();
+        let want: Vec<f64> = (0..n).map(|i| if i == 7 { 1.0 } else { 0.0 }).collect();
+        assert_eq!(st, want);
+        let out = npy::read_path(&d.p("o.npy")).unwrap().data.to_f64();
+        assert!(out[21..24].iter().all(|x| x.is_nan()));
+        assert!(out[..21].iter().chain(&out[24..]).all(|x| x.is_finite()));
+        std::fs::remove_file(d.p("o.npy")).unwrap();
+        std::fs::remove_file(d.p("s.npy")).unwrap();
+    }
+    assert!(Path::new(&d.p("p.npy")).exists());
+}
