@@ -64,6 +64,10 @@ pub struct EngineConfig {
     pub memory_budget: Option<u64>,
     /// Threads for [`Backend::Cpu`] (default: all cores).
     pub threads: Option<usize>,
+    /// Fault injection for tests: every device buffer allocation larger
+    /// than this many bytes fails with [`Error::OutOfMemory`], as a full
+    /// heap would. The engine stays usable for smaller jobs.
+    pub fail_allocations_over: Option<u64>,
 }
 
 /// A Vulkan device as `orient info` reports it.

@@ -518,6 +518,8 @@ struct Limits {
     max_binding_bytes: u64,
     max_workgroups: u32,
     budget: u64,
+    /// Test hook: fail allocations larger than this (EngineConfig).
+    fail_allocations_over: Option<u64>,
 }
 
 /// The outcome of one GPU job.
@@ -575,6 +577,7 @@ impl Gpu {
             max_binding_bytes,
             max_workgroups,
             budget,
+            fail_allocations_over: config.fail_allocations_over,
         };
         // SAFETY (this block): `d` is a live device; each object is stored in
         // `State` and destroyed in `Gpu::drop` before the device goes.
@@ -816,6 +819,11 @@ impl Gpu {
             unsafe { destroy_buffer(d, old) };
         }
         let size = size.max(256);
+        if self.limits.fail_allocations_over.is_some_and(|l| size > l) {
+            return Err(Error::OutOfMemory(format!(
+                "forced: {size} B slot (test hook)"
+            )));
+        }
         // SAFETY (this block): `d` is live; the buffer is bound to memory of a
         // host-visible coherent type chosen in `Device::new` and mapped whole;
         // on failure every partial object is destroyed here.

@@ -1,0 +1,112 @@
+//! Faults and full-size limits on the GPU: a forced device allocation
+//! failure is a typed `OutOfMemory` and leaves the engine usable; a job
+//! over more than 65,535 workgroups and more than 128 MiB per binding runs
+//! at the device's real limits.
+#![cfg(feature = "gpu")]
+
+mod common;
+
+use common::*;
+use orient::{EngineConfig, Error, Kernel};
+
+fn points(n: usize) -> Vec<[f32; 3]> {
+    (0..n)
+        .map(|i| {
+            let x = (i % 1009) as f32 * 0.001 - 0.5;
+            [x, 1.0 - x, (i % 7) as f32]
+        })
+        .collect()
+}
+
+#[test]
+fn forced_allocation_failure_is_out_of_memory_and_the_engine_recovers() {
+    const LIMIT: u64 = 1 << 20;
+    let engine = gpu(EngineConfig {
+        fail_allocations_over: Some(LIMIT),
+        ..Default::default()
+    });
+    let q = [[0.0f32, 0.0, 0.6, 0.8]];
+    // 200,000 points: a 2.4 MB binding, over the forced limit.
+    let big = points(200_000);
+    let mut out = vec![[0.0f32; 3]; big.len()];
+    for _ in 0..2 {
+        let e = engine.rotate(&big, &q, &mut out).unwrap_err();
+        assert!(matches!(e, Error::OutOfMemory(_)), "{e}");
+        assert!(e.to_string().contains("out of memory"), "{e}");
+        // The same engine runs the next (smaller) job, correctly.
+        let small = points(1000);
+        let (got, st) = engine.rotate_vec(&small, &q).unwrap();
+        let (want, _) = reference().rotate_vec(&small, &q).unwrap();
+        st.check().unwrap();
+        for (a, b) in got.iter().zip(&want) {
+            assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5));
+        }
+    }
+    assert_no_validation_messages(&engine);
+    // A budget under the failing size: the big job is chunked and runs.
+    let engine = gpu(EngineConfig {
+        fail_allocations_over: Some(LIMIT),
+        memory_budget: Some(LIMIT),
+        ..Default::default()
+    });
+    let inputs = vec![big.as_flattened().to_vec(), q.as_flattened().to_vec()];
+    let run = diff_kernel::<f32>(&engine, Kernel::Rotate, &inputs, big.len());
+    assert!(run.chunks > 1, "{} chunks", run.chunks);
+}
+
+/// 17,000,000 points through `rotate` (workgroup 256): 66,407 workgroups,
+/// more than the 65,535 of one dispatch on lavapipe, and 204 MB per
+/// point binding, more than 128 MiB; the engine's real limits chunk it.
+#[test]
+fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
+    let engine = gpu(EngineConfig::default());
+    let n: usize = 17_000_000;
+    // The workgroup size: the chunk of a one-workgroup dispatch.
+    let wg = gpu(EngineConfig {
+        max_workgroup_count: Some(1),
+        ..Default::default()
+    })
+    .chunk_elements::<f32>(Kernel::Rotate)
+    .unwrap();
+    assert_eq!(wg, 256);
+    assert!(n.div_ceil(wg) > 65_535);
+    assert!(n * 12 > 128 << 20);
+    let pts = points(n);
+    let q = [[0.0f32, 0.0, 0.6, 0.8]];
+    let mut out = vec![[0.0f32; 3]; n];
+    let run = engine
+        .run(
+            Kernel::Rotate,
+            &[pts.as_flattened(), q.as_flattened()],
+            &mut [out.as_flattened_mut()],
+        )
+        .unwrap();
+    let info = engine.device().unwrap();
+    let per_dispatch = (info.max_workgroup_count[0] as usize * wg)
+        .min(info.max_storage_buffer_range as usize / 12);
+    assert!(
+        run.chunks >= n.div_ceil(per_dispatch),
+        "{} chunks",
+        run.chunks
+    );
+    assert!(run.chunks >= 2);
+    run.status.check().unwrap();
+    // Check a sample (every 997th element, and both sides of each chunk
+    // boundary) against the reference.
+    let chunk = engine.chunk_elements::<f32>(Kernel::Rotate).unwrap();
+    let mut idx: Vec<usize> = (0..n).step_by(997).collect();
+    for b in (chunk..n).step_by(chunk) {
+        idx.extend([b - 1, b]);
+    }
+    idx.push(n - 1);
+    let sample: Vec<[f32; 3]> = idx.iter().map(|&i| pts[i]).collect();
+    let (want, _) = reference().rotate_vec(&sample, &q).unwrap();
+    for (k, &i) in idx.iter().enumerate() {
+        let d = out[i]
+            .iter()
+            .zip(&want[k])
+            .fold(0.0f32, |m, (x, y)| m.max((x - y).abs()));
+        assert!(d < 1e-5, "element {i}: {:?} vs {:?}", out[i], want[k]);
+    }
+    assert_no_validation_messages(&engine);
+}
