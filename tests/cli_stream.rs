@@ -444,3 +444,64 @@ fn strict_failure_in_a_later_chunk_leaves_nothing() {
     }
     assert!(Path::new(&d.p("p.npy")).exists());
 }
+
+/// For each explicit backend, `LP_NUM_THREADS=1` and `2` (lavapipe's
+/// threads, read when Vulkan starts, so set on the spawned binary) and
+/// repeated runs give bit-identical output.
+#[test]
+fn deterministic_across_threads_and_runs() {
+    let d = Dir::new("determinism");
+    let n = 5000;
+    save_raw(&d.p("p.npy"), &[n, 3], &seeded(n * 3, 8), false, false);
+    save_raw(&d.p("q.npy"), &[n, 4], &seeded(n * 4, 9), false, false);
+    for backend in backends() {
+        for cmd in [
+            vec!["rotate", "-i", "p.npy", "--rotations", "q.npy"],
+            vec![
+                "convert",
+                "--from",
+                "quat",
+                "--to",
+                "euler:ZYX",
+                "-i",
+                "q.npy",
+            ],
+        ] {
+            let mut first: Option<Vec<u8>> = None;
+            for (k, threads) in ["1", "2", "1", "2"].into_iter().enumerate() {
+                let out = d.p(&format!("o-{backend}-{k}.npy"));
+                let args: Vec<String> = cmd
+                    .iter()
+                    .map(|a| {
+                        if a.ends_with(".npy") {
+                            d.p(a)
+                        } else {
+                            a.to_string()
+                        }
+                    })
+                    .chain([
+                        "-o".into(),
+                        out.clone(),
+                        "--backend".into(),
+                        backend.to_string(),
+                    ])
+                    .chain(["--lenient".into(), "--quiet".into(), "--force".into()])
+                    .collect();
+                let o = bin(None)
+                    .env("LP_NUM_THREADS", threads)
+                    .args(&args)
+                    .output()
+                    .unwrap();
+                assert!(o.status.success(), "{}", stderr(&o));
+                let bytes = std::fs::read(&out).unwrap();
+                match &first {
+                    None => first = Some(bytes),
+                    Some(f) => assert!(
+                        *f == bytes,
+                        "{backend} {cmd:?}: LP_NUM_THREADS={threads} run {k} differs"
+                    ),
+                }
+            }
+        }
+    }
+}
