@@ -267,7 +267,7 @@ fn check<R: Real>(case: &Case) -> Result<(), TestCaseError> {
                     })
                     .fold(1.0f64, f64::max);
                 let allowed = if case.raw.is_some() {
-                    tol * 50.0 * mag.max(1.0).min(1e3)
+                    tol * 50.0 * mag.clamp(1.0, 1e3)
                 } else {
                     tol
                 };
