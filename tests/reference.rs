@@ -316,3 +316,26 @@ fn cpu_fast_paths_with_broadcast_equal_reference() {
         }
     }
 }
+
+/// A quaternion whose |q|² overflows f32 (a component of 1e20) is still
+/// normalized correctly, identically on the GPU and the CPU backends.
+#[test]
+fn huge_quaternion_components_normalize() {
+    let p = [[-2.37f32, 1.61, -0.36]];
+    let q = [[1e20f32, 1.6, -1.02, 0.0]];
+    let mut engines = vec![reference(), Engine::new(Backend::Cpu).unwrap()];
+    if cfg!(feature = "gpu") {
+        engines.push(Engine::new(Backend::Gpu).unwrap());
+    }
+    for e in &engines {
+        let (out, st) = e.rotate_vec(&p, &q).unwrap();
+        assert_eq!(st.bits, vec![status::NON_UNIT]);
+        // 180 degrees about x: (x, y, z) -> (x, -y, -z).
+        let want = [-2.37f32, -1.61, 0.36];
+        assert!(
+            out[0].iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-5),
+            "{:?}: {out:?}",
+            e.backend()
+        );
+    }
+}

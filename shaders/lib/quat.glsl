@@ -25,6 +25,13 @@ uint quat_check(VEC4 q, out VEC4 unit) {
     if (nonfinite4(q)) { unit = nan4(); return ST_NONFINITE; }
     REAL n2 = dot(q, q);
     if (n2 < ZERO_NORM2) { unit = nan4(); return ST_ZERO_NORM; }
+    if (nonfinite(n2)) {
+        // |q|^2 overflowed (components above ~1.8e19 in f32): normalize the
+        // quaternion scaled by its largest component instead.
+        VEC4 s = q / max(max(abs(q.x), abs(q.y)), max(abs(q.z), abs(q.w)));
+        unit = s / sqrt(dot(s, s));
+        return ST_NON_UNIT;
+    }
     uint st = abs(n2 - REAL(1)) > UNIT_TOL ? ST_NON_UNIT : 0u;
     unit = st != 0u ? q / sqrt(n2) : q;
     return st;

@@ -34,6 +34,11 @@ crate::cpu::twin! { @base
         if n2 < ZERO_NORM2 as R {
             return (Q::from_vec4(V4::splat(R::NAN)), ZERO_NORM);
         }
+        if !n2.is_finite() {
+            // |q|² overflowed: normalize q scaled by its largest component.
+            let s = q / q.abs().max_element();
+            return (Q::from_vec4(s / s.dot(s).sqrt()), NON_UNIT);
+        }
         if (n2 - 1.0).abs() > UNIT_TOL_R {
             (Q::from_vec4(q / n2.sqrt()), NON_UNIT)
         } else {
