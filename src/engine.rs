@@ -68,6 +68,10 @@ pub struct EngineConfig {
     /// than this many bytes fails with [`Error::OutOfMemory`], as a full
     /// heap would. The engine stays usable for smaller jobs.
     pub fail_allocations_over: Option<u64>,
+    /// Milliseconds one GPU submission may take before [`Error::Timeout`]
+    /// (default 120,000). After a timeout the engine submits nothing more
+    /// ([`Error::DeviceLost`]); drop it and make a new one.
+    pub fence_timeout_ms: Option<u64>,
 }
 
 /// A Vulkan device as `orient info` reports it.

@@ -110,3 +110,43 @@ fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
     }
     assert_no_validation_messages(&engine);
 }
+
+/// A submission that outlives the fence timeout is `Error::Timeout`; the
+/// engine then refuses further work with `Error::DeviceLost` (it cannot know
+/// what the device still does), frees everything on drop, and a new engine
+/// works.
+#[cfg(feature = "gpu")]
+#[test]
+fn fence_timeout_is_typed_and_a_new_engine_works() {
+    use orient::{Backend, Engine, EngineConfig, Error};
+    let n = 1 << 23;
+    let pts = vec![[1.0f32, 2.0, 3.0]; n];
+    let q = [[0.0f32, 0.0, 1.0, 0.0]];
+    let slow = Engine::with_config(
+        Backend::Gpu,
+        EngineConfig {
+            validation: true,
+            fence_timeout_ms: Some(0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut out = vec![[0.0f32; 3]; n];
+    let e = slow.rotate(&pts, &q, &mut out).unwrap_err();
+    assert!(matches!(e, Error::Timeout(0)), "{e}");
+    let e = slow.rotate(&pts[..10], &q, &mut out[..10]).unwrap_err();
+    assert!(matches!(e, Error::DeviceLost(_)), "{e}");
+    drop(slow);
+    let fresh = Engine::with_config(
+        Backend::Gpu,
+        EngineConfig {
+            validation: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (out, st) = fresh.rotate_vec(&pts[..1000], &q).unwrap();
+    st.check().unwrap();
+    assert_eq!(out[999], [-1.0, -2.0, 3.0]);
+    assert!(fresh.validation_messages().is_empty());
+}

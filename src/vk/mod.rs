@@ -528,6 +528,8 @@ struct Limits {
     budget: u64,
     /// Test hook: fail allocations larger than this (EngineConfig).
     fail_allocations_over: Option<u64>,
+    /// How long one submission may take before `Error::Timeout`.
+    fence_timeout_ms: u64,
 }
 
 /// The outcome of one GPU job.
@@ -586,6 +588,7 @@ impl Gpu {
             max_workgroups,
             budget,
             fail_allocations_over: config.fail_allocations_over,
+            fence_timeout_ms: config.fence_timeout_ms.unwrap_or(120_000),
         };
         // SAFETY (this block): `d` is a live device; each object is stored in
         // `State` and destroyed in `Gpu::drop` before the device goes.
@@ -1164,14 +1167,15 @@ impl Gpu {
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
             d.queue_submit(self.device.queue, &submit, state.fence)
                 .map_err(|e| self.device.check("vkQueueSubmit", e))?;
-            const TIMEOUT_MS: u64 = 120_000;
-            let waited = d.wait_for_fences(&[state.fence], true, TIMEOUT_MS * 1_000_000);
+            let timeout_ms = self.limits.fence_timeout_ms;
+            let waited =
+                d.wait_for_fences(&[state.fence], true, timeout_ms.saturating_mul(1_000_000));
             match waited {
                 Ok(()) => {}
                 Err(vk::Result::TIMEOUT) => {
                     // The job may still run: treat the device as unusable.
                     self.device.lost.store(true, Ordering::SeqCst);
-                    return Err(Error::Timeout(TIMEOUT_MS));
+                    return Err(Error::Timeout(timeout_ms));
                 }
                 Err(e) => return Err(self.device.check("vkWaitForFences", e)),
             }
