@@ -641,10 +641,9 @@ impl Element for u32 {
     const DTYPE: Dtype = Dtype::U32;
 }
 
-/// The header bytes (magic, version, length, padded dictionary) for an
-/// array of `shape` and `dtype`, little-endian and C order.
-pub fn header(shape: &[usize], dtype: Dtype) -> Vec<u8> {
-    let dims = match shape {
+/// A shape as Python writes a tuple: `(3,)`, `(2, 4)`, `()`.
+pub fn shape_text(shape: &[usize]) -> String {
+    match shape {
         [d] => format!("({d},)"),
         _ => format!(
             "({})",
@@ -654,7 +653,13 @@ pub fn header(shape: &[usize], dtype: Dtype) -> Vec<u8> {
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-    };
+    }
+}
+
+/// The header bytes (magic, version, length, padded dictionary) for an
+/// array of `shape` and `dtype`, little-endian and C order.
+pub fn header(shape: &[usize], dtype: Dtype) -> Vec<u8> {
+    let dims = shape_text(shape);
     let mut dict = format!(
         "{{'descr': '{}', 'fortran_order': False, 'shape': {dims}, }}",
         dtype.descr()

@@ -5,7 +5,7 @@ use super::io::{self, Common, Kind, Operand, Output};
 use super::ops::{outputs, required, COMMON_HELP};
 use super::{Args, Failure};
 use orient::interp::{Method, Ortho, SampleMethod, Tracks};
-use orient::npy::{self, Data, Element};
+use orient::npy::{self, shape_text, Data, Element};
 use orient::status::{self, Status};
 use orient::{Engine, Error, Real};
 
@@ -222,20 +222,6 @@ pub fn power(mut args: Args) -> Result<(), Failure> {
     } else {
         let (out, st) = job::<f32>(&engine, &q, &t, n)?;
         write_quats(out, st, n, bare, &[&q], &common, (&dest, &status_dest))
-    }
-}
-
-fn shape_text(shape: &[usize]) -> String {
-    match shape {
-        [d] => format!("({d},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
     }
 }
 

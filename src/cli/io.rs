@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::{Args, Failure};
-use orient::npy::{self, Data, Element};
+use orient::npy::{self, shape_text, Data, Element};
 use orient::rep::{ConvertOptions, EulerSeq, Orthonormalize, Rep};
 use orient::status::{self, Status};
 use orient::{Backend, Engine, Real};
@@ -184,20 +184,6 @@ pub struct Operand {
     /// The open file when the values are read a chunk at a time (`data`
     /// is then empty, of the file's dtype).
     pub source: Option<std::sync::Arc<npy::NpyFile>>,
-}
-
-fn shape_text(shape: &[usize]) -> String {
-    match shape {
-        [d] => format!("({d},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
 }
 
 /// Reorders quaternions w,x,y,z → x,y,z,w in place.
@@ -550,6 +536,22 @@ pub fn out_shape(n: usize, bare: bool, elem: &[usize]) -> Vec<usize> {
     }
 }
 
+/// ` in A.npy, B.npy`: the operands whose element `i` alone has any of
+/// `bits` (empty when none does), for messages about invalid elements.
+pub fn culprits<O: std::borrow::Borrow<Operand>>(ops: &[O], i: usize, bits: u32) -> String {
+    let names: Vec<&str> = ops
+        .iter()
+        .map(|o| o.borrow())
+        .filter(|o| element_bits(o, i) & bits != 0)
+        .map(|o| o.name.as_str())
+        .collect();
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(" in {}", names.join(", "))
+    }
+}
+
 /// Applies the strict/lenient policy: fails (exit 3) on any invalid element
 /// unless `--lenient`, naming the count, the first index, the reason and
 /// the operand it came from; prints the warning summary unless `--quiet`.
@@ -557,16 +559,7 @@ pub fn check_status(status: &Status, ops: &[&Operand], common: &Common) -> Resul
     if let Some(first) = status.first_invalid() {
         let count = status.count(status::INVALID);
         let bits = status.bits[first] & status::INVALID;
-        let culprits: Vec<&str> = ops
-            .iter()
-            .filter(|o| element_bits(o, first) & bits != 0)
-            .map(|o| o.name.as_str())
-            .collect();
-        let whose = if culprits.is_empty() {
-            String::new()
-        } else {
-            format!(" in {}", culprits.join(", "))
-        };
+        let whose = culprits(ops, first, bits);
         if !common.lenient {
             return Err(Failure::invalid(format!(
                 "{count} invalid element(s); first at index {first}{whose}: {} (pass --lenient to write NaN there instead)",

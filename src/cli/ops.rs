@@ -437,22 +437,49 @@ usage: orient random --n N [--seed S] -o OUT.npy [--rep REP] [options]
 example: orient random --n 1000 --seed 7 --rep euler:xyz -o angles.npy
 ";
 
+/// The start shared by commands over rotation files: the common options,
+/// `--rep`, the files named by `names` opened (not read) against it, and
+/// the checked outputs.
+struct RotationFiles {
+    common: Common,
+    ops: Vec<Operand>,
+    dest: Output,
+    status_dest: Option<Output>,
+}
+
+impl RotationFiles {
+    fn open(mut args: Args, names: &[&str]) -> Result<RotationFiles, Failure> {
+        let common = Common::parse(&mut args)?;
+        let kind = rep(&mut args, "--rep", true)?;
+        let paths: Vec<String> = names
+            .iter()
+            .map(|n| required(&mut args, n))
+            .collect::<Result<_, _>>()?;
+        let refs: Vec<&str> = paths.iter().map(|s| s.as_str()).collect();
+        let (dest, status_dest) = outputs(&mut args, &common, &refs)?;
+        args.finish()?;
+        let what = format!("--rep {}", rep_name(kind));
+        let ops = paths
+            .iter()
+            .map(|p| Operand::open(p, kind, &what, &common))
+            .collect::<Result<_, _>>()?;
+        Ok(RotationFiles {
+            common,
+            ops,
+            dest,
+            status_dest,
+        })
+    }
+}
+
 /// A unary or binary rotation command on quaternions, in any `--rep`.
-fn quat_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failure> {
-    let common = Common::parse(&mut args)?;
-    let kind = rep(&mut args, "--rep", true)?;
-    let paths: Vec<String> = names
-        .iter()
-        .map(|n| required(&mut args, n))
-        .collect::<Result<_, _>>()?;
-    let refs: Vec<&str> = paths.iter().map(|s| s.as_str()).collect();
-    let (dest, status_dest) = outputs(&mut args, &common, &refs)?;
-    args.finish()?;
-    let what = format!("--rep {}", rep_name(kind));
-    let ops: Vec<Operand> = paths
-        .iter()
-        .map(|p| Operand::open(p, kind, &what, &common))
-        .collect::<Result<_, _>>()?;
+fn quat_command(args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failure> {
+    let RotationFiles {
+        common,
+        ops,
+        dest,
+        status_dest,
+    } = RotationFiles::open(args, names)?;
     let op_refs: Vec<&Operand> = ops.iter().collect();
     let (n, bare) = io::broadcast(&op_refs)?;
     let engine = common.engine()?;
@@ -599,21 +626,13 @@ pub fn convert(mut args: Args) -> Result<(), Failure> {
 }
 
 /// `magnitude` (one operand) and `distance` (two): an angle per element.
-fn angle_command(mut args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failure> {
-    let common = Common::parse(&mut args)?;
-    let kind = rep(&mut args, "--rep", true)?;
-    let paths: Vec<String> = names
-        .iter()
-        .map(|n| required(&mut args, n))
-        .collect::<Result<_, _>>()?;
-    let refs: Vec<&str> = paths.iter().map(|s| s.as_str()).collect();
-    let (dest, status_dest) = outputs(&mut args, &common, &refs)?;
-    args.finish()?;
-    let what = format!("--rep {}", rep_name(kind));
-    let ops: Vec<Operand> = paths
-        .iter()
-        .map(|p| Operand::open(p, kind, &what, &common))
-        .collect::<Result<_, _>>()?;
+fn angle_command(args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failure> {
+    let RotationFiles {
+        common,
+        ops,
+        dest,
+        status_dest,
+    } = RotationFiles::open(args, names)?;
     let op_refs: Vec<&Operand> = ops.iter().collect();
     let (n, bare) = io::broadcast(&op_refs)?;
     let engine = common.engine()?;

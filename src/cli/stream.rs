@@ -190,16 +190,7 @@ impl Tally {
                 self.invalid += 1;
                 if self.first.is_none() {
                     let bits = b & status::INVALID;
-                    let culprits: Vec<&str> = ops
-                        .iter()
-                        .filter(|o| io::element_bits(o, i) & bits != 0)
-                        .map(|o| o.name.as_str())
-                        .collect();
-                    let whose = if culprits.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" in {}", culprits.join(", "))
-                    };
+                    let whose = io::culprits(ops, i, bits);
                     self.first = Some((start + i, bits, whose));
                 }
             }

@@ -286,30 +286,9 @@ impl Gpu {
             None => {
                 let set =
                     self.allocate_record_set(&mut state, set_layout, key.bindings.len() as u32)?;
-                let infos: Vec<[vk::DescriptorBufferInfo; 1]> = key
-                    .bindings
-                    .iter()
-                    .map(|&(buffer, offset, range)| {
-                        [vk::DescriptorBufferInfo::default()
-                            .buffer(buffer)
-                            .offset(offset)
-                            .range(range)]
-                    })
-                    .collect();
-                let writes: Vec<_> = infos
-                    .iter()
-                    .enumerate()
-                    .map(|(b, info)| {
-                        vk::WriteDescriptorSet::default()
-                            .dst_set(set)
-                            .dst_binding(b as u32)
-                            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                            .buffer_info(info)
-                    })
-                    .collect();
                 // SAFETY: the set is new (no command buffer uses it yet) and
                 // the buffers are valid per the caller's contract.
-                unsafe { self.device.raw.update_descriptor_sets(&writes, &[]) };
+                unsafe { super::write_storage_set(&self.device.raw, set, &key.bindings) };
                 state.record_sets.insert(key, set);
                 set
             }

@@ -1066,7 +1066,7 @@ impl Gpu {
             let p = self.pipeline(state, kernel, R::IS_F64)?;
             (p.raw, p.layout, p.set, p.workgroup)
         };
-        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = widths
+        let bindings: Vec<(vk::Buffer, u64, u64)> = widths
             .iter()
             .enumerate()
             .map(|(k, &w)| {
@@ -1077,31 +1077,14 @@ impl Gpu {
                     len as u64
                 };
                 let buf = state.slots[k].as_ref().expect("slot allocated in run");
-                [vk::DescriptorBufferInfo::default()
-                    .buffer(buf.raw)
-                    .offset(0)
-                    .range(elems * w * s)]
+                (buf.raw, 0, elems * w * s)
             })
             .chain(table_ranges.iter().enumerate().map(|(t, &range)| {
                 let buf = state.slots[widths.len() + t]
                     .as_ref()
                     .expect("table slot allocated in run");
-                [vk::DescriptorBufferInfo::default()
-                    .buffer(buf.raw)
-                    .offset(0)
-                    .range(range)]
+                (buf.raw, 0, range)
             }))
-            .collect();
-        let writes: Vec<_> = infos
-            .iter()
-            .enumerate()
-            .map(|(k, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(k as u32)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(info)
-            })
             .collect();
         let bcast: u32 = inputs
             .iter()
@@ -1117,7 +1100,7 @@ impl Gpu {
         // barrier makes the shader's writes visible to the host reads that
         // follow the fence wait.
         unsafe {
-            d.update_descriptor_sets(&writes, &[]);
+            write_storage_set(d, set, &bindings);
             let cmd = state.cmd;
             d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
                 .map_err(|e| self.device.check("vkResetCommandBuffer", e))?;
@@ -1202,6 +1185,42 @@ impl Gpu {
             Ok(Some(Duration::from_nanos(ns as u64)))
         }
     }
+}
+
+/// Points binding `k` of `set` at `bindings[k]` (buffer, offset, range),
+/// all storage buffers: the one place descriptor sets are written.
+///
+/// # Safety
+/// `set` must not be in use by a pending command buffer, and the buffers
+/// must be valid buffers of `d` holding the given ranges.
+unsafe fn write_storage_set(
+    d: &ash::Device,
+    set: vk::DescriptorSet,
+    bindings: &[(vk::Buffer, u64, u64)],
+) {
+    let infos: Vec<[vk::DescriptorBufferInfo; 1]> = bindings
+        .iter()
+        .map(|&(buffer, offset, range)| {
+            [vk::DescriptorBufferInfo::default()
+                .buffer(buffer)
+                .offset(offset)
+                .range(range)]
+        })
+        .collect();
+    let writes: Vec<_> = infos
+        .iter()
+        .enumerate()
+        .map(|(k, info)| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(k as u32)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(info)
+        })
+        .collect();
+    // SAFETY: guaranteed by the caller; every pointer in `writes` lives
+    // until the call returns.
+    unsafe { d.update_descriptor_sets(&writes, &[]) };
 }
 
 /// Copies `bytes` to the start of slot `k`'s mapped memory.
