@@ -196,7 +196,8 @@ pub struct Engine {
     #[cfg(feature = "gpu")]
     gpu: OnceLock<Option<crate::vk::Gpu>>,
     #[cfg(feature = "gpu")]
-    calibration: crate::calibrate::Calibration,
+    /// `Auto`'s cached crossovers, read from disk at its first large call.
+    calibration: OnceLock<crate::calibrate::Calibration>,
 }
 
 impl std::fmt::Debug for Engine {
@@ -240,7 +241,7 @@ impl Engine {
             #[cfg(feature = "gpu")]
             gpu: OnceLock::new(),
             #[cfg(feature = "gpu")]
-            calibration: crate::calibrate::Calibration::load(),
+            calibration: OnceLock::new(),
         };
         if backend == Backend::Gpu {
             engine.attach_gpu()?;
@@ -260,7 +261,7 @@ impl Engine {
             config,
             notice: OnceLock::new(),
             gpu: OnceLock::new(),
-            calibration: crate::calibrate::Calibration::load(),
+            calibration: OnceLock::new(),
         };
         let _ = engine.gpu.set(Some(gpu));
         engine
@@ -574,14 +575,17 @@ impl Engine {
                     Backend::Cpu
                 };
             }
-            let threshold = match self.calibration.threshold(kernel, R::IS_F64) {
+            let calibration = self
+                .calibration
+                .get_or_init(crate::calibrate::Calibration::load);
+            let threshold = match calibration.threshold(kernel, R::IS_F64) {
                 Some(t) => t,
                 None => {
                     if self.gpu().is_none() {
                         return Backend::Cpu;
                     }
                     let t = crate::calibrate::measure::<R>(self, kernel);
-                    self.calibration.store(kernel, R::IS_F64, t);
+                    calibration.store(kernel, R::IS_F64, t);
                     t
                 }
             };
