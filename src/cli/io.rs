@@ -67,18 +67,14 @@ impl Common {
         })
     }
 
-    /// The engine for `--backend`.
-    pub fn engine(&self) -> Result<Engine, Failure> {
-        Ok(Engine::new(self.backend)?)
-    }
-
-    /// Prints the engine's notice (why `auto` could not use the GPU), once.
-    pub fn notice(&self, engine: &Engine) {
-        if let Some(n) = engine.notice() {
-            if !self.quiet {
-                eprintln!("orient: {n}");
-            }
-        }
+    /// The engine for `--backend`; when the command is done with it, its
+    /// notice (why `auto` could not use the GPU) goes to stderr unless
+    /// `--quiet`, whatever the command.
+    pub fn engine(&self) -> Result<CommandEngine, Failure> {
+        Ok(CommandEngine {
+            engine: Engine::new(self.backend)?,
+            quiet: self.quiet,
+        })
     }
 
     /// The conversion options (`--degrees`, `--orthonormalize`).
@@ -86,6 +82,29 @@ impl Common {
         ConvertOptions {
             degrees: self.degrees,
             orthonormalize: self.orthonormalize,
+        }
+    }
+}
+
+/// A command's engine: prints the engine's notice, if any, when dropped.
+pub struct CommandEngine {
+    engine: Engine,
+    quiet: bool,
+}
+
+impl std::ops::Deref for CommandEngine {
+    type Target = Engine;
+    fn deref(&self) -> &Engine {
+        &self.engine
+    }
+}
+
+impl Drop for CommandEngine {
+    fn drop(&mut self) {
+        if let Some(n) = self.engine.notice() {
+            if !self.quiet {
+                eprintln!("orient: {n}");
+            }
         }
     }
 }

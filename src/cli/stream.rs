@@ -256,7 +256,7 @@ where
     F: FnMut(&[Operand], usize) -> Result<(Vec<R>, Vec<u32>), Failure>,
 {
     let Plan {
-        engine,
+        engine: _,
         common,
         ops,
         n,
@@ -358,7 +358,6 @@ where
     });
     progress.clear();
     result?;
-    common.notice(engine);
     tally.report(common);
     if let Some(s) = status_sink {
         s.commit()?;
