@@ -2,8 +2,12 @@
 //! command (shapes, broadcasting, dtypes, byte orders, memory orders,
 //! scalar-first, stdin/stdout, atomic output, status and exit codes).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+mod support;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use support::*;
 
 use orient::npy::{self, Data};
 use orient::{Backend, Engine};
@@ -17,113 +21,8 @@ fn backends() -> &'static [&'static str] {
     }
 }
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_orient"));
-    c.env("ORIENT_VALIDATION", "1");
-    // Auto's calibration cache: one per test process, never the user's.
-    c.env(
-        "ORIENT_CACHE_DIR",
-        std::env::temp_dir().join(format!("orient-cli-cache-{}", std::process::id())),
-    );
-    c
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run orient")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(args: &[&str]) -> Output {
-    let o = run(args);
-    assert!(o.status.success(), "orient {args:?} failed: {}", stderr(&o));
-    o
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().unwrap_or(-1)
-}
-
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("orient-cli-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-    fn p(&self, f: &str) -> String {
-        self.0.join(f).to_string_lossy().into_owned()
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn save<T: npy::Element>(path: &str, shape: &[usize], data: &[T]) {
-    let mut f = std::fs::File::create(path).unwrap();
-    npy::write(&mut f, shape, data).unwrap();
-}
-
-/// A `.npy` written by hand: big-endian and/or Fortran order.
-fn save_raw_f64(path: &str, shape: &[usize], c_order: &[f64], big: bool, fortran: bool) {
-    let dims = shape
-        .iter()
-        .map(|d| d.to_string())
-        .collect::<Vec<_>>()
-        .join(", ");
-    let mut dict = format!(
-        "{{'descr': '{}f8', 'fortran_order': {}, 'shape': ({dims},), }}",
-        if big { '>' } else { '<' },
-        if fortran { "True" } else { "False" }
-    );
-    while (10 + dict.len() + 1) % 64 != 0 {
-        dict.push(' ');
-    }
-    dict.push('\n');
-    let mut bytes = npy::MAGIC.to_vec();
-    bytes.extend([1, 0]);
-    bytes.extend((dict.len() as u16).to_le_bytes());
-    bytes.extend(dict.as_bytes());
-    let (rows, cols) = (shape[0], shape[1..].iter().product::<usize>());
-    let order: Vec<f64> = if fortran {
-        (0..cols)
-            .flat_map(|c| (0..rows).map(move |r| (r, c)))
-            .map(|(r, c)| c_order[r * cols + c])
-            .collect()
-    } else {
-        c_order.to_vec()
-    };
-    for x in order {
-        bytes.extend(if big {
-            x.to_be_bytes()
-        } else {
-            x.to_le_bytes()
-        });
-    }
-    std::fs::write(path, bytes).unwrap();
-}
-
 fn load(path: &str) -> npy::Array {
     npy::read_path(path).unwrap()
-}
-
-fn seeded(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        })
-        .collect()
 }
 
 fn unit_quats(n: usize, seed: u64) -> Vec<f64> {
@@ -134,14 +33,6 @@ fn unit_quats(n: usize, seed: u64) -> Vec<f64> {
             q.iter().map(move |x| x / l).collect::<Vec<_>>()
         })
         .collect()
-}
-
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
 }
 
 fn reference_rotate(points: &[f64], quats: &[f64]) -> Vec<f64> {
@@ -162,9 +53,9 @@ fn rotate_dtypes_orders_and_backends() {
     let q32: Vec<f32> = qs.iter().map(|&x| x as f32).collect();
     save(&d.p("p32.npy"), &[n, 3], &p32);
     save(&d.p("q32.npy"), &[n, 4], &q32);
-    save_raw_f64(&d.p("p_be_f.npy"), &[n, 3], &pts, true, true);
-    save_raw_f64(&d.p("q_le_f.npy"), &[n, 4], &qs, false, true);
-    save_raw_f64(&d.p("q_be_c.npy"), &[n, 4], &qs, true, false);
+    save_raw(&d.p("p_be_f.npy"), &[n, 3], &pts, true, true);
+    save_raw(&d.p("q_le_f.npy"), &[n, 4], &qs, false, true);
+    save_raw(&d.p("q_be_c.npy"), &[n, 4], &qs, true, false);
     for backend in backends() {
         let out = d.p(&format!("out32-{backend}.npy"));
         ok(&[
@@ -228,7 +119,7 @@ fn rotate_dtypes_orders_and_backends() {
 fn broadcasting_bare_shapes_and_literals() {
     let d = Dir::new("bcast");
     let pts = seeded(30, 3);
-    save_raw_f64(&d.p("p.npy"), &[10, 3], &pts, false, false);
+    save_raw(&d.p("p.npy"), &[10, 3], &pts, false, false);
     let h = std::f64::consts::FRAC_1_SQRT_2;
     // --quat with a negative component, and --translation.
     ok(&[
@@ -265,7 +156,7 @@ fn broadcasting_bare_shapes_and_literals() {
     ]);
     assert!(max_diff(&load(&d.p("sf.npy")).data.to_f64(), &want) < 1e-12);
     // A (1,4) rotation file broadcasts; a bare (3,) point with a bare (4,) quat gives (3,).
-    save_raw_f64(&d.p("q1.npy"), &[1, 4], &[0.0, 0.0, -h, h], false, false);
+    save_raw(&d.p("q1.npy"), &[1, 4], &[0.0, 0.0, -h, h], false, false);
     ok(&[
         "rotate",
         "-i",
@@ -554,7 +445,7 @@ fn conversions_compose_invert_normalize() {
     let d = Dir::new("convert");
     let n = 257;
     let qs = unit_quats(n, 9);
-    save_raw_f64(&d.p("q.npy"), &[n, 4], &qs, false, false);
+    save_raw(&d.p("q.npy"), &[n, 4], &qs, false, false);
     ok(&[
         "convert",
         "--from",

@@ -2,30 +2,13 @@
 //! following the #3 contract (shapes, broadcasting, dtypes, scalar-first,
 //! status, strict/lenient, exit codes, every backend agreeing).
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod support;
+
+use support::*;
 
 use orient::interp::{Method, SampleMethod, Tracks};
 use orient::npy::{self, Data};
 use orient::{Backend, Engine};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_orient"))
-        .env("ORIENT_VALIDATION", "1")
-        .args(args)
-        .output()
-        .expect("run orient")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "orient {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
 
 fn fails(args: &[&str], code: i32, text: &str) {
     let o = run(args);
@@ -36,32 +19,6 @@ fn fails(args: &[&str], code: i32, text: &str) {
         "orient {args:?}: {err:?} lacks {text:?}"
     );
     assert!(!err.contains("panicked"), "{err}");
-}
-
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d =
-            std::env::temp_dir().join(format!("orient-cli-interp-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-    fn p(&self, f: &str) -> String {
-        self.0.join(f).to_string_lossy().into_owned()
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn save<T: npy::Element>(path: &str, shape: &[usize], data: &[T]) {
-    let mut f = std::fs::File::create(path).unwrap();
-    npy::write(&mut f, shape, data).unwrap();
 }
 
 fn load_f64(path: &str) -> (Vec<usize>, Vec<f64>) {

@@ -3,29 +3,13 @@
 //! on the rotation commands (rigid transforms included), `magnitude`,
 //! `distance` and `random`.
 
-use std::process::{Command, Output};
+mod support;
+
+use support::*;
 
 use orient::npy;
 use orient::rep::{ConvertOptions, EulerSeq, Rep};
 use orient::{Backend, Engine};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_orient"))
-        .env("ORIENT_VALIDATION", "1")
-        .args(args)
-        .output()
-        .expect("run orient")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "orient {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
 
 fn fails(args: &[&str], code: i32, needle: &str) {
     let o = run(args);
@@ -43,42 +27,9 @@ fn fails(args: &[&str], code: i32, needle: &str) {
     assert_eq!(lines, 1, "{err}");
 }
 
-struct Dir(std::path::PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("orient-reps-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-    fn p(&self, f: &str) -> String {
-        self.0.join(f).to_string_lossy().into_owned()
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn save(path: &str, shape: &[usize], data: &[f64]) {
-    let mut f = std::fs::File::create(path).unwrap();
-    npy::write(&mut f, shape, data).unwrap();
-}
-
 fn load(path: &str) -> (Vec<usize>, Vec<f64>) {
     let a = npy::read_path(path).unwrap();
     (a.shape.clone(), a.data.to_f64())
-}
-
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
 }
 
 fn reference(from: Rep, to: Rep, degrees: bool, v: &[f64]) -> Vec<f64> {

@@ -4,8 +4,12 @@
 //! orders, broadcast operands, `--scalar-first`, `--unwrap`, `--status`
 //! and stdout; a strict failure in a later chunk leaves nothing behind.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
+
+use support::*;
 
 use orient::npy;
 
@@ -17,13 +21,9 @@ fn backends() -> &'static [&'static str] {
     }
 }
 
-fn bin(chunk: Option<usize>) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_orient"));
-    c.env("ORIENT_VALIDATION", "1");
-    c.env(
-        "ORIENT_CACHE_DIR",
-        std::env::temp_dir().join(format!("orient-stream-cache-{}", std::process::id())),
-    );
+/// The binary with chunks of `chunk` elements (the default when `None`).
+fn chunked(chunk: Option<usize>) -> Command {
+    let mut c = bin();
     match chunk {
         Some(k) => c.env("ORIENT_STREAM_CHUNK", k.to_string()),
         None => c.env_remove("ORIENT_STREAM_CHUNK"),
@@ -31,103 +31,8 @@ fn bin(chunk: Option<usize>) -> Command {
     c
 }
 
-fn run(chunk: Option<usize>, args: &[&str]) -> Output {
-    bin(chunk).args(args).output().expect("run orient")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("orient-stream-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-    fn p(&self, f: &str) -> String {
-        self.0.join(f).to_string_lossy().into_owned()
-    }
-    fn names(&self) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// A float64 `.npy` written by hand: big-endian and/or Fortran order.
-fn save_raw(path: &str, shape: &[usize], c_order: &[f64], big: bool, fortran: bool) {
-    let dims = shape
-        .iter()
-        .map(|d| d.to_string())
-        .collect::<Vec<_>>()
-        .join(", ");
-    let mut dict = format!(
-        "{{'descr': '{}f8', 'fortran_order': {}, 'shape': ({dims},), }}",
-        if big { '>' } else { '<' },
-        if fortran { "True" } else { "False" }
-    );
-    while (10 + dict.len() + 1) % 64 != 0 {
-        dict.push(' ');
-    }
-    dict.push('\n');
-    let mut bytes = npy::MAGIC.to_vec();
-    bytes.extend([1, 0]);
-    bytes.extend((dict.len() as u16).to_le_bytes());
-    bytes.extend(dict.as_bytes());
-    // Fortran: the multi-index with the first axis fastest.
-    let count = c_order.len();
-    let order: Vec<f64> = if fortran {
-        (0..count)
-            .map(|f| {
-                let (mut rem, mut c, mut stride) = (f, 0, 1);
-                let mut strides = vec![0; shape.len()];
-                for ax in (0..shape.len()).rev() {
-                    strides[ax] = stride;
-                    stride *= shape[ax];
-                }
-                for (ax, &d) in shape.iter().enumerate() {
-                    c += (rem % d) * strides[ax];
-                    rem /= d;
-                }
-                c_order[c]
-            })
-            .collect()
-    } else {
-        c_order.to_vec()
-    };
-    for x in order {
-        bytes.extend(if big {
-            x.to_be_bytes()
-        } else {
-            x.to_le_bytes()
-        });
-    }
-    std::fs::write(path, bytes).unwrap();
-}
-
-fn seeded(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        })
-        .collect()
+fn run_in(chunk: Option<usize>, args: &[&str]) -> Output {
+    chunked(chunk).args(args).output().expect("run orient")
 }
 
 /// Runs `args` whole and in chunks of 1, 3 and 4 elements (output file
@@ -146,7 +51,7 @@ fn same_in_chunks(d: &Dir, tag: &str, args: &[&str]) {
                 a => a,
             })
             .collect();
-        let o = run(chunk, &full);
+        let o = run_in(chunk, &full);
         assert!(o.status.success(), "{tag} {chunk:?}: {}", stderr(&o));
         let got = (std::fs::read(&out).unwrap(), std::fs::read(&st).ok());
         // Every output is a valid .npy.
@@ -331,7 +236,7 @@ fn chunked_runs_equal_whole_runs() {
         "{z:?}"
     );
     // -o - through the spill file, in chunks.
-    let o = run(
+    let o = run_in(
         Some(2),
         &[
             "rotate",
@@ -366,7 +271,7 @@ fn strict_failure_in_a_later_chunk_leaves_nothing() {
     save_raw(&d.p("p.npy"), &[n, 3], &pts, false, false);
     let before = d.names();
     for backend in backends() {
-        let o = run(
+        let o = run_in(
             Some(3),
             &[
                 "rotate",
@@ -395,7 +300,7 @@ fn strict_failure_in_a_later_chunk_leaves_nothing() {
             "no output, status or temporary file is left"
         );
         // stdout: not a byte before the check has passed.
-        let o = bin(Some(3))
+        let o = chunked(Some(3))
             .args([
                 "rotate",
                 "-i",
@@ -413,7 +318,7 @@ fn strict_failure_in_a_later_chunk_leaves_nothing() {
         assert_eq!(o.status.code(), Some(3));
         assert!(o.stdout.is_empty());
         // Lenient: NaN there, the status bit at the right global index.
-        let o = run(
+        let o = run_in(
             Some(3),
             &[
                 "rotate",
@@ -487,7 +392,7 @@ fn deterministic_across_threads_and_runs() {
                     ])
                     .chain(["--lenient".into(), "--quiet".into(), "--force".into()])
                     .collect();
-                let o = bin(None)
+                let o = chunked(None)
                     .env("LP_NUM_THREADS", threads)
                     .args(&args)
                     .output()
