@@ -176,7 +176,17 @@ fn time<R: Real>(
         let mut o: Vec<&mut [R]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
         let t = Instant::now();
         engine
-            .execute(backend, kernel, 0, n, &refs, &bcast, &[], &mut o)
+            .execute(
+                backend,
+                kernel,
+                0,
+                n,
+                &refs,
+                &bcast,
+                &[],
+                &mut o,
+                Default::default(),
+            )
             .ok()?;
         if rep > 0 {
             best = best.min(t.elapsed());

@@ -422,6 +422,39 @@ impl Engine {
         tables: &[Table<'_, R>],
         outputs: &mut [&mut [R]],
     ) -> Result<RunInfo> {
+        self.run_reusing(kernel, flags, inputs, tables, outputs, Status::default())
+    }
+
+    /// [`Engine::run_tables`] writing the status words into `reuse`'s
+    /// memory, which comes back in [`RunInfo::status`]: pass the status of
+    /// the previous call to skip allocating (and the kernel's first touch
+    /// of) a fresh word per element, which for the memory-bound kernels on
+    /// the CPU costs as much as the kernel itself.
+    ///
+    /// ```
+    /// use orient::{Backend, Engine, Kernel, Status};
+    /// let engine = Engine::new(Backend::Cpu)?;
+    /// let points = vec![1.0f32; 3 * 1000];
+    /// let q = [0.0f32, 0.0, 0.0, 1.0];
+    /// let mut out = vec![0.0f32; 3 * 1000];
+    /// let mut status = Status::default();
+    /// for _frame in 0..3 {
+    ///     let info = engine.run_reusing(Kernel::Rotate, 0, &[&points, &q], &[], &mut [&mut out], status)?;
+    ///     status = info.status;
+    ///     status.check()?;
+    /// }
+    /// assert_eq!(out, points);
+    /// # Ok::<(), orient::Error>(())
+    /// ```
+    pub fn run_reusing<R: Real>(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        inputs: &[&[R]],
+        tables: &[Table<'_, R>],
+        outputs: &mut [&mut [R]],
+        reuse: Status,
+    ) -> Result<RunInfo> {
         const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
         const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
         let spec = kernel.spec();
@@ -479,7 +512,7 @@ impl Engine {
             b => b,
         };
         self.execute(
-            backend, kernel, flags, n, inputs, &broadcast, tables, outputs,
+            backend, kernel, flags, n, inputs, &broadcast, tables, outputs, reuse,
         )
     }
 
@@ -495,9 +528,13 @@ impl Engine {
         broadcast: &[bool],
         tables: &[Table<'_, R>],
         outputs: &mut [&mut [R]],
+        reuse: Status,
     ) -> Result<RunInfo> {
         let spec = kernel.spec();
-        let mut status = vec![0u32; n];
+        // Every backend writes every word: keep the old ones, only add.
+        let mut status = reuse.bits;
+        status.truncate(n);
+        status.resize(n, 0);
         match backend {
             #[cfg(feature = "gpu")]
             Backend::Gpu => {

@@ -74,5 +74,6 @@ pub use engine::{devices, Backend, DeviceInfo, DeviceKind, Engine, EngineConfig,
 pub use error::{Error, Result};
 pub use kernel::Kernel;
 pub use real::Real;
+pub use status::Status;
 #[cfg(feature = "gpu")]
 pub use vk::embed;

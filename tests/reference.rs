@@ -168,6 +168,9 @@ fn polynomial_atan2_accuracy() {
     assert_eq!(orient::cpu::trig::f64::atan2_poly(0.0, 0.0), 0.0);
 }
 
+/// The point kernels with a fast CPU path (see `orient::cpu::fast`).
+const FAST: [Kernel; 3] = [Kernel::Rotate, Kernel::RigidQuat, Kernel::RigidMatrix];
+
 #[test]
 fn cpu_backend_equals_reference() {
     let cpu = Engine::with_config(
@@ -181,6 +184,11 @@ fn cpu_backend_equals_reference() {
     for &kernel in Kernel::ALL {
         let n = 10_007;
         let inputs = kernel_inputs::<f32>(kernel, n, 99);
+        if FAST.contains(&kernel) {
+            // Other arithmetic: the GPU's tolerance, identical status bits.
+            diff_kernel(&cpu, kernel, &inputs, n);
+            continue;
+        }
         // Bit-identical: same twin, only the threading differs.
         let spec = kernel.spec();
         let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
@@ -278,41 +286,140 @@ fn polynomial_sincos_asin_acos_accuracy() {
     assert!(!t32::asin_poly(-1.000_000_1).is_nan());
 }
 
-/// The CPU fast paths with broadcast rotations and translations equal the
-/// twins bit for bit (hard-case rotations included).
-#[test]
-fn cpu_fast_paths_with_broadcast_equal_reference() {
-    let cpu = Engine::with_config(
+fn cpu(threads: usize) -> Engine {
+    Engine::with_config(
         Backend::Cpu,
         orient::EngineConfig {
-            threads: Some(2),
+            threads: Some(threads),
             ..Default::default()
         },
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// The CPU fast paths with broadcast rotations and translations agree with
+/// the twins (status bits identical; `rigid_matrix`, whose arithmetic is
+/// the twin's, bit for bit), on every hard rotation.
+fn fast_paths_with_broadcast<R: orient::Real>() {
+    let cpu = cpu(2);
     let n = 9001;
-    let pts = kernel_inputs::<f64>(Kernel::Rotate, n, 5).swap_remove(0);
-    for q in hard_quats() {
-        for t in [
-            None,
-            Some(vec![1.0, -2.0, 0.5]),
-            Some(kernel_inputs::<f64>(Kernel::Rotate, n, 6).swap_remove(0)),
-        ] {
-            let (kernel, ins): (Kernel, Vec<&[f64]>) = match &t {
-                None => (Kernel::Rotate, vec![&pts, &q]),
-                Some(t) => (Kernel::RigidQuat, vec![&pts, &q, t]),
+    let cast = |v: &[f64]| v.iter().map(|&x| R::from_f64(x)).collect::<Vec<R>>();
+    let pts = kernel_inputs::<R>(Kernel::Rotate, n, 5).swap_remove(0);
+    let each_t = kernel_inputs::<R>(Kernel::Rotate, n, 6).swap_remove(0);
+    let mut cases: Vec<(Kernel, Vec<R>)> = hard_quats()
+        .iter()
+        .map(|q| (Kernel::Rotate, cast(q)))
+        .collect();
+    cases.extend(hard_quats().iter().map(|q| (Kernel::RigidQuat, cast(q))));
+    cases.extend(
+        hard_matrices()
+            .iter()
+            .map(|m| (Kernel::RigidMatrix, cast(m))),
+    );
+    for (kernel, rot) in &cases {
+        for t in [None, Some(cast(&[1.0, -2.0, 0.5])), Some(each_t.clone())] {
+            let ins: Vec<Vec<R>> = match (&t, kernel) {
+                (None, Kernel::Rotate) => vec![pts.clone(), rot.clone()],
+                (None, _) => continue,
+                (Some(_), Kernel::Rotate) => continue,
+                (Some(t), _) => vec![pts.clone(), rot.clone(), t.clone()],
             };
-            let mut a = vec![0.0; n * 3];
-            let mut b = vec![0.0; n * 3];
-            let ra = cpu.run(kernel, &ins, &mut [&mut a]).unwrap();
-            let rb = reference().run(kernel, &ins, &mut [&mut b]).unwrap();
-            assert_eq!(ra.status, rb.status, "{q:?}");
-            for (x, y) in a.iter().zip(&b) {
-                assert!(
-                    x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
-                    "{q:?}: {x} vs {y}"
-                );
+            let fast = diff_kernel(&cpu, *kernel, &ins, n);
+            if *kernel == Kernel::RigidMatrix {
+                let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
+                let mut a = vec![R::default(); n * 3];
+                let mut b = vec![R::default(); n * 3];
+                cpu.run(*kernel, &refs, &mut [&mut a]).unwrap();
+                let rb = reference().run(*kernel, &refs, &mut [&mut b]).unwrap();
+                assert_eq!(fast.status, rb.status);
+                for (x, y) in a.iter().zip(&b) {
+                    let (x, y) = (x.to_f64(), y.to_f64());
+                    assert!(
+                        x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                        "{rot:?}: {x} vs {y}"
+                    );
+                }
             }
+        }
+    }
+}
+
+#[test]
+fn cpu_fast_paths_with_broadcast_agree_with_reference() {
+    fast_paths_with_broadcast::<f32>();
+    fast_paths_with_broadcast::<f64>();
+}
+
+/// A quaternion per point, with |q|² on either side of the non-unit
+/// threshold, overflowing, zero and non-finite: the lanes the fast loop
+/// cannot decide are redone by the twin, so the status bits are the
+/// reference's exactly.
+#[test]
+fn cpu_fast_path_status_at_the_thresholds() {
+    let cpu = cpu(2);
+    let mut qs: Vec<[f32; 4]> = Vec::new();
+    for k in -40..=40 {
+        // |q|² = 1 ± 1e-5 (the f32 threshold) in steps of about one ulp.
+        let n2 = 1.0f64 + 1e-5 * (1.0 + k as f64 * 1e-4);
+        let m2 = 1.0f64 - 1e-5 * (1.0 + k as f64 * 1e-4);
+        qs.push([0.0, 0.0, 0.0, n2.sqrt() as f32]);
+        qs.push([0.0, 0.0, 0.0, m2.sqrt() as f32]);
+        qs.push([0.5, 0.5, 0.5, (n2 - 0.75).sqrt() as f32]);
+    }
+    qs.extend([
+        [1e20, 1.6, -1.02, 0.0],
+        [3e-13, 0.0, 0.0, 0.0],
+        [1e-12, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0],
+        [f32::NAN, 0.0, 0.0, 1.0],
+        [0.0, 0.0, f32::NEG_INFINITY, 1.0],
+    ]);
+    let n = qs.len();
+    let pts: Vec<[f32; 3]> = (0..n).map(|i| [i as f32, 1.0, -2.0]).collect();
+    let flat_q: Vec<f32> = qs.iter().flatten().copied().collect();
+    let flat_p: Vec<f32> = pts.iter().flatten().copied().collect();
+    let run = diff_kernel(&cpu, Kernel::Rotate, &[flat_p.clone(), flat_q.clone()], n);
+    assert!(run.status.count(status::NON_UNIT) > 0 && run.status.count(status::ZERO_NORM) == 2);
+    let t: Vec<f32> = vec![0.5; 3 * n];
+    diff_kernel(&cpu, Kernel::RigidQuat, &[flat_p, flat_q, t], n);
+}
+
+/// The fast paths give the same bits whatever the thread count, so whatever
+/// the lane blocks a thread's range starts with, for sizes around the block
+/// of 8 points.
+#[test]
+fn cpu_fast_paths_do_not_depend_on_threads() {
+    for n in [0usize, 1, 7, 8, 9, 17, 4095, 4097, 20_011] {
+        for (kernel, one) in [
+            (Kernel::Rotate, false),
+            (Kernel::Rotate, true),
+            (Kernel::RigidQuat, false),
+            (Kernel::RigidQuat, true),
+            (Kernel::RigidMatrix, true),
+        ] {
+            let mut ins = kernel_inputs::<f32>(kernel, n.max(1), n as u64);
+            for v in ins.iter_mut().skip(1) {
+                if one {
+                    let w = v.len() / n.max(1);
+                    v.truncate(w);
+                } else {
+                    v.truncate(v.len() / n.max(1) * n);
+                }
+            }
+            ins[0].truncate(3 * n);
+            let refs: Vec<&[f32]> = ins.iter().map(|v| v.as_slice()).collect();
+            let outs: Vec<(Vec<u32>, Vec<u32>)> = [1, 2, 3]
+                .iter()
+                .map(|&t| {
+                    let mut o = vec![0.0f32; 3 * n];
+                    let r = cpu(t).run(kernel, &refs, &mut [&mut o]).unwrap();
+                    (o.iter().map(|x| x.to_bits()).collect(), r.status.bits)
+                })
+                .collect();
+            assert!(
+                outs.windows(2).all(|w| w[0] == w[1]),
+                "{kernel:?} n={n} one={one}"
+            );
         }
     }
 }

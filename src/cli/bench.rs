@@ -5,9 +5,14 @@
 //! object; `--plot FILE.svg` draws GB/s against N per backend with the
 //! ceiling as a line.
 //!
+//! Ops are the kernels by name, plus `<kernel>_one` for the point kernels
+//! (`rotate_one`, `rigid_quat_one`, `rigid_matrix_one`): every point by
+//! one shared rotation (and translation), the broadcast case.
+//!
 //! Bytes per element of an op: every input and output element it reads or
 //! writes plus the 4-byte status word (broadcast inputs are not counted);
-//! e.g. rotate f32 with a quaternion per point is 12 + 16 + 12 + 4 = 44 B.
+//! e.g. rotate f32 with a quaternion per point is 12 + 16 + 12 + 4 = 44 B,
+//! rotate_one 12 + 12 + 4 = 28 B.
 
 use std::time::{Duration, Instant};
 
@@ -88,33 +93,86 @@ pub struct Point {
     pub fraction_of_triad: f64,
 }
 
+/// One benchmarked op: a kernel, with every input but the first broadcast
+/// when `one` is set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Op {
+    pub kernel: Kernel,
+    pub one: bool,
+}
+
+impl Op {
+    /// Its name on the command line and in the report.
+    pub fn name(self) -> String {
+        let k = self.kernel.spec().name;
+        if self.one {
+            format!("{k}_one")
+        } else {
+            k.to_string()
+        }
+    }
+
+    /// Every op `--ops` accepts: each kernel, then the `_one` variants.
+    pub fn all() -> Vec<Op> {
+        let each = Kernel::ALL.iter().map(|&kernel| Op { kernel, one: false });
+        let one = Kernel::ALL
+            .iter()
+            .filter(|k| {
+                let s = k.spec();
+                s.inputs.len() > 1
+                    && s.inputs[0] == orient::kernel::Elem::Vec3
+                    && s.tables.is_empty()
+            })
+            .map(|&kernel| Op { kernel, one: true });
+        each.chain(one).collect()
+    }
+
+    /// Whether input `k` is one shared element.
+    fn broadcast(self, k: usize) -> bool {
+        self.one && k > 0
+    }
+}
+
+/// One op's inputs and outputs, allocated once; the status words are
+/// reused from call to call (`Engine::run_reusing`), as the outputs are.
 struct Job<R: Real> {
     kernel: Kernel,
     ins: Vec<Vec<R>>,
     outs: Vec<Vec<R>>,
+    status: orient::Status,
 }
 
 impl<R: Real> Job<R> {
-    fn new(kernel: Kernel, n: usize, reference: &Engine) -> Result<Self, Failure> {
+    fn new(op: Op, n: usize, reference: &Engine) -> Result<Self, Failure> {
+        let kernel = op.kernel;
         let spec = kernel.spec();
         let mut rng = super::rng::Rng::new(0xBE4C ^ n as u64);
         let ins = spec
             .inputs
             .iter()
-            .map(|&e| inputs::<R>(e, n, &mut rng, reference))
+            .enumerate()
+            .map(|(k, &e)| inputs::<R>(e, if op.broadcast(k) { 1 } else { n }, &mut rng, reference))
             .collect::<Result<_, _>>()?;
         let outs = spec
             .outputs
             .iter()
             .map(|e| vec![R::default(); n * e.width()])
             .collect();
-        Ok(Job { kernel, ins, outs })
+        Ok(Job {
+            kernel,
+            ins,
+            outs,
+            status: orient::Status::default(),
+        })
     }
 
     fn run(&mut self, engine: &Engine) -> Result<orient::RunInfo, Failure> {
         let ins: Vec<&[R]> = self.ins.iter().map(|v| v.as_slice()).collect();
         let mut outs: Vec<&mut [R]> = self.outs.iter_mut().map(|v| v.as_mut_slice()).collect();
-        Ok(engine.run(self.kernel, &ins, &mut outs)?)
+        let status = std::mem::take(&mut self.status);
+        let mut info = engine.run_reusing(self.kernel, 0, &ins, &[], &mut outs, status)?;
+        self.status = std::mem::take(&mut info.status);
+        Ok(info)
     }
 
     /// Median wall time and (GPU) kernel time after one warm-up run: at
@@ -142,11 +200,14 @@ impl<R: Real> Job<R> {
 }
 
 /// Bytes an op reads and writes per element (see the module doc).
-pub fn bytes_per_element<R: Real>(kernel: Kernel) -> usize {
-    let spec = kernel.spec();
+pub fn bytes_per_element<R: Real>(op: Op) -> usize {
+    let spec = op.kernel.spec();
     let scalars: usize = spec
         .inputs
         .iter()
+        .enumerate()
+        .filter(|(k, _)| !op.broadcast(*k))
+        .map(|(_, e)| e)
         .chain(spec.outputs)
         .map(|e| e.width())
         .sum();
@@ -172,15 +233,15 @@ fn parse_list(s: &str) -> Result<Vec<usize>, Failure> {
 }
 
 pub fn run(mut args: Args) -> Result<(), Failure> {
-    let ops: Vec<Kernel> = match args.value("--ops")? {
-        None => Kernel::ALL.to_vec(),
+    let all = Op::all();
+    let ops: Vec<Op> = match args.value("--ops")? {
+        None => all,
         Some(list) => list
             .split(',')
             .map(|name| {
-                Kernel::ALL
-                    .iter()
+                all.iter()
                     .copied()
-                    .find(|k| k.spec().name == name.trim())
+                    .find(|op| op.name() == name.trim())
                     .ok_or_else(|| Failure::usage(format!("--ops: no op named {name:?}")))
             })
             .collect::<Result<_, _>>()?,
@@ -216,7 +277,7 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
 }
 
 fn bench<R: Real>(
-    ops: &[Kernel],
+    ops: &[Op],
     ns: &[usize],
     reps: usize,
     as_json: bool,
@@ -252,15 +313,16 @@ fn bench<R: Real>(
             (d.name.clone(), d.driver.clone())
         });
     let mut points = Vec::new();
-    for &kernel in ops {
-        let bpe = bytes_per_element::<R>(kernel) as f64;
+    for &op in ops {
+        let bpe = bytes_per_element::<R>(op) as f64;
+        let name = op.name();
         for &n in ns {
-            let mut job = Job::<R>::new(kernel, n, &reference)?;
+            let mut job = Job::<R>::new(op, n, &reference)?;
             let mut push = |backend: &'static str, t: Duration| {
                 let eps = n as f64 / t.as_secs_f64().max(1e-12);
                 let gbs = eps * bpe / 1e9;
                 points.push(Point {
-                    op: kernel.spec().name.to_string(),
+                    op: name.clone(),
                     n,
                     backend,
                     elems_per_s: eps,
@@ -269,26 +331,26 @@ fn bench<R: Real>(
                 });
             };
             if let Some(g) = &gpu {
-                progress(&format!("{} n={n} gpu", kernel.spec().name));
+                progress(&format!("{name} n={n} gpu"));
                 let (wall, k) = job.time(g, reps)?;
                 if let Some(k) = k {
                     push("gpu-kernel", k);
                 }
                 push("gpu-slice", wall);
             }
-            for (name, e) in [("cpu", &cpu), ("reference", &reference), ("auto", &auto)] {
-                progress(&format!("{} n={n} {name}", kernel.spec().name));
+            for (backend, e) in [("cpu", &cpu), ("reference", &reference), ("auto", &auto)] {
+                progress(&format!("{name} n={n} {backend}"));
                 let (wall, _) = job.time(e, reps)?;
-                push(name, wall);
+                push(backend, wall);
             }
         }
     }
     // Latency of one call for small N (rotate, or the first op).
-    let lat_op = if ops.contains(&Kernel::Rotate) {
-        Kernel::Rotate
-    } else {
-        ops[0]
-    };
+    let lat_op = ops
+        .iter()
+        .copied()
+        .find(|op| op.kernel == Kernel::Rotate)
+        .unwrap_or(ops[0]);
     let mut latency = Vec::new();
     progress("latency of one call, N = 1 .. 1024");
     for n in [1usize, 16, 256, 1024] {
@@ -314,11 +376,17 @@ fn bench<R: Real>(
     if gpu.is_some() {
         progress("pipeline creation and first-dispatch times (fresh engine)");
         let fresh = Engine::new(Backend::Gpu)?;
-        for &kernel in ops {
+        let mut kernels: Vec<Kernel> = Vec::new();
+        for op in ops {
+            if !kernels.contains(&op.kernel) {
+                kernels.push(op.kernel);
+            }
+        }
+        for kernel in kernels {
             let t = Instant::now();
             fresh.prepare::<R>(kernel)?;
             let create = t.elapsed();
-            let mut job = Job::<R>::new(kernel, 1, &reference)?;
+            let mut job = Job::<R>::new(Op { kernel, one: false }, 1, &reference)?;
             let t = Instant::now();
             job.run(&fresh)?;
             let first = t.elapsed();

@@ -1,109 +1,342 @@
-//! Fast CPU paths for the hottest kernels, used by
-//! [`Backend::Cpu`](crate::Backend::Cpu) instead of the generic twin loop: the same glam
-//! math and the same status rules as the twins, written as tight loops over
-//! `chunks_exact` so the compiler drops the bounds checks and keeps the
-//! broadcast rotation's check out of the loop. Tests hold them to the
-//! twins (tests/reference.rs).
+//! Fast CPU paths for the point kernels, used by
+//! [`Backend::Cpu`](crate::Backend::Cpu) instead of the generic twin loop.
+//!
+//! The loops work on blocks of [`LANES`] points written as fixed-length
+//! loops over plain arrays, which the compiler vectorizes (safe code, no
+//! intrinsics); the tail runs the very same function with one lane, so the
+//! result of a point never depends on where a thread's range starts.
+//!
+//! - `rotate` and `rigid_quat`, with one quaternion or one per point:
+//!   `t = 2 b × v`, then `v + w t + b × t` (the shaders' `quat_rotate`),
+//!   per lane. A shared quaternion runs the very same lanes, so a point's
+//!   result does not depend on whether the job (or a streamed chunk of
+//!   it) broadcast it.
+//! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
+//!   per point, left to right as the twin.
+//!
+//! Status bits are the twins' exactly: a lane the block cannot decide
+//! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
+//! within a hair of the non-unit threshold) is recomputed by the kernel's
+//! twin. Outputs agree with the twins to the GPU tolerances (the
+//! quaternion formula rounds differently from glam's), and for
+//! `rigid_matrix` bit for bit; tests hold them to that (tests/reference.rs).
 
 use crate::kernel::{BlockFn, Kernel};
 
+/// Points per block of the lane loops (two 256-bit vectors of f32).
+pub const LANES: usize = 8;
+
 crate::cpu::twin! {
     use crate::cpu::Arg;
-    use crate::status::{INVALID, NONFINITE};
+    use crate::kernel::KernelSpec;
+    use crate::status::{INVALID, NONFINITE, NON_UNIT};
+    use super::LANES;
+    use crate::status::ZERO_NORM2;
 
-    /// One point: `q p + t`, with the status rules of the twins.
+    /// 0 for a finite `x`, NaN for an infinite or NaN one: summed over an
+    /// element's scalars, one comparison tells whether all are finite.
     #[inline(always)]
-    fn apply(p: &[R], q: Q, st_q: u32, t: V3, add: bool, o: &mut [R]) -> u32 {
-        let v = V3::new(p[0], p[1], p[2]);
-        let mut st = st_q;
-        if !v.is_finite() || !t.is_finite() {
-            st |= NONFINITE;
-        }
-        let r = if st & INVALID != 0 {
-            V3::NAN
-        } else if add {
-            q.mul_vec3(v) + t
-        } else {
-            // No translation: do not add +0, which would turn -0 into +0.
-            q.mul_vec3(v)
-        };
-        o[0] = r.x;
-        o[1] = r.y;
-        o[2] = r.z;
-        st
+    #[allow(clippy::eq_op)]
+    fn probe(x: R) -> R {
+        x - x
     }
 
-    /// `rotate` and `rigid_quat`: points, quaternions, optional translations,
-    /// one loop per broadcast combination so nothing is re-decided per point.
+    /// `N` elements of `K` scalars, back to back, as lane arrays (`a[k][j]`
+    /// is scalar k of element j): the shape the compiler vectorizes.
     #[inline(always)]
-    fn rotate_points(
+    fn gather<const N: usize, const K: usize>(s: &[R]) -> [[R; N]; K] {
+        let s = &s[..K * N];
+        std::array::from_fn(|k| std::array::from_fn(|j| s[K * j + k]))
+    }
+
+    /// `N` points (3 scalars each) by the row-major matrix `m`, plus their
+    /// translations `ts`: a non-finite point or translation sets
+    /// NONFINITE and gives NaN; every status also carries `st_base` (the
+    /// rotation's own bits, never invalid here).
+    #[inline(always)]
+    fn affine<const N: usize>(
+        m: &[R; 9],
+        p: &[R],
+        ts: &[R],
+        o: &mut [R],
+        st: &mut [u32],
+        st_base: u32,
+    ) {
+        let [x, y, z] = gather::<N, 3>(p);
+        let t = gather::<N, 3>(ts);
+        let o = &mut o[..3 * N];
+        let st = &mut st[..N];
+        let mut r = [[0.0; N]; 3];
+        let mut pr = [0.0; N];
+        for j in 0..N {
+            // Left to right, as glam's Mat3 * Vec3: bit for bit the twin's.
+            for c in 0..3 {
+                r[c][j] = m[3 * c] * x[j] + m[3 * c + 1] * y[j] + m[3 * c + 2] * z[j];
+            }
+            pr[j] = probe(x[j]) + probe(y[j]) + probe(z[j]);
+            pr[j] += probe(t[0][j]) + probe(t[1][j]) + probe(t[2][j]);
+            for c in 0..3 {
+                r[c][j] += t[c][j];
+            }
+        }
+        for j in 0..N {
+            // Scalar masks (not bool arrays), so the lanes stay in vectors.
+            let bad = pr[j] != 0.0;
+            for c in 0..3 {
+                o[3 * j + c] = if bad { R::NAN } else { r[c][j] };
+            }
+            st[j] = st_base | if bad { NONFINITE } else { 0 };
+        }
+    }
+
+    /// Every point of `status`'s range by one matrix: blocks of LANES, then
+    /// the tail one point at a time through the same function.
+    fn affine_all(
+        m: &[R; 9],
         points: &[R],
-        quats: Arg<'_, R>,
-        trans: Option<Arg<'_, R>>,
+        trans: Arg<'_, R>,
+        out: &mut [R],
+        status: &mut [u32],
+        first: usize,
+        st_base: u32,
+    ) {
+        let n = status.len();
+        let pts = &points[first * 3..(first + n) * 3];
+        let one: [R; 3 * LANES] = std::array::from_fn(|k| trans.data[k % 3]);
+        let each = (!trans.broadcast).then(|| &trans.data[first * 3..(first + n) * 3]);
+        let w = 3 * LANES;
+        let blocks = n / LANES;
+        for b in 0..blocks {
+            let r = b * w..(b + 1) * w;
+            let t = each.map_or(&one[..], |e| &e[r.clone()]);
+            affine::<LANES>(m, &pts[r.clone()], t, &mut out[r], &mut status[b * LANES..(b + 1) * LANES], st_base);
+        }
+        for i in blocks * LANES..n {
+            let r = 3 * i..3 * i + 3;
+            let t = each.map_or(&one[..3], |e| &e[r.clone()]);
+            affine::<1>(m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
+        }
+    }
+
+    /// Whether quat_check on |q|² = `n2` needs the twin: not finite, near
+    /// zero, or so near the non-unit threshold that the order of the sum
+    /// could decide it.
+    #[inline(always)]
+    fn undecided(n2: R) -> bool {
+        let off = (n2 - 1.0).abs();
+        n2.is_nan() || n2 < 4.0 * ZERO_NORM2 as R || n2 > R::MAX || (off - UNIT_TOL_R).abs() <= UNIT_TOL_R * 1e-3
+    }
+
+    /// quat_check's arithmetic without its rare branches: |q|² (summed
+    /// in the order below) and q normalized when it is non-unit. The one
+    /// place both the per-point and the shared path normalize, so both
+    /// give the same bits.
+    #[inline(always)]
+    fn normalize(q: [R; 4]) -> ([R; 4], R) {
+        let n2 = (q[0] * q[0] + q[1] * q[1]) + (q[2] * q[2] + q[3] * q[3]);
+        let s = if (n2 - 1.0).abs() > UNIT_TOL_R { n2.sqrt() } else { 1.0 };
+        (q.map(|c| c / s), n2)
+    }
+
+    /// `N` points by quaternions plus their translations when `ADD`. With
+    /// `SHARED`, `qs` is one quaternion already through [`normalize`] with
+    /// |q|² `shared_n2`; else 4 raw scalars (x y z w) per point. Returns
+    /// whether any lane must be redone by the twin (see [`undecided`]),
+    /// and which.
+    #[inline(always)]
+    fn quat_lanes<const N: usize, const ADD: bool, const SHARED: bool>(
+        p: &[R],
+        qs: &[R],
+        shared_n2: R,
+        ts: &[R],
+        o: &mut [R],
+        st: &mut [u32],
+    ) -> (bool, [bool; N]) {
+        let [x, y, z] = gather::<N, 3>(p);
+        let (q, n2): ([[R; N]; 4], [R; N]) = if SHARED {
+            (std::array::from_fn(|c| [qs[c]; N]), [shared_n2; N])
+        } else {
+            let raw = gather::<N, 4>(qs);
+            let mut q = [[0.0; N]; 4];
+            let mut n2 = [0.0; N];
+            for j in 0..N {
+                let (u, m) = normalize([raw[0][j], raw[1][j], raw[2][j], raw[3][j]]);
+                for c in 0..4 {
+                    q[c][j] = u[c];
+                }
+                n2[j] = m;
+            }
+            (q, n2)
+        };
+        let [bx, by, bz, w] = q;
+        let t = if ADD { gather::<N, 3>(ts) } else { [[0.0; N]; 3] };
+        let o = &mut o[..3 * N];
+        let st = &mut st[..N];
+        let mut r = [[0.0; N]; 3];
+        let mut pr = [0.0; N];
+        for j in 0..N {
+            // t = 2 b × v, then v + w t + b × t (as quat_rotate in quat.glsl).
+            let tx = 2.0 * (by[j] * z[j] - bz[j] * y[j]);
+            let ty = 2.0 * (bz[j] * x[j] - bx[j] * z[j]);
+            let tz = 2.0 * (bx[j] * y[j] - by[j] * x[j]);
+            r[0][j] = x[j] + w[j] * tx + (by[j] * tz - bz[j] * ty);
+            r[1][j] = y[j] + w[j] * ty + (bz[j] * tx - bx[j] * tz);
+            r[2][j] = z[j] + w[j] * tz + (bx[j] * ty - by[j] * tx);
+            pr[j] = probe(x[j]) + probe(y[j]) + probe(z[j]);
+            if ADD {
+                pr[j] += probe(t[0][j]) + probe(t[1][j]) + probe(t[2][j]);
+                for c in 0..3 {
+                    r[c][j] += t[c][j];
+                }
+            }
+        }
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let bad = pr[j] != 0.0;
+            for c in 0..3 {
+                o[3 * j + c] = if bad { R::NAN } else { r[c][j] };
+            }
+            let non_unit = (n2[j] - 1.0).abs() > UNIT_TOL_R;
+            st[j] = if bad { NONFINITE } else { 0 } | if non_unit { NON_UNIT } else { 0 };
+            if !SHARED {
+                redo[j] = undecided(n2[j]);
+                any |= redo[j];
+            }
+        }
+        (any, redo)
+    }
+
+    /// Redoes element `i` (of the job; `local` in this range) with the twin.
+    fn redo(kernel: crate::Kernel, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], i: usize, local: usize) {
+        let spec = kernel.spec();
+        let args: Vec<&[R]> = ins
+            .iter()
+            .zip(spec.inputs)
+            .map(|(a, e)| {
+                let w = e.width();
+                let j = if a.broadcast { 0 } else { i };
+                &a.data[j * w..(j + 1) * w]
+            })
+            .collect();
+        let o = &mut out[3 * local..3 * local + 3];
+        let st = <R as crate::Real>::twin(kernel)(0, &args, &mut [&mut *o]);
+        if st & INVALID != 0 {
+            o.fill(R::NAN);
+        }
+        status[local] = st;
+    }
+
+    /// The quaternion kernels over `status`'s range, blocks then tail. A
+    /// shared quaternion is normalized once by the same [`normalize`] the
+    /// per-point lanes use, so a point's result does not depend on whether
+    /// the job (or a streamed chunk of it) broadcast it.
+    fn quat_all<const ADD: bool>(kernel: crate::Kernel, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize) {
+        if ins[1].broadcast {
+            let q: [R; 4] = ins[1].data[..4].try_into().expect("four scalars");
+            let (u, n2) = normalize(q);
+            quat_range::<ADD, true>(kernel, ins, &u, n2, out, status, first)
+        } else {
+            let n = status.len();
+            let qs = &ins[1].data[first * 4..(first + n) * 4];
+            quat_range::<ADD, false>(kernel, ins, qs, 0.0, out, status, first)
+        }
+    }
+
+    /// [`quat_all`] with `qs` as [`quat_lanes`] takes it (the range's
+    /// quaternions, or the one normalized shared one).
+    fn quat_range<const ADD: bool, const SHARED: bool>(
+        kernel: crate::Kernel,
+        ins: &[Arg<'_, R>],
+        qs: &[R],
+        shared_n2: R,
         out: &mut [R],
         status: &mut [u32],
         first: usize,
     ) {
         let n = status.len();
-        let pts = &points[first * 3..(first + n) * 3];
-        let rows = pts.chunks_exact(3).zip(out.chunks_exact_mut(3)).zip(status.iter_mut());
-        let t_each = trans.filter(|t| !t.broadcast).map(|t| &t.data[first * 3..(first + n) * 3]);
-        let t_one = trans.filter(|t| t.broadcast).map_or(V3::ZERO, |t| load3(&t.data[..3]));
-        let add = trans.is_some();
-        match (quats.broadcast, t_each) {
-            (true, None) => {
-                let (q, st_q) = quat_check(load4(&quats.data[..4]));
-                for ((p, o), s) in rows {
-                    *s = apply(p, q, st_q, t_one, add, o);
+        let pts = &ins[0].data[first * 3..(first + n) * 3];
+        let trans = if ADD { Some(ins[2]) } else { None };
+        let t_one: [R; 3 * LANES] = match trans {
+            Some(t) if t.broadcast => std::array::from_fn(|k| t.data[k % 3]),
+            _ => [0.0; 3 * LANES],
+        };
+        let t_each = trans
+            .filter(|t| !t.broadcast)
+            .map(|t| &t.data[first * 3..(first + n) * 3]);
+        let q_at = |a: usize, b: usize| if SHARED { qs } else { &qs[4 * a..4 * b] };
+        let w = 3 * LANES;
+        let blocks = n / LANES;
+        for b in 0..blocks {
+            let r = b * w..(b + 1) * w;
+            let lanes = b * LANES..(b + 1) * LANES;
+            let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
+            let q = q_at(lanes.start, lanes.end);
+            let (any, lane) = quat_lanes::<LANES, ADD, SHARED>(&pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
+            if any {
+                for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
+                    let local = lanes.start + j;
+                    redo(kernel, ins, out, status, first + local, local);
                 }
             }
-            (true, Some(ts)) => {
-                let (q, st_q) = quat_check(load4(&quats.data[..4]));
-                for (((p, o), s), t) in rows.zip(ts.chunks_exact(3)) {
-                    *s = apply(p, q, st_q, V3::new(t[0], t[1], t[2]), true, o);
-                }
+        }
+        for i in blocks * LANES..n {
+            let r = 3 * i..3 * i + 3;
+            let t = t_each.map_or(&t_one[..3], |e| &e[r.clone()]);
+            if quat_lanes::<1, ADD, SHARED>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
+                redo(kernel, ins, out, status, first + i, i);
             }
-            (false, None) => {
-                let qs = &quats.data[first * 4..(first + n) * 4];
-                for (((p, o), s), q) in rows.zip(qs.chunks_exact(4)) {
-                    let (q, st_q) = quat_check(V4::new(q[0], q[1], q[2], q[3]));
-                    *s = apply(p, q, st_q, t_one, add, o);
+        }
+    }
+
+    /// A point kernel: a shared matrix through [`affine_all`] (when it is
+    /// valid), quaternions (shared or per point) through [`quat_all`]
+    /// (unless a shared one is undecided); the rest through the twin loop.
+    fn points(kernel: crate::Kernel, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        let add = ins.len() == 3;
+        if st.is_empty() {
+            return;
+        }
+        if !ins[0].broadcast {
+            if kernel == crate::Kernel::RigidMatrix {
+                if ins[1].broadcast {
+                    let m = mat3_from_rows(&ins[1].data[..9]);
+                    let st_base = matrix_check(m);
+                    let t_ok = !ins[2].broadcast || load3(&ins[2].data[..3]).is_finite();
+                    if st_base & INVALID == 0 && t_ok {
+                        let rows: [R; 9] = ins[1].data[..9].try_into().expect("nine scalars");
+                        return affine_all(&rows, ins[0].data, ins[2], outs[0], st, first, st_base);
+                    }
                 }
+            } else if !ins[1].broadcast || !undecided(load4(&ins[1].data[..4]).length_squared()) {
+                return if add {
+                    quat_all::<true>(kernel, ins, outs[0], st, first)
+                } else {
+                    quat_all::<false>(kernel, ins, outs[0], st, first)
+                };
             }
-            (false, Some(ts)) => {
-                let qs = &quats.data[first * 4..(first + n) * 4];
-                for ((((p, o), s), q), t) in rows.zip(qs.chunks_exact(4)).zip(ts.chunks_exact(3)) {
-                    let (q, st_q) = quat_check(V4::new(q[0], q[1], q[2], q[3]));
-                    *s = apply(p, q, st_q, V3::new(t[0], t[1], t[2]), true, o);
-                }
-            }
+        }
+        // Rare shapes (one point against many rotations, an invalid shared
+        // matrix or translation, a matrix per point): the generic twin loop.
+        match ins.len() {
+            2 => crate::cpu::run_range::<R, _, 2, 1>(0, <R as crate::Real>::twin(kernel), spec, ins, outs, st, first),
+            _ => crate::cpu::run_range::<R, _, 3, 1>(0, <R as crate::Real>::twin(kernel), spec, ins, outs, st, first),
         }
     }
 
     /// Block function of `rotate`.
-    pub fn rotate(_f: u32, _s: &crate::kernel::KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        let p = if ins[0].broadcast { None } else { Some(ins[0].data) };
-        match p {
-            Some(p) => rotate_points(p, ins[1], None, outs[0], st, first),
-            None => broadcast_points(ins, outs, st, first),
-        }
+    pub fn rotate(_f: u32, s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        points(crate::Kernel::Rotate, s, ins, outs, st, first)
     }
 
     /// Block function of `rigid_quat`.
-    pub fn rigid_quat(_f: u32, _s: &crate::kernel::KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        if ins[0].broadcast {
-            return broadcast_points(ins, outs, st, first);
-        }
-        rotate_points(ins[0].data, ins[1], Some(ins[2]), outs[0], st, first)
+    pub fn rigid_quat(_f: u32, s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        points(crate::Kernel::RigidQuat, s, ins, outs, st, first)
     }
 
-    /// One point against many rotations: rare, so the generic twin loop.
-    fn broadcast_points(ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        if ins.len() == 2 {
-            crate::cpu::run_range::<R, _, 2, 1>(0, <R as crate::Real>::twin(crate::Kernel::Rotate), crate::Kernel::Rotate.spec(), ins, outs, st, first)
-        } else {
-            crate::cpu::run_range::<R, _, 3, 1>(0, <R as crate::Real>::twin(crate::Kernel::RigidQuat), crate::Kernel::RigidQuat.spec(), ins, outs, st, first)
-        }
+    /// Block function of `rigid_matrix`.
+    pub fn rigid_matrix(_f: u32, s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        points(crate::Kernel::RigidMatrix, s, ins, outs, st, first)
     }
 }
 
@@ -112,6 +345,7 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
     match kernel {
         Kernel::Rotate => Some(f32::rotate),
         Kernel::RigidQuat => Some(f32::rigid_quat),
+        Kernel::RigidMatrix => Some(f32::rigid_matrix),
         _ => None,
     }
 }
@@ -121,6 +355,7 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
     match kernel {
         Kernel::Rotate => Some(f64::rotate),
         Kernel::RigidQuat => Some(f64::rigid_quat),
+        Kernel::RigidMatrix => Some(f64::rigid_matrix),
         _ => None,
     }
 }

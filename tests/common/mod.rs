@@ -228,8 +228,23 @@ pub fn diff_kernel<R: Real>(
             // A canonical quaternion with w ~ 0 may legitimately differ in
             // sign between two correct methods; compare those up to sign.
             let up_to_sign = kernel == Kernel::MatrixToQuat && gb[3].abs() < 1e-5;
+            // R p + t rounds relative to |p| and |t|, which can be far
+            // larger than the result: the point kernels scale by them too.
+            let point_inputs: Vec<f64> = if spec.inputs[0] == Elem::Vec3 {
+                ins.iter()
+                    .zip(spec.inputs)
+                    .filter(|(_, e)| **e == Elem::Vec3)
+                    .flat_map(|(d, _)| {
+                        let j = if d.len() == 3 { 0 } else { i };
+                        d[j * 3..j * 3 + 3].iter().map(|x| x.to_f64())
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             let scale = gb
                 .iter()
+                .chain(&point_inputs)
                 .filter(|x| x.is_finite())
                 .fold(1.0f64, |m, x| m.max(x.abs()));
             let err = |s: f64| {
