@@ -314,6 +314,28 @@ mod gpu {
         format!("[{}]", parts.join(", "))
     }
 
+    /// Elements each invocation handles: the kernel's own
+    /// `#define ELEMS_PER_INVOCATION N` (a packed kernel, see
+    /// shaders/lib/packed.glsl), else 1.
+    fn elems_per_invocation(file: &Path) -> u32 {
+        let text = std::fs::read_to_string(file)
+            .unwrap_or_else(|e| fail(file, "cannot read shader", &e.to_string()));
+        let mut per = 1;
+        for line in text.lines() {
+            let mut words = line.split_whitespace();
+            if words.next() == Some("#define") && words.next() == Some("ELEMS_PER_INVOCATION") {
+                per = words
+                    .next()
+                    .and_then(|n| n.parse::<u32>().ok())
+                    .filter(|&n| n >= 4 && n % 4 == 0)
+                    .unwrap_or_else(|| {
+                        fail(file, "ELEMS_PER_INVOCATION must be a multiple of 4", line)
+                    });
+            }
+        }
+        per
+    }
+
     pub fn generate(dir: &Path, out: &mut String) {
         let compiler = Compiler::acquire().expect("glslang failed to initialize");
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -325,6 +347,7 @@ mod gpu {
         let mut names = Vec::new();
         for file in &files {
             let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+            let per = elems_per_invocation(file);
             let f32v = reflect(file, compile(compiler, file, false), false);
             let f64v = reflect(file, compile(compiler, file, true), true);
             let same = f32v.bindings.len() == f64v.bindings.len()
@@ -360,6 +383,7 @@ mod gpu {
                  file: \"shaders/{name}.comp\",\n    \
                  spirv_f32: &{:?},\n    spirv_f64: &{:?},\n    \
                  bindings: &[{bindings}],\n    workgroup_size: {:?},\n    push_constant_size: {},\n    \
+                 elems_per_invocation: {per},\n    \
                  export_f32: {},\n    export_f64: {},\n}};",
                 f32v.words,
                 f64v.words,

@@ -367,11 +367,10 @@ impl Engine {
                 .map(|e| e.width() as u64 * size)
                 .chain([4])
                 .collect();
-            let wg = kernel.reflected().workgroup_size[0];
             self.gpu
                 .get()
                 .and_then(|g| g.as_ref())
-                .map(|g| g.chunk_elements(&bytes, wg) as usize)
+                .map(|g| g.chunk_elements(&bytes, kernel, R::IS_F64) as usize)
         }
         #[cfg(not(feature = "gpu"))]
         {

@@ -11,8 +11,14 @@
 //! (a point is 3 scalars, a quaternion 4 as x,y,z,w, a matrix 9 row-major);
 //! a 16-byte push-constant block `{ count, bcast, flags, pad }` (u32 each:
 //! elements in this dispatch, a bit per broadcast input, kernel options,
-//! zero), which HLSL receives as a constant buffer at `b0, space1`; one
-//! invocation per element, workgroups of `workgroup_size`.
+//! zero), which HLSL receives as a constant buffer at `b0, space1`;
+//! workgroups of `workgroup_size`, each invocation handling
+//! `elems_per_invocation` elements: 1, except for the packed kernels
+//! (`rotate`, `rigid_quat`: 32), which read and write their 3-vector
+//! bindings as 4-scalar words (4 points in 3 words) and their status as
+//! 4-word vectors, so each binding's range is rounded up to a whole
+//! 4-scalar word. Dispatch `count.div_ceil(workgroup_size * elems_per_invocation)`
+//! workgroups.
 //!
 //! ```
 //! use orient::export::{export, ShaderFormat};
@@ -187,6 +193,7 @@ pub fn description_json(format: ShaderFormat) -> String {
             bindings.push(format!(
                 "{{\"binding\":{status_binding},\"role\":\"status\",\"element\":\"u32\",\"scalars\":1,\"writable\":true}}"
             ));
+            let per = r.elems_per_invocation;
             for (t, c) in spec.tables.iter().enumerate() {
                 bindings.push(format!(
                     "{{\"binding\":{},\"role\":\"table\",\"element\":{},\"writable\":false}}",
@@ -200,13 +207,14 @@ pub fn description_json(format: ShaderFormat) -> String {
                 .map(|s| q(&s.file_name(format)))
                 .collect();
             format!(
-                "{{\"name\":{},\"set\":0,\"bindings\":[{}],\"push_constants\":{{\"size\":{},\"fields\":[\"count\",\"bcast\",\"flags\",\"pad\"],\"hlsl\":\"b0, space1\"}},\"workgroup_size\":[{},{},{}],\"entry_point\":\"main\",\"files\":[{}]}}",
+                "{{\"name\":{},\"set\":0,\"bindings\":[{}],\"push_constants\":{{\"size\":{},\"fields\":[\"count\",\"bcast\",\"flags\",\"pad\"],\"hlsl\":\"b0, space1\"}},\"workgroup_size\":[{},{},{}],\"elems_per_invocation\":{per},\"packed_words\":{},\"entry_point\":\"main\",\"files\":[{}]}}",
                 q(spec.name),
                 bindings.join(","),
                 r.push_constant_size,
                 r.workgroup_size[0],
                 r.workgroup_size[1],
                 r.workgroup_size[2],
+                per > 1,
                 files.join(",")
             )
         })

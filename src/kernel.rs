@@ -161,6 +161,10 @@ mod reflected {
         pub bindings: &'static [ReflectedBinding],
         pub workgroup_size: [u32; 3],
         pub push_constant_size: u32,
+        /// Elements per invocation: above 1 for packed kernels, whose
+        /// 3-vector bindings are vec4 words and whose status is uvec4
+        /// words (shaders/lib/packed.glsl).
+        pub elems_per_invocation: u32,
         /// naga's WGSL, MSL and HLSL of the f32 variant (or why not).
         pub export_f32: [Result<&'static str, &'static str>; 3],
         /// The same for the f64 variant.
@@ -181,6 +185,8 @@ mod reflected {
         if r.bindings.len() != n + 1 + tables.len() || r.push_constant_size != 16 {
             return false;
         }
+        // Packed kernels read 3-vectors as vec4 words, status as uvec4.
+        let packed = r.elems_per_invocation > 1;
         let mut k = 0;
         while k < n {
             let (elem, writable) = if k < inputs.len() {
@@ -189,14 +195,22 @@ mod reflected {
                 (outputs[k - inputs.len()], true)
             };
             let b = r.bindings[k];
-            if b.width as usize != elem.width() || b.writable != writable {
+            let width = if packed && matches!(elem, super::Elem::Vec3) {
+                4
+            } else {
+                elem.width()
+            };
+            if b.width as usize != width || b.writable != writable {
                 return false;
             }
             k += 1;
         }
         let s = r.bindings[n];
-        let mut ok =
-            s.width == 1 && s.writable && s.scalar.len() == 3 && s.scalar.as_bytes()[0] == b'u';
+        let status_width = if packed { 4 } else { 1 };
+        let mut ok = s.width == status_width
+            && s.writable
+            && s.scalar.len() == 3
+            && s.scalar.as_bytes()[0] == b'u';
         let mut t = 0;
         while t < tables.len() {
             let b = r.bindings[n + 1 + t];
@@ -310,6 +324,34 @@ macro_rules! kernel_table {
             pub const fn spirv(self, f64: bool) -> &'static [u32] {
                 let r = self.reflected();
                 if f64 { r.spirv_f64 } else { r.spirv_f32 }
+            }
+
+            /// Elements one shader invocation handles: 1, or for the packed
+            /// kernels (`rotate`, `rigid_quat`) 32, their 3-vector bindings
+            /// read and written as vec4 words and their status as uvec4
+            /// words (see `shaders/lib/packed.glsl`). A dispatch of `n`
+            /// elements needs `n.div_ceil(workgroup * this)` workgroups,
+            /// and every binding's byte range is rounded up to a whole
+            /// 4-scalar word ([`Kernel::binding_bytes`]).
+            #[cfg(feature = "gpu")]
+            pub const fn elems_per_invocation(self) -> u32 {
+                self.reflected().elems_per_invocation
+            }
+
+            /// The byte range a binding of `elems` elements of `width`
+            /// scalars of `scalar_bytes` each needs for this kernel: the
+            /// plain size (at least 4), rounded up to a whole 4-scalar word
+            /// for packed kernels.
+            #[cfg(feature = "gpu")]
+            pub const fn binding_bytes(self, elems: u64, width: u64, scalar_bytes: u64) -> u64 {
+                let scalars = elems * width;
+                let scalars = if self.elems_per_invocation() > 1 {
+                    scalars.div_ceil(4) * 4
+                } else {
+                    scalars
+                };
+                let bytes = scalars * scalar_bytes;
+                if bytes < 4 { 4 } else { bytes }
             }
 
             /// The compiled and reflected shader behind the kernel.

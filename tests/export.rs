@@ -47,6 +47,24 @@ fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
     );
     let json = description_json(ShaderFormat::Msl);
     assert!(json.contains("\"not_exported\":[{"));
+    // Users of the exported shaders size their dispatch from this.
+    for k in Kernel::ALL.iter().chain(Kernel::WITH_TABLES) {
+        let name = format!("{{\"name\":\"{}\"", k.spec().name);
+        let at = json
+            .find(&name)
+            .unwrap_or_else(|| panic!("{name} in kernels.json"));
+        let rest = &json[at..];
+        let field = format!(
+            "\"elems_per_invocation\":{},\"packed_words\":{}",
+            k.elems_per_invocation(),
+            k.elems_per_invocation() > 1
+        );
+        assert!(
+            rest[..rest.find("\"files\"").unwrap()].contains(&field),
+            "{name}"
+        );
+    }
+    assert_eq!(Kernel::Rotate.elems_per_invocation(), 32);
 }
 
 #[test]

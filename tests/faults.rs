@@ -54,59 +54,74 @@ fn forced_allocation_failure_is_out_of_memory_and_the_engine_recovers() {
     assert!(run.chunks > 1, "{} chunks", run.chunks);
 }
 
-/// 17,000,000 points through `rotate` (workgroup 256): 66,407 workgroups,
-/// more than the 65,535 of one dispatch on lavapipe, and 204 MB per
-/// point binding, more than 128 MiB; the engine's real limits chunk it.
+/// 17,000,000 points through `rigid_matrix` (one invocation per point,
+/// workgroup 256): 66,407 workgroups, more than the 65,535 of one dispatch
+/// on lavapipe, and 204 MB per point binding, more than 128 MiB; then
+/// through the packed `rotate` (32 points per invocation), whose chunks are
+/// set by the binding range. The engine's real limits chunk both.
 #[test]
 fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
     let engine = gpu(EngineConfig::default());
     let n: usize = 17_000_000;
-    // The workgroup size: the chunk of a one-workgroup dispatch.
-    let wg = gpu(EngineConfig {
-        max_workgroup_count: Some(1),
-        ..Default::default()
-    })
-    .chunk_elements::<f32>(Kernel::Rotate)
-    .unwrap();
-    assert_eq!(wg, 256);
-    assert!(n.div_ceil(wg) > 65_535);
-    assert!(n * 12 > 128 << 20);
+    let info = engine.device().unwrap().clone();
     let pts = points(n);
     let q = [[0.0f32, 0.0, 0.6, 0.8]];
-    let mut out = vec![[0.0f32; 3]; n];
-    let run = engine
-        .run(
-            Kernel::Rotate,
-            &[pts.as_flattened(), q.as_flattened()],
-            &mut [out.as_flattened_mut()],
-        )
+    let mut m = [[0.0f32; 9]];
+    reference().quat_to_matrix(&q, &mut m).unwrap();
+    let t = [0.0f32; 3];
+    for kernel in [Kernel::RigidMatrix, Kernel::Rotate] {
+        // The elements of a one-workgroup dispatch.
+        let wg = gpu(EngineConfig {
+            max_workgroup_count: Some(1),
+            ..Default::default()
+        })
+        .chunk_elements::<f32>(kernel)
         .unwrap();
-    let info = engine.device().unwrap();
-    let per_dispatch = (info.max_workgroup_count[0] as usize * wg)
-        .min(info.max_storage_buffer_range as usize / 12);
-    assert!(
-        run.chunks >= n.div_ceil(per_dispatch),
-        "{} chunks",
-        run.chunks
-    );
-    assert!(run.chunks >= 2);
-    run.status.check().unwrap();
-    // Check a sample (every 997th element, and both sides of each chunk
-    // boundary) against the reference.
-    let chunk = engine.chunk_elements::<f32>(Kernel::Rotate).unwrap();
-    let mut idx: Vec<usize> = (0..n).step_by(997).collect();
-    for b in (chunk..n).step_by(chunk) {
-        idx.extend([b - 1, b]);
-    }
-    idx.push(n - 1);
-    let sample: Vec<[f32; 3]> = idx.iter().map(|&i| pts[i]).collect();
-    let (want, _) = reference().rotate_vec(&sample, &q).unwrap();
-    for (k, &i) in idx.iter().enumerate() {
-        let d = out[i]
-            .iter()
-            .zip(&want[k])
-            .fold(0.0f32, |m, (x, y)| m.max((x - y).abs()));
-        assert!(d < 1e-5, "element {i}: {:?} vs {:?}", out[i], want[k]);
+        assert_eq!(wg, 256 * kernel.elems_per_invocation() as usize);
+        if kernel == Kernel::RigidMatrix {
+            assert!(n.div_ceil(wg) > 65_535);
+        }
+        assert!(n * 12 > 128 << 20);
+        let mut out = vec![[0.0f32; 3]; n];
+        let ins: Vec<&[f32]> = if kernel == Kernel::Rotate {
+            vec![pts.as_flattened(), q.as_flattened()]
+        } else {
+            vec![pts.as_flattened(), m.as_flattened(), &t]
+        };
+        let run = engine
+            .run(kernel, &ins, &mut [out.as_flattened_mut()])
+            .unwrap();
+        let per_dispatch = (info.max_workgroup_count[0] as usize * wg)
+            .min(info.max_storage_buffer_range as usize / 12);
+        assert!(
+            run.chunks >= n.div_ceil(per_dispatch),
+            "{kernel:?}: {} chunks",
+            run.chunks
+        );
+        assert!(run.chunks >= 2);
+        run.status.check().unwrap();
+        // Check a sample (every 997th element, and both sides of each chunk
+        // boundary) against the reference.
+        let chunk = engine.chunk_elements::<f32>(kernel).unwrap();
+        let mut idx: Vec<usize> = (0..n).step_by(997).collect();
+        for b in (chunk..n).step_by(chunk) {
+            idx.extend([b - 1, b]);
+        }
+        idx.push(n - 1);
+        let sample: Vec<[f32; 3]> = idx.iter().map(|&i| pts[i]).collect();
+        let (want, _) = reference().rotate_vec(&sample, &q).unwrap();
+        for (k, &i) in idx.iter().enumerate() {
+            let d = out[i]
+                .iter()
+                .zip(&want[k])
+                .fold(0.0f32, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                d < 1e-5,
+                "{kernel:?} element {i}: {:?} vs {:?}",
+                out[i],
+                want[k]
+            );
+        }
     }
     assert_no_validation_messages(&engine);
 }

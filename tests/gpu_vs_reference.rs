@@ -33,17 +33,26 @@ fn every_kernel_f64() {
 /// Lowered limits force many chunks; sizes sit at the chunk boundary ±1.
 #[test]
 fn chunk_boundaries_with_lowered_limits() {
-    // Two workgroups of 256 per dispatch: chunks of 512 elements.
+    // Two workgroups of 256 per dispatch: chunks of 512 elements (times
+    // the elements per invocation of the packed kernels).
     let engine = gpu(EngineConfig {
         max_workgroup_count: Some(2),
         ..Default::default()
     });
     for &kernel in Kernel::ALL {
-        assert_eq!(engine.chunk_elements::<f32>(kernel), Some(512));
-        for n in [511, 512, 513, 1023, 1024, 1025] {
+        let chunk = 512 * kernel.elems_per_invocation() as usize;
+        assert_eq!(engine.chunk_elements::<f32>(kernel), Some(chunk));
+        for n in [
+            chunk - 1,
+            chunk,
+            chunk + 1,
+            2 * chunk - 1,
+            2 * chunk,
+            2 * chunk + 1,
+        ] {
             let inputs = kernel_inputs::<f32>(kernel, n, n as u64);
             let run = diff_kernel::<f32>(&engine, kernel, &inputs, n);
-            assert_eq!(run.chunks, n.div_ceil(512), "{kernel:?} n={n}");
+            assert_eq!(run.chunks, n.div_ceil(chunk), "{kernel:?} n={n}");
         }
     }
     // A 128-element binding limit: matrices (9 x 8 bytes in f64) set the chunk.
@@ -81,12 +90,47 @@ fn broadcast_across_chunks() {
         max_workgroup_count: Some(1),
         ..Default::default()
     });
-    let pts = kernel_inputs::<f32>(Kernel::Rotate, 1000, 11).swap_remove(0);
+    // One workgroup of 256 invocations of 32 points: chunks of 8192.
+    let n = 3 * 8192 + 5;
+    let pts = kernel_inputs::<f32>(Kernel::Rotate, n, 11).swap_remove(0);
     let q = vec![0.0f32, 0.0, 0.6, 0.8];
-    let run = diff_kernel::<f32>(&engine, Kernel::Rotate, &[pts.clone(), q.clone()], 1000);
+    let run = diff_kernel::<f32>(&engine, Kernel::Rotate, &[pts.clone(), q.clone()], n);
     assert_eq!(run.chunks, 4);
     let t = vec![1.0f32, -2.0, 3.0];
-    diff_kernel::<f32>(&engine, Kernel::RigidQuat, &[pts, q, t], 1000);
+    diff_kernel::<f32>(&engine, Kernel::RigidQuat, &[pts, q, t], n);
+}
+
+/// The packed kernels (4 points in 3 vec4 words, 32 per invocation) at
+/// every size around a group of 4, an invocation of 32 and a workgroup of
+/// 8192 points, per-point and broadcast, in both precisions: the tail
+/// group reads and writes only the words that exist.
+fn packed_sizes<R: orient::Real>() {
+    let engine = gpu(EngineConfig::default());
+    let packed: Vec<Kernel> = Kernel::ALL
+        .iter()
+        .copied()
+        .filter(|k| k.elems_per_invocation() > 1)
+        .collect();
+    assert!(packed.contains(&Kernel::Rotate) && packed.contains(&Kernel::RigidQuat));
+    for kernel in packed {
+        for n in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 31, 32, 33, 8191, 8192, 8193] {
+            let each = kernel_inputs::<R>(kernel, n, 40 + n as u64);
+            diff_kernel::<R>(&engine, kernel, &each, n);
+            let mut one = each.clone();
+            for (k, v) in one.iter_mut().enumerate().skip(1) {
+                let w = kernel.spec().inputs[k].width();
+                // A valid rotation (and translation) from the random tail.
+                v.drain(..v.len() - w);
+            }
+            diff_kernel::<R>(&engine, kernel, &one, n);
+        }
+    }
+}
+
+#[test]
+fn packed_kernels_at_group_boundaries() {
+    packed_sizes::<f32>();
+    packed_sizes::<f64>();
 }
 
 #[test]

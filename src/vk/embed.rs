@@ -42,6 +42,10 @@
 //! (`maxComputeWorkGroupCount[0]` workgroups of the kernel's size). Layouts
 //! are those of the kernel table: elements packed, quaternions x,y,z,w,
 //! matrices row-major; the status buffer holds one `u32` per element.
+//! The packed kernels ([`Kernel::elems_per_invocation`] above 1: `rotate`,
+//! `rigid_quat`) bind each region rounded up to a whole 4-scalar word
+//! ([`Kernel::binding_bytes`]; e.g. 3 f32 points bind 48 bytes, 3 status
+//! words 16): the buffer must extend that far past the region's start.
 
 use ash::vk;
 
@@ -206,8 +210,9 @@ impl Gpu {
             )));
         }
         let size = std::mem::size_of::<R>() as u64;
-        // (slice, bytes per element, what) for every binding in order.
-        let mut all: Vec<(DeviceSlice, u64, String)> = Vec::new();
+        // (slice, (scalars per element, bytes per scalar), what) for every
+        // binding in order.
+        let mut all: Vec<(DeviceSlice, (u64, u64), String)> = Vec::new();
         let mut bcast = 0u32;
         for (k, (s, e)) in rec.inputs.iter().zip(spec.inputs).enumerate() {
             if s.len == 1 && n != 1 {
@@ -219,7 +224,7 @@ impl Gpu {
                     found: s.len as usize,
                 });
             }
-            all.push((*s, e.width() as u64 * size, format!("input {k}")));
+            all.push((*s, (e.width() as u64, size), format!("input {k}")));
         }
         for (k, (s, e)) in rec.outputs.iter().zip(spec.outputs).enumerate() {
             if s.len != u64::from(n) {
@@ -229,7 +234,7 @@ impl Gpu {
                     found: s.len as usize,
                 });
             }
-            all.push((*s, e.width() as u64 * size, format!("output {k}")));
+            all.push((*s, (e.width() as u64, size), format!("output {k}")));
         }
         if rec.status.len != u64::from(n) {
             return Err(Error::OutputLength {
@@ -238,11 +243,11 @@ impl Gpu {
                 found: rec.status.len as usize,
             });
         }
-        all.push((rec.status, 4, "status".into()));
+        all.push((rec.status, (1, 4), "status".into()));
         for (k, (s, c)) in rec.tables.iter().zip(spec.tables).enumerate() {
             let bytes = match c {
-                Column::Elem(e) => e.width() as u64 * size,
-                Column::Index => 4,
+                Column::Elem(e) => (e.width() as u64, size),
+                Column::Index => (1, 4),
             };
             all.push((*s, bytes, format!("table {k}")));
         }
@@ -256,7 +261,7 @@ impl Gpu {
                     s.offset
                 )));
             }
-            let range = (s.len * bytes).max(4);
+            let range = kernel.binding_bytes(s.len, bytes.0, bytes.1);
             if range > max_range {
                 return Err(Error::Config(format!(
                     "{name} {what}: {range} bytes exceed maxStorageBufferRange ({max_range}); record several dispatches"
@@ -269,7 +274,7 @@ impl Gpu {
             let p = self.pipeline(&mut state, kernel, R::IS_F64)?;
             (p.raw, p.layout, p.set_layout, p.workgroup)
         };
-        let groups = n.div_ceil(workgroup);
+        let groups = n.div_ceil(workgroup * kernel.elems_per_invocation());
         if groups > self.device.info.max_workgroup_count[0] {
             return Err(Error::Config(format!(
                 "{name}: {n} elements need {groups} workgroups, more than maxComputeWorkGroupCount[0] ({}); record several dispatches",

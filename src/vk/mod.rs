@@ -659,17 +659,35 @@ impl Gpu {
     }
 
     /// Elements per chunk for a kernel with these per-element byte sizes.
-    pub(crate) fn chunk_elements(&self, elem_bytes: &[u64], workgroup: u32) -> u64 {
-        self.chunk_elements_beside(elem_bytes, workgroup, 0)
+    pub(crate) fn chunk_elements(&self, elem_bytes: &[u64], kernel: Kernel, f64: bool) -> u64 {
+        self.chunk_elements_beside(elem_bytes, kernel, f64, 0)
     }
 
     /// [`Gpu::chunk_elements`] when `reserved` bytes of the budget are
     /// held by tables bound whole.
-    fn chunk_elements_beside(&self, elem_bytes: &[u64], workgroup: u32, reserved: u64) -> u64 {
+    fn chunk_elements_beside(
+        &self,
+        elem_bytes: &[u64],
+        kernel: Kernel,
+        f64: bool,
+        reserved: u64,
+    ) -> u64 {
         let widest = elem_bytes.iter().copied().max().unwrap_or(1).max(1);
         let total: u64 = elem_bytes.iter().sum::<u64>().max(1);
-        let by_range = self.limits.max_binding_bytes / widest;
-        let by_groups = u64::from(self.limits.max_workgroups) * u64::from(workgroup);
+        let per = kernel.elems_per_invocation();
+        // A packed kernel's ranges are rounded up to a word: leave room.
+        let slack = if per > 1 {
+            if f64 {
+                32
+            } else {
+                16
+            }
+        } else {
+            0
+        };
+        let by_range = self.limits.max_binding_bytes.saturating_sub(slack) / widest;
+        let per_group = kernel.reflected().workgroup_size[0] * per;
+        let by_groups = u64::from(self.limits.max_workgroups) * u64::from(per_group);
         let by_budget = self.limits.budget.saturating_sub(reserved) / total;
         by_range.min(by_groups).min(by_budget).max(1)
     }
@@ -946,7 +964,8 @@ impl Gpu {
             .state
             .lock()
             .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
-        let workgroup = self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup;
+        let per_group =
+            self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup * kernel.elems_per_invocation();
         if !tables.is_empty() && u32::try_from(n).is_err() {
             return Err(Error::Config(format!(
                 "kernel {} indexes elements with 32 bits; {n} elements are too many",
@@ -967,16 +986,16 @@ impl Gpu {
             }
             reserved += len;
         }
-        let per_group = elem_bytes.iter().sum::<u64>() * u64::from(workgroup);
-        if !tables.is_empty() && reserved + per_group > self.limits.budget {
+        let group_bytes = elem_bytes.iter().sum::<u64>() * u64::from(per_group);
+        if !tables.is_empty() && reserved + group_bytes > self.limits.budget {
             return Err(Error::TableTooLarge {
                 what: format!("the tables of kernel {}", spec.name),
                 bytes: reserved,
-                limit: self.limits.budget.saturating_sub(per_group),
+                limit: self.limits.budget.saturating_sub(group_bytes),
             });
         }
         let chunk = self
-            .chunk_elements_beside(&elem_bytes, workgroup, reserved)
+            .chunk_elements_beside(&elem_bytes, kernel, R::IS_F64, reserved)
             .min(n as u64) as usize;
         for (k, &w) in widths.iter().enumerate() {
             let s = if k == widths.len() - 1 { 4 } else { size };
@@ -985,7 +1004,7 @@ impl Gpu {
             } else {
                 chunk
             };
-            self.ensure_slot(&mut state, k, elems as u64 * w * s)?;
+            self.ensure_slot(&mut state, k, kernel.binding_bytes(elems as u64, w, s))?;
         }
         // Broadcast inputs and tables are written once for the whole job.
         for (k, a) in inputs.iter().enumerate() {
@@ -1077,7 +1096,7 @@ impl Gpu {
                     len as u64
                 };
                 let buf = state.slots[k].as_ref().expect("slot allocated in run");
-                (buf.raw, 0, elems * w * s)
+                (buf.raw, 0, kernel.binding_bytes(elems, w, s))
             })
             .chain(table_ranges.iter().enumerate().map(|(t, &range)| {
                 let buf = state.slots[widths.len() + t]
@@ -1092,7 +1111,7 @@ impl Gpu {
             .filter(|(_, a)| a.broadcast)
             .fold(0, |m, (k, _)| m | (1 << k));
         let push: [u32; 4] = [len as u32, bcast, flags, job.first];
-        let groups = (len as u32).div_ceil(workgroup);
+        let groups = (len as u32).div_ceil(workgroup * kernel.elems_per_invocation());
         let timed = state.queries != vk::QueryPool::null();
         // SAFETY (this block): the previous submission has completed (we
         // waited on its fence), so the descriptor set and command buffer are

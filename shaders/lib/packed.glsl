@@ -1,0 +1,65 @@
+// Packed kernels: 3-vectors (points, translations) are bound as arrays of
+// vec4 words, 4 elements in 3 words, and the status as uvec4 words, one per
+// group of 4 elements. Each invocation handles GROUPS groups, block-strided
+// over its workgroup (lane l of workgroup w takes groups
+// w * GROUPS * 256 + l, then + 256, ...), so the 8 lanes lavapipe runs as
+// one SIMD vector read neighbouring words.
+//
+// A kernel opts in with `#define ELEMS_PER_INVOCATION N` (a multiple of 4)
+// before including this file. build.rs reads that line from the kernel's
+// source, the host sizes the dispatch by it and rounds every binding's
+// byte range up to a whole vec4 word (src/vk: `binding_bytes`); the tail
+// group of a chunk reads and writes only the words that exist.
+//
+// Measured on lavapipe (Mesa 25, 2 cores): one whole vector load per lane
+// costs far less than three or four scalar ones, which the SIMD lanes pay
+// as bounds-checked gathers.
+#ifndef ORIENT_PACKED_GLSL
+#define ORIENT_PACKED_GLSL
+#include "common.glsl"
+
+#define GROUPS (ELEMS_PER_INVOCATION / 4)
+#define STATUS4(B) layout(std430, binding = B) buffer StatusBuffer { uvec4 status_out4[]; };
+
+// Vec4 words that hold the chunk's 3-vectors.
+uint packed_words() { return (3u * pc.count + 3u) / 4u; }
+
+// Element j of group g, clamped into the chunk (for per-element reads of
+// the tail group's missing lanes, whose results land in padding).
+uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
+
+// Runs its body for each group G of this invocation.
+#define FOR_EACH_GROUP(G) \
+    uint groups_ = (pc.count + 3u) / 4u; \
+    uint base_ = gl_WorkGroupID.x * (uint(GROUPS) * gl_WorkGroupSize.x) + gl_LocalInvocationID.x; \
+    [[unroll]] for (uint k_ = 0u; k_ < uint(GROUPS); k_++) { \
+        uint G = base_ + k_ * gl_WorkGroupSize.x; \
+        if (G >= groups_) break;
+#define END_GROUPS }
+
+// The 4 3-vectors of group G of binding K (all equal when K is broadcast).
+#define LOAD_GROUP3(BUF, K, G, P) \
+    if (((pc.bcast >> K) & 1u) != 0u) { \
+        VEC3 one_ = BUF[0].xyz; \
+        P[0] = one_; P[1] = one_; P[2] = one_; P[3] = one_; \
+    } else { \
+        uint w_ = 3u * (G); \
+        uint nw_ = packed_words(); \
+        VEC4 a_ = BUF[w_]; \
+        VEC4 b_ = VEC4(0); \
+        VEC4 c_ = VEC4(0); \
+        if (w_ + 2u < nw_) { b_ = BUF[w_ + 1u]; c_ = BUF[w_ + 2u]; } \
+        else if (w_ + 1u < nw_) { b_ = BUF[w_ + 1u]; } \
+        P[0] = a_.xyz; P[1] = VEC3(a_.w, b_.xy); P[2] = VEC3(b_.zw, c_.x); P[3] = c_.yzw; \
+    }
+
+// Writes the 4 3-vectors R of group G (only the words that exist).
+#define STORE_GROUP3(BUF, G, R) { \
+        uint w_ = 3u * (G); \
+        uint nw_ = packed_words(); \
+        BUF[w_] = VEC4(R[0], R[1].x); \
+        if (w_ + 1u < nw_) BUF[w_ + 1u] = VEC4(R[1].yz, R[2].xy); \
+        if (w_ + 2u < nw_) BUF[w_ + 2u] = VEC4(R[2].z, R[3]); \
+    }
+
+#endif
