@@ -398,6 +398,18 @@ impl NpyFile {
     /// Reads rows `start..start + count` in C order, native byte order.
     /// Fortran-order files are read one column range at a time.
     pub fn read_rows(&self, start: usize, count: usize) -> Result<Data, NpyError> {
+        self.read_rows_into(start, count, None)
+    }
+
+    /// [`NpyFile::read_rows`] into the memory of `reuse` when it holds the
+    /// file's dtype (a streamed reader hands back each chunk's buffer, so
+    /// the next chunk lands in pages that are already mapped).
+    pub fn read_rows_into(
+        &self,
+        start: usize,
+        count: usize,
+        reuse: Option<Data>,
+    ) -> Result<Data, NpyError> {
         let rows = self.rows();
         if start.checked_add(count).is_none_or(|e| e > rows) {
             return Err(NpyError::BadHeader {
@@ -408,16 +420,31 @@ impl NpyFile {
                 ),
             });
         }
-        match self.layout.dtype {
-            Dtype::F32 => self
-                .read_typed(start, count, f32::from_le_bytes, f32::from_be_bytes)
-                .map(Data::F32),
-            Dtype::F64 => self
-                .read_typed(start, count, f64::from_le_bytes, f64::from_be_bytes)
-                .map(Data::F64),
-            Dtype::U32 => self
-                .read_typed(start, count, u32::from_le_bytes, u32::from_be_bytes)
-                .map(Data::U32),
+        match (self.layout.dtype, reuse) {
+            (Dtype::F32, r) => {
+                let into = match r {
+                    Some(Data::F32(v)) => v,
+                    _ => Vec::new(),
+                };
+                self.read_typed(start, count, into, f32::from_le_bytes, f32::from_be_bytes)
+                    .map(Data::F32)
+            }
+            (Dtype::F64, r) => {
+                let into = match r {
+                    Some(Data::F64(v)) => v,
+                    _ => Vec::new(),
+                };
+                self.read_typed(start, count, into, f64::from_le_bytes, f64::from_be_bytes)
+                    .map(Data::F64)
+            }
+            (Dtype::U32, r) => {
+                let into = match r {
+                    Some(Data::U32(v)) => v,
+                    _ => Vec::new(),
+                };
+                self.read_typed(start, count, into, u32::from_le_bytes, u32::from_be_bytes)
+                    .map(Data::U32)
+            }
         }
     }
 
@@ -425,6 +452,7 @@ impl NpyFile {
         &self,
         start: usize,
         count: usize,
+        mut out: Vec<T>,
         le: fn([u8; N]) -> T,
         be: fn([u8; N]) -> T,
     ) -> Result<Vec<T>, NpyError> {
@@ -434,14 +462,21 @@ impl NpyFile {
         };
         let l = &self.layout;
         let w = self.row_width();
+        // Only a file in the other byte order needs its values swapped.
+        let swap = l.big_endian != cfg!(target_endian = "big");
         let fix = |v: &mut [T]| {
+            if !swap {
+                return;
+            }
             for x in v.iter_mut() {
                 let mut b = [0u8; N];
                 b.copy_from_slice(bytemuck::bytes_of(x));
                 *x = if l.big_endian { be(b) } else { le(b) };
             }
         };
-        let mut out = vec![T::default(); count * w];
+        // Every value is overwritten: keep the old ones, only add.
+        out.truncate(count * w);
+        out.resize(count * w, T::default());
         if !l.fortran || l.shape.len() < 2 {
             let off = l.data_offset + (start * w * N) as u64;
             read_at(&self.file, bytemuck::cast_slice_mut(&mut out), off).map_err(io)?;

@@ -265,15 +265,22 @@ impl Operand {
     }
 
     /// Elements `start..start + count` as an operand held whole (the
-    /// operand itself when it broadcasts: length 1).
-    pub fn chunk(&self, start: usize, count: usize, common: &Common) -> Result<Operand, Failure> {
+    /// operand itself when it broadcasts: length 1), read into the buffer
+    /// of `reuse` (an earlier chunk) when given.
+    pub fn chunk(
+        &self,
+        start: usize,
+        count: usize,
+        common: &Common,
+        reuse: Option<Operand>,
+    ) -> Result<Operand, Failure> {
         if self.len == 1 {
             return Ok(self.clone());
         }
         let w = self.kind.width();
         let mut data = match &self.source {
             Some(f) => f
-                .read_rows(start, count)
+                .read_rows_into(start, count, reuse.map(|o| o.data))
                 .map_err(|e| Failure::invalid(e.to_string()))?,
             None => {
                 let r = start * w..(start + count) * w;
@@ -390,6 +397,15 @@ impl Operand {
             first: 0,
             source: None,
         })
+    }
+
+    /// The values as `R`, borrowed when they already are `R` (no copy).
+    pub fn values_ref<R: Real>(&self) -> std::borrow::Cow<'_, [R]> {
+        match (&self.data, R::IS_F64) {
+            (Data::F32(v), false) => std::borrow::Cow::Borrowed(bytemuck::cast_slice(v)),
+            (Data::F64(v), true) => std::borrow::Cow::Borrowed(bytemuck::cast_slice(v)),
+            _ => std::borrow::Cow::Owned(self.values()),
+        }
     }
 
     /// The values converted to the compute precision.

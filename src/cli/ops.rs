@@ -49,6 +49,28 @@ fn run<R: Real>(
     Ok(out)
 }
 
+/// [`run`] into the buffers of `spare` (an earlier chunk's), which the
+/// engine's status words go back to.
+fn run_spare<R: Real>(
+    engine: &Engine,
+    spare: &mut stream::Spare<R>,
+    kernel: Kernel,
+    inputs: &[&[R]],
+    n_out: usize,
+    status: &mut [u32],
+) -> Result<Vec<R>, Failure> {
+    let width = kernel.spec().outputs[0].width();
+    let mut out = std::mem::take(&mut spare.out);
+    // Every value is overwritten: keep the old ones, only add.
+    out.truncate(n_out * width);
+    out.resize(n_out * width, R::default());
+    let reuse = std::mem::take(&mut spare.engine);
+    let info = engine.run_reusing(kernel, 0, inputs, &[], &mut [&mut out], reuse)?;
+    io::merge(status, &info.status);
+    spare.engine = info.status;
+    Ok(out)
+}
+
 /// Converts `n_in` elements of `input` from `from` to `to` in one dispatch.
 fn convert_run<R: Real>(
     engine: &Engine,
@@ -325,33 +347,58 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
         trans: Option<&Operand>,
         n: usize,
         common: &Common,
+        spare: &mut stream::Spare<R>,
     ) -> Result<(Vec<R>, Vec<u32>), Failure> {
-        let mut status = vec![0u32; n];
-        let p = points.values::<R>();
+        let mut status = std::mem::take(&mut spare.status);
+        status.clear();
+        status.resize(n, 0);
+        let p = points.values_ref::<R>();
         let as_given = common.orthonormalize == Orthonormalize::None;
         let out = match (rot.kind, trans) {
             (Kind::Rigid { .. }, _) => {
                 let (m, t) = split_rigid::<R>(rot, &mut status)?;
                 if as_given {
-                    run(engine, Kernel::RigidMatrix, &[&p, &m, &t], n, &mut status)?
+                    run_spare(
+                        engine,
+                        spare,
+                        Kernel::RigidMatrix,
+                        &[&p, &m, &t],
+                        n,
+                        &mut status,
+                    )?
                 } else {
                     let q = convert_run(engine, Rep::Matrix, Rep::Quat, common, &m, &mut status)?;
-                    run(engine, Kernel::RigidQuat, &[&p, &q, &t], n, &mut status)?
+                    run_spare(
+                        engine,
+                        spare,
+                        Kernel::RigidQuat,
+                        &[&p, &q, &t],
+                        n,
+                        &mut status,
+                    )?
                 }
             }
             (Kind::Matrix, t) if as_given => {
                 let r = rot.values::<R>();
                 let t = t.map_or_else(|| vec![R::default(); 3], |t| t.values::<R>());
-                run(engine, Kernel::RigidMatrix, &[&p, &r, &t], n, &mut status)?
+                run_spare(
+                    engine,
+                    spare,
+                    Kernel::RigidMatrix,
+                    &[&p, &r, &t],
+                    n,
+                    &mut status,
+                )?
             }
             (_, None) => {
                 let q = to_quat::<R>(engine, rot, common, &mut status)?;
-                run(engine, Kernel::Rotate, &[&p, &q], n, &mut status)?
+                run_spare(engine, spare, Kernel::Rotate, &[&p, &q], n, &mut status)?
             }
             (_, Some(t)) => {
                 let q = to_quat::<R>(engine, rot, common, &mut status)?;
-                run(
+                run_spare(
                     engine,
+                    spare,
                     Kernel::RigidQuat,
                     &[&p, &q, &t.values::<R>()],
                     n,
@@ -372,8 +419,16 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
         status_dest: &status_dest,
     };
     fn streamed<R: Real + Element + Send>(plan: &Plan<'_>) -> Result<(), Failure> {
-        stream::run::<R, _>(plan, |ch, m| {
-            job::<R>(plan.engine, &ch[0], &ch[1], ch.get(2), m, plan.common)
+        stream::run::<R, _>(plan, |ch, m, spare| {
+            job::<R>(
+                plan.engine,
+                &ch[0],
+                &ch[1],
+                ch.get(2),
+                m,
+                plan.common,
+                spare,
+            )
         })
     }
     by_precision!(io::use_f64(&common, &ops), streamed(&plan))
@@ -541,7 +596,7 @@ fn quat_command(args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failur
         status_dest: &status_dest,
     };
     fn streamed<R: Real + Element + Send>(plan: &Plan<'_>, kernel: Kernel) -> Result<(), Failure> {
-        stream::run::<R, _>(plan, |ch, m| {
+        stream::run::<R, _>(plan, |ch, m, _| {
             let refs: Vec<&Operand> = ch.iter().collect();
             job::<R>(plan.engine, &refs, kernel, plan.common, m)
         })
@@ -591,7 +646,7 @@ pub fn convert(mut args: Args) -> Result<(), Failure> {
         unwrap: Option<orient::rep::EulerSeq>,
     ) -> Result<(), Failure> {
         let mut last: Option<[R; 3]> = None;
-        stream::run::<R, _>(plan, |ch, m| {
+        stream::run::<R, _>(plan, |ch, m, _| {
             let mut status = vec![0u32; m];
             let mut out = convert_run(
                 plan.engine,
@@ -667,7 +722,7 @@ fn angle_command(args: Args, names: &[&str], kernel: Kernel) -> Result<(), Failu
         status_dest: &status_dest,
     };
     fn streamed<R: Real + Element + Send>(plan: &Plan<'_>, kernel: Kernel) -> Result<(), Failure> {
-        stream::run::<R, _>(plan, |ch, m| {
+        stream::run::<R, _>(plan, |ch, m, _| {
             let refs: Vec<&Operand> = ch.iter().collect();
             job::<R>(plan.engine, &refs, kernel, m, plan.common)
         })

@@ -5,8 +5,9 @@
 //! open `.npy` files; broadcast operands are read once and reused) while
 //! the main thread converts and computes the current one and a writer
 //! thread appends the previous result to the temporary output files (the
-//! header first: the output shape is known up front). Peak memory is a few
-//! chunks, whatever the file size.
+//! header first: the output shape is known up front). The input, output
+//! and status buffers circulate between the three (see [`Spare`]), so they
+//! are allocated once. Peak memory is a few chunks, whatever the file size.
 //!
 //! The strict policy holds: the first chunk with an invalid element stops
 //! the job and the temporary files are removed, so nothing partial is ever
@@ -27,13 +28,16 @@ use orient::npy::{self, Element};
 use orient::status;
 use orient::{Engine, Real};
 
-/// Elements per chunk: 1 Mi (2^20), or `ORIENT_STREAM_CHUNK` (at least 1;
-/// the tests lower it to cross chunk boundaries with small files).
+/// Elements per chunk: 256 Ki (2^18), or `ORIENT_STREAM_CHUNK` (at least
+/// 1; the tests lower it to cross chunk boundaries with small files).
+/// Measured on 10 M f32 points rotated by one quaternion (2 cores): 2^18
+/// took 0.20 s against 0.24 s for 2^20, whose in-flight buffers are four
+/// times larger to fault in; a GPU submit per chunk costs ~0.1 ms.
 pub fn chunk_elements() -> usize {
     std::env::var("ORIENT_STREAM_CHUNK")
         .ok()
         .and_then(|v| v.parse::<usize>().ok())
-        .unwrap_or(1 << 20)
+        .unwrap_or(1 << 18)
         .max(1)
 }
 
@@ -234,6 +238,19 @@ impl Tally {
     }
 }
 
+/// Buffers of an earlier chunk, handed back once written, for the next
+/// chunk's job to reuse: fresh pages cost a page fault each, and for the
+/// memory-bound kernels those faults cost as much as the kernel.
+#[derive(Default)]
+pub struct Spare<R> {
+    /// An output buffer (any length; resize it).
+    pub out: Vec<R>,
+    /// A status buffer (any length).
+    pub status: Vec<u32>,
+    /// The engine's status words of an earlier call (`Engine::run_reusing`).
+    pub engine: orient::Status,
+}
+
 /// An element-wise job: `n` output elements (of `out_kind`) from `ops`
 /// (each `n` or 1 long), without a leading axis when `bare`.
 pub struct Plan<'a> {
@@ -247,13 +264,16 @@ pub struct Plan<'a> {
     pub status_dest: &'a Option<Output>,
 }
 
-/// Runs `job` on each chunk (the chunk's operands and length; it returns
-/// the chunk's output and status words) and writes the results, applying
-/// the strict/lenient policy as in [`io::check_status`].
+/// Runs `job` on each chunk (the chunk's operands and length, and the
+/// [`Spare`] buffers it may reuse; it returns the chunk's output and
+/// status words) and writes the results, applying the strict/lenient
+/// policy as in [`io::check_status`]. Input, output and status buffers
+/// circulate between the reader, the job and the writer, so a long file
+/// allocates them once.
 pub fn run<R, F>(plan: &Plan<'_>, mut job: F) -> Result<(), Failure>
 where
     R: Real + Element + Send,
-    F: FnMut(&[Operand], usize) -> Result<(Vec<R>, Vec<u32>), Failure>,
+    F: FnMut(&[Operand], usize, &mut Spare<R>) -> Result<(Vec<R>, Vec<u32>), Failure>,
 {
     let Plan {
         engine: _,
@@ -291,12 +311,20 @@ where
     let result = std::thread::scope(|s| -> Result<(), Failure> {
         // Reader: the next chunk of every operand, one chunk ahead.
         let (tx_in, rx_in) = sync_channel::<Result<Vec<Operand>, Failure>>(1);
+        // Chunks the job is done with, back to the reader.
+        let (tx_used, rx_used) = sync_channel::<Vec<Operand>>(2);
         s.spawn(move || {
             for k in 0..chunks {
                 let start = k * chunk;
                 let m = chunk.min(n - start);
-                let read: Result<Vec<Operand>, Failure> =
-                    ops.iter().map(|o| o.chunk(start, m, common)).collect();
+                let mut used = rx_used.try_recv().ok().map(|v| v.into_iter());
+                let read: Result<Vec<Operand>, Failure> = ops
+                    .iter()
+                    .map(|o| {
+                        let reuse = used.as_mut().and_then(|u| u.next());
+                        o.chunk(start, m, common, reuse)
+                    })
+                    .collect();
                 let failed = read.is_err();
                 if tx_in.send(read).is_err() || failed {
                     break;
@@ -305,6 +333,8 @@ where
         });
         // Writer: the previous chunk's results.
         let (tx_out, rx_out) = sync_channel::<(Vec<R>, Vec<u32>)>(1);
+        // Written buffers, back to the job.
+        let (tx_written, rx_written) = sync_channel::<(Vec<R>, Vec<u32>)>(2);
         let sinks = (&mut sink, &mut status_sink);
         let writer = s.spawn(move || -> Result<(), Failure> {
             let (sink, status_sink) = sinks;
@@ -313,9 +343,11 @@ where
                 if let Some(ss) = status_sink.as_mut() {
                     ss.write(&st)?;
                 }
+                let _ = tx_written.try_send((out, st));
             }
             Ok(())
         });
+        let mut spare = Spare::<R>::default();
         let mut computed = Ok(());
         for k in 0..chunks {
             let start = k * chunk;
@@ -324,8 +356,12 @@ where
                 let chunk_ops = rx_in
                     .recv()
                     .map_err(|_| Failure::runtime("the reader thread stopped"))??;
-                let (mut out, st) = job(&chunk_ops, m)?;
+                if let Ok((out, st)) = rx_written.try_recv() {
+                    (spare.out, spare.status) = (out, st);
+                }
+                let (mut out, st) = job(&chunk_ops, m, &mut spare)?;
                 tally.add(&st, start, &chunk_ops);
+                let _ = tx_used.try_send(chunk_ops);
                 if !common.lenient {
                     if let Some(f) = tally.failure(start + m, n) {
                         return Err(f);
