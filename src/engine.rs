@@ -454,58 +454,8 @@ impl Engine {
         outputs: &mut [&mut [R]],
         reuse: Status,
     ) -> Result<RunInfo> {
-        const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
-        const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
-        let spec = kernel.spec();
-        if inputs.len() != spec.inputs.len() || outputs.len() != spec.outputs.len() {
-            return Err(Error::Config(format!(
-                "kernel {} takes {} inputs and {} outputs, got {} and {}",
-                spec.name,
-                spec.inputs.len(),
-                spec.outputs.len(),
-                inputs.len(),
-                outputs.len()
-            )));
-        }
-        if tables.len() != spec.tables.len()
-            || tables.iter().zip(spec.tables).any(|(t, c)| {
-                matches!(
-                    (t, c),
-                    (Table::Real(_), Column::Index) | (Table::Index(_), Column::Elem(_))
-                )
-            })
-        {
-            return Err(Error::Config(format!(
-                "kernel {} takes tables {:?}, got {} table(s) of other types",
-                spec.name,
-                spec.tables,
-                tables.len()
-            )));
-        }
-        let mut lens = Vec::with_capacity(inputs.len());
-        for (k, (data, elem)) in inputs.iter().zip(spec.inputs).enumerate() {
-            if data.len() % elem.width() != 0 {
-                return Err(Error::Config(format!(
-                    "{} of {}: {} scalars is not a whole number of {}-scalar elements",
-                    NAMES[k],
-                    spec.name,
-                    data.len(),
-                    elem.width()
-                )));
-            }
-            lens.push(data.len() / elem.width());
-        }
-        let n = broadcast_len(&lens, &NAMES)?;
-        for (k, (out, elem)) in outputs.iter().zip(spec.outputs).enumerate() {
-            if out.len() != n * elem.width() {
-                return Err(Error::OutputLength {
-                    name: ONAMES[k],
-                    expected: n,
-                    found: out.len() / elem.width(),
-                });
-            }
-        }
-        let broadcast: Vec<bool> = lens.iter().map(|&l| l == 1 && n != 1).collect();
+        let out_lens: Vec<usize> = outputs.iter().map(|o| o.len()).collect();
+        let (n, broadcast) = job_shape(kernel, inputs, tables, &out_lens)?;
         let backend = match self.backend {
             Backend::Auto => self.choose::<R>(kernel, n),
             b => b,
@@ -645,6 +595,71 @@ impl Engine {
     ) -> Result<Status> {
         self.run(kernel, inputs, outputs).map(|r| r.status)
     }
+}
+
+/// Checks a job against its kernel's table line: the number and types of
+/// inputs, tables and outputs, whole elements, a common length (`n`, or 1
+/// for a broadcast input) and outputs of exactly `n` elements (`out_lens`
+/// in scalars). Returns `n` and which inputs broadcast.
+pub(crate) fn job_shape<R: Real>(
+    kernel: Kernel,
+    inputs: &[&[R]],
+    tables: &[Table<'_, R>],
+    out_lens: &[usize],
+) -> Result<(usize, Vec<bool>)> {
+    const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
+    const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
+    let spec = kernel.spec();
+    if inputs.len() != spec.inputs.len() || out_lens.len() != spec.outputs.len() {
+        return Err(Error::Config(format!(
+            "kernel {} takes {} inputs and {} outputs, got {} and {}",
+            spec.name,
+            spec.inputs.len(),
+            spec.outputs.len(),
+            inputs.len(),
+            out_lens.len()
+        )));
+    }
+    if tables.len() != spec.tables.len()
+        || tables.iter().zip(spec.tables).any(|(t, c)| {
+            matches!(
+                (t, c),
+                (Table::Real(_), Column::Index) | (Table::Index(_), Column::Elem(_))
+            )
+        })
+    {
+        return Err(Error::Config(format!(
+            "kernel {} takes tables {:?}, got {} table(s) of other types",
+            spec.name,
+            spec.tables,
+            tables.len()
+        )));
+    }
+    let mut lens = Vec::with_capacity(inputs.len());
+    for (k, (data, elem)) in inputs.iter().zip(spec.inputs).enumerate() {
+        if data.len() % elem.width() != 0 {
+            return Err(Error::Config(format!(
+                "{} of {}: {} scalars is not a whole number of {}-scalar elements",
+                NAMES[k],
+                spec.name,
+                data.len(),
+                elem.width()
+            )));
+        }
+        lens.push(data.len() / elem.width());
+    }
+    let n = broadcast_len(&lens, &NAMES)?;
+    for (k, (&out, elem)) in out_lens.iter().zip(spec.outputs).enumerate() {
+        if out != n * elem.width() {
+            return Err(Error::OutputLength {
+                name: ONAMES[k],
+                expected: n,
+                found: out / elem.width(),
+            });
+        }
+    }
+    let broadcast: Vec<bool> = lens.iter().map(|&l| l == 1 && n != 1).collect();
+    Ok((n, broadcast))
 }
 
 /// The common length of arguments that are `n` long or 1 long (broadcast).

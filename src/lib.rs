@@ -51,6 +51,7 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod buffer;
 #[cfg(feature = "gpu")]
 pub mod calibrate;
 pub mod cpu;
@@ -70,6 +71,7 @@ mod vk;
 
 #[cfg(feature = "gpu")]
 pub use ash;
+pub use buffer::HostBuffer;
 pub use engine::{devices, Backend, DeviceInfo, DeviceKind, Engine, EngineConfig, RunInfo};
 pub use error::{Error, Result};
 pub use kernel::Kernel;

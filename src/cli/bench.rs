@@ -175,28 +175,63 @@ impl<R: Real> Job<R> {
         Ok(info)
     }
 
-    /// Median wall time and (GPU) kernel time after one warm-up run: at
-    /// least 3 runs, more while under ~1.5 s, at most `reps`.
+    /// Median wall time and (GPU) kernel time of [`Job::run`].
     fn time(
         &mut self,
         engine: &Engine,
         reps: usize,
     ) -> Result<(Duration, Option<Duration>), Failure> {
-        self.run(engine)?;
-        let mut walls = Vec::new();
-        let mut kernels = Vec::new();
-        let start = Instant::now();
-        while walls.len() < reps
-            && (walls.len() < 3 || start.elapsed() < Duration::from_millis(1500))
-        {
-            let t = Instant::now();
-            let info = self.run(engine)?;
-            walls.push(t.elapsed());
-            kernels.extend(info.kernel_time);
-        }
-        let k = (!kernels.is_empty()).then(|| median(kernels));
-        Ok((median(walls), k))
+        time_calls(reps, || self.run(engine))
     }
+
+    /// The same on buffers `engine` allocated (`Engine::alloc`), filled
+    /// once: the `gpu-e2e` backend, the whole call with nothing to copy.
+    fn time_buffers(
+        &mut self,
+        engine: &Engine,
+        reps: usize,
+    ) -> Result<(Duration, Option<Duration>), Failure> {
+        let mut ins = Vec::new();
+        for v in &self.ins {
+            let mut b = engine.alloc::<R>(v.len())?;
+            b.copy_from_slice(v);
+            ins.push(b);
+        }
+        let mut outs = Vec::new();
+        for v in &self.outs {
+            outs.push(engine.alloc::<R>(v.len())?);
+        }
+        let mut status = orient::Status::default();
+        let kernel = self.kernel;
+        time_calls(reps, || {
+            let in_refs: Vec<&orient::HostBuffer<R>> = ins.iter().collect();
+            let mut out_refs: Vec<&mut orient::HostBuffer<R>> = outs.iter_mut().collect();
+            let reuse = std::mem::take(&mut status);
+            let mut info = engine.run_buffers(kernel, 0, &in_refs, &mut out_refs, reuse)?;
+            status = std::mem::take(&mut info.status);
+            Ok(info)
+        })
+    }
+}
+
+/// Median wall time and (GPU) kernel time of `call` after one warm-up
+/// call: at least 3 calls, more while under ~1.5 s, at most `reps`.
+fn time_calls(
+    reps: usize,
+    mut call: impl FnMut() -> Result<orient::RunInfo, Failure>,
+) -> Result<(Duration, Option<Duration>), Failure> {
+    call()?;
+    let mut walls = Vec::new();
+    let mut kernels = Vec::new();
+    let start = Instant::now();
+    while walls.len() < reps && (walls.len() < 3 || start.elapsed() < Duration::from_millis(1500)) {
+        let t = Instant::now();
+        let info = call()?;
+        walls.push(t.elapsed());
+        kernels.extend(info.kernel_time);
+    }
+    let k = (!kernels.is_empty()).then(|| median(kernels));
+    Ok((median(walls), k))
 }
 
 /// Bytes an op reads and writes per element (see the module doc).
@@ -337,6 +372,9 @@ fn bench<R: Real>(
                     push("gpu-kernel", k);
                 }
                 push("gpu-slice", wall);
+                progress(&format!("{name} n={n} gpu-e2e"));
+                let (wall, _) = job.time_buffers(g, reps)?;
+                push("gpu-e2e", wall);
             }
             for (backend, e) in [("cpu", &cpu), ("reference", &reference), ("auto", &auto)] {
                 progress(&format!("{name} n={n} {backend}"));

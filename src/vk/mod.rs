@@ -544,6 +544,7 @@ struct Chunk {
     flags: u32,
     first: u32,
     len: usize,
+    f64: bool,
 }
 
 /// One argument of a GPU job: flat scalars, broadcast or one element each.
@@ -849,10 +850,18 @@ impl Gpu {
             // so the old buffer is not in use.
             unsafe { destroy_buffer(d, old) };
         }
+        state.slots[k] = Some(self.create_mapped(size)?);
+        Ok(())
+    }
+
+    /// A storage buffer of at least `size` bytes (256 at least), bound to
+    /// host-visible coherent memory and mapped whole.
+    fn create_mapped(&self, size: u64) -> Result<Buffer> {
+        let d = &self.device.raw;
         let size = size.max(256);
         if self.limits.fail_allocations_over.is_some_and(|l| size > l) {
             return Err(Error::OutOfMemory(format!(
-                "forced: {size} B slot (test hook)"
+                "forced: {size} B buffer (test hook)"
             )));
         }
         // SAFETY (this block): `d` is live; the buffer is bound to memory of a
@@ -891,15 +900,12 @@ impl Gpu {
                 d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty())
             });
             match mapped {
-                Ok(ptr) => {
-                    state.slots[k] = Some(Buffer {
-                        raw,
-                        memory,
-                        ptr: ptr.cast(),
-                        size,
-                    });
-                    Ok(())
-                }
+                Ok(ptr) => Ok(Buffer {
+                    raw,
+                    memory,
+                    ptr: ptr.cast(),
+                    size,
+                }),
                 Err(e) => {
                     d.destroy_buffer(raw, None);
                     d.free_memory(memory, None);
@@ -1037,8 +1043,10 @@ impl Gpu {
                 flags,
                 first: start as u32,
                 len,
+                f64: R::IS_F64,
             };
-            let t = self.dispatch(&mut state, kernel, &job, inputs, &widths, &table_ranges)?;
+            let bindings = slot_bindings(&state, kernel, inputs, &widths, &table_ranges, len, size);
+            let t = self.dispatch(&mut state, kernel, &job, &bindings, bcast_mask(inputs))?;
             match t {
                 Some(t) => total += t,
                 None => timed = false,
@@ -1066,50 +1074,25 @@ impl Gpu {
         })
     }
 
-    /// Records, submits and waits for one chunk: the per-element slots
-    /// (`widths` scalars per element) hold the chunk's elements, the table
-    /// slots after them (`table_ranges` bytes each) the whole tables.
-    fn dispatch<R: Real>(
+    /// Records, submits and waits for one chunk on `bindings` (buffer,
+    /// offset, range per binding, in the kernel's order); `bcast` has bit k
+    /// set for a broadcast input k.
+    fn dispatch(
         &self,
         state: &mut State,
         kernel: Kernel,
         job: &Chunk,
-        inputs: &[GpuArg<'_, R>],
-        widths: &[u64],
-        table_ranges: &[u64],
+        bindings: &[(vk::Buffer, u64, u64)],
+        bcast: u32,
     ) -> Result<Option<Duration>> {
         let (flags, len) = (job.flags, job.len);
         let d = &self.device.raw;
-        let size = std::mem::size_of::<R>() as u64;
+        // The pipeline exists: `run` created it before the first chunk.
+        let f64 = job.f64;
         let (raw, layout, set, workgroup) = {
-            let p = self.pipeline(state, kernel, R::IS_F64)?;
+            let p = self.pipeline(state, kernel, f64)?;
             (p.raw, p.layout, p.set, p.workgroup)
         };
-        let bindings: Vec<(vk::Buffer, u64, u64)> = widths
-            .iter()
-            .enumerate()
-            .map(|(k, &w)| {
-                let s = if k == widths.len() - 1 { 4 } else { size };
-                let elems = if k < inputs.len() && inputs[k].broadcast {
-                    1
-                } else {
-                    len as u64
-                };
-                let buf = state.slots[k].as_ref().expect("slot allocated in run");
-                (buf.raw, 0, kernel.binding_bytes(elems, w, s))
-            })
-            .chain(table_ranges.iter().enumerate().map(|(t, &range)| {
-                let buf = state.slots[widths.len() + t]
-                    .as_ref()
-                    .expect("table slot allocated in run");
-                (buf.raw, 0, range)
-            }))
-            .collect();
-        let bcast: u32 = inputs
-            .iter()
-            .enumerate()
-            .filter(|(_, a)| a.broadcast)
-            .fold(0, |m, (k, _)| m | (1 << k));
         let push: [u32; 4] = [len as u32, bcast, flags, job.first];
         let groups = (len as u32).div_ceil(workgroup * kernel.elems_per_invocation());
         let timed = state.queries != vk::QueryPool::null();
@@ -1119,7 +1102,7 @@ impl Gpu {
         // barrier makes the shader's writes visible to the host reads that
         // follow the fence wait.
         unsafe {
-            write_storage_set(d, set, &bindings);
+            write_storage_set(d, set, bindings);
             let cmd = state.cmd;
             d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
                 .map_err(|e| self.device.check("vkResetCommandBuffer", e))?;
@@ -1240,6 +1223,239 @@ unsafe fn write_storage_set(
     // SAFETY: guaranteed by the caller; every pointer in `writes` lives
     // until the call returns.
     unsafe { d.update_descriptor_sets(&writes, &[]) };
+}
+
+/// A buffer of mapped device memory the engine allocated for a caller
+/// ([`crate::HostBuffer`]): the shaders read and write it in place.
+pub(crate) struct MappedBuffer {
+    device: Arc<Device>,
+    buf: Buffer,
+    /// Bytes the caller asked for (the buffer may be larger).
+    len: usize,
+}
+
+// SAFETY: the mapping is owned by this value alone (like a `Box<[u8]>`);
+// it is only read or written through `&self` / `&mut self`, and the engine
+// only binds it during a call that borrows it and waits for its fence.
+unsafe impl Send for MappedBuffer {}
+// SAFETY: as above; `&self` gives read-only access.
+unsafe impl Sync for MappedBuffer {}
+
+impl MappedBuffer {
+    /// The caller's bytes.
+    pub(crate) fn bytes(&self) -> &[u8] {
+        // SAFETY: `ptr` maps `size >= len` bytes of coherent memory owned by
+        // this value; no submission uses it outside a call that borrows it.
+        unsafe { std::slice::from_raw_parts(self.buf.ptr, self.len) }
+    }
+
+    /// The caller's bytes, writable.
+    pub(crate) fn bytes_mut(&mut self) -> &mut [u8] {
+        // SAFETY: as in `bytes`, and `&mut self` makes the access exclusive.
+        unsafe { std::slice::from_raw_parts_mut(self.buf.ptr, self.len) }
+    }
+
+    /// Whether `gpu` can bind this buffer (it was allocated on its device).
+    pub(crate) fn belongs_to(&self, gpu: &Gpu) -> bool {
+        Arc::ptr_eq(&self.device, &gpu.device)
+    }
+}
+
+impl Drop for MappedBuffer {
+    fn drop(&mut self) {
+        let b = Buffer {
+            raw: self.buf.raw,
+            memory: self.buf.memory,
+            ptr: self.buf.ptr,
+            size: self.buf.size,
+        };
+        // SAFETY: no submission uses the buffer (calls that bind it wait
+        // for their fence while borrowing it), and the device outlives it
+        // (the Arc held here).
+        unsafe { destroy_buffer(&self.device.raw, b) };
+    }
+}
+
+/// One argument of a job on mapped buffers: the buffer and whether it is
+/// one element shared by all.
+pub(crate) struct MappedArg<'a> {
+    pub buf: &'a MappedBuffer,
+    pub broadcast: bool,
+}
+
+impl Gpu {
+    /// A mapped buffer of `len` bytes for a caller, padded to a whole
+    /// 16-scalar line (so a packed kernel's rounded binding range stays
+    /// inside it).
+    pub(crate) fn alloc(&self, len: usize) -> Result<MappedBuffer> {
+        let padded = (len as u64).div_ceil(128) * 128;
+        let buf = self.create_mapped(padded)?;
+        Ok(MappedBuffer {
+            device: self.device.clone(),
+            buf,
+            len,
+        })
+    }
+
+    /// Runs `kernel` over `n` elements directly on mapped buffers: each
+    /// chunk binds a range of the caller's buffers (no copy in or out;
+    /// only the status words come back through a slot). Chunks are a
+    /// multiple of minStorageBufferOffsetAlignment elements, so every
+    /// offset is a multiple of it in bytes.
+    pub(crate) fn run_mapped<R: Real>(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        n: usize,
+        inputs: &[MappedArg<'_>],
+        outputs: &[&MappedBuffer],
+        status: &mut [u32],
+    ) -> Result<GpuRun> {
+        if self.device.lost.load(Ordering::SeqCst) {
+            return Err(Error::DeviceLost("an earlier job lost this device".into()));
+        }
+        if R::IS_F64 && !self.device.info.shader_f64 {
+            return Err(Error::Unsupported(format!(
+                "shaderFloat64 on {}",
+                self.device.info.name
+            )));
+        }
+        let spec = kernel.spec();
+        if n == 0 {
+            return Ok(GpuRun {
+                kernel_time: Some(Duration::ZERO),
+                chunks: 0,
+            });
+        }
+        let size = std::mem::size_of::<R>() as u64;
+        let in_w: Vec<u64> = spec.inputs.iter().map(|e| e.width() as u64).collect();
+        let out_w: Vec<u64> = spec.outputs.iter().map(|e| e.width() as u64).collect();
+        let elem_bytes: Vec<u64> = in_w
+            .iter()
+            .zip(inputs)
+            .map(|(w, a)| if a.broadcast { 0 } else { w * size })
+            .chain(out_w.iter().map(|w| w * size))
+            .chain([4])
+            .collect();
+        let mut state = self
+            .state
+            .lock()
+            .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
+        self.pipeline(&mut state, kernel, R::IS_F64)?;
+        // Whole multiples of the offset alignment A (a power of two at most
+        // 256): every chunk's byte offset, start * width * size, is then a
+        // multiple of A.
+        let align = self.device.min_offset_alignment.clamp(1, 256);
+        let chunk = self.chunk_elements_beside(&elem_bytes, kernel, R::IS_F64, 0);
+        if chunk < n as u64 && chunk < align {
+            return Err(Error::Config(format!(
+                "{}: chunks of {chunk} elements cannot start at multiples of minStorageBufferOffsetAlignment ({align}); raise the limits",
+                spec.name
+            )));
+        }
+        let chunk = if chunk < n as u64 {
+            chunk / align * align
+        } else {
+            chunk
+        };
+        let chunk = chunk.min(n as u64) as usize;
+        let status_slot = in_w.len() + out_w.len();
+        self.ensure_slot(
+            &mut state,
+            status_slot,
+            kernel.binding_bytes(chunk as u64, 1, 4),
+        )?;
+        let bcast = inputs
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.broadcast)
+            .fold(0, |m, (k, _)| m | (1 << k));
+        let (mut total, mut timed, mut chunks, mut start) = (Duration::ZERO, true, 0, 0);
+        while start < n {
+            let len = chunk.min(n - start);
+            let range =
+                |w: u64, s: u64| (start as u64 * w * s, kernel.binding_bytes(len as u64, w, s));
+            let mut bindings: Vec<(vk::Buffer, u64, u64)> = Vec::new();
+            for (a, &w) in inputs.iter().zip(&in_w) {
+                if a.broadcast {
+                    bindings.push((a.buf.buf.raw, 0, kernel.binding_bytes(1, w, size)));
+                } else {
+                    let (off, r) = range(w, size);
+                    bindings.push((a.buf.buf.raw, off, r));
+                }
+            }
+            for (o, &w) in outputs.iter().zip(&out_w) {
+                let (off, r) = range(w, size);
+                bindings.push((o.buf.raw, off, r));
+            }
+            let st = state.slots[status_slot].as_ref().expect("status slot");
+            bindings.push((st.raw, 0, kernel.binding_bytes(len as u64, 1, 4)));
+            let job = Chunk {
+                flags,
+                first: start as u32,
+                len,
+                f64: R::IS_F64,
+            };
+            match self.dispatch(&mut state, kernel, &job, &bindings, bcast)? {
+                Some(t) => total += t,
+                None => timed = false,
+            }
+            read_slot(
+                &state,
+                status_slot,
+                bytemuck::cast_slice_mut(&mut status[start..start + len]),
+            );
+            start += len;
+            chunks += 1;
+        }
+        Ok(GpuRun {
+            kernel_time: timed.then_some(total),
+            chunks,
+        })
+    }
+}
+
+/// Bit k set for each broadcast input k (the shader's `pc.bcast`).
+fn bcast_mask<R>(inputs: &[GpuArg<'_, R>]) -> u32 {
+    inputs
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.broadcast)
+        .fold(0, |m, (k, _)| m | (1 << k))
+}
+
+/// The bindings of a chunk of `len` elements held in the engine's slots:
+/// per-element slots (`widths` scalars per element, the status last),
+/// then the tables (`table_ranges` bytes each).
+fn slot_bindings<R>(
+    state: &State,
+    kernel: Kernel,
+    inputs: &[GpuArg<'_, R>],
+    widths: &[u64],
+    table_ranges: &[u64],
+    len: usize,
+    size: u64,
+) -> Vec<(vk::Buffer, u64, u64)> {
+    widths
+        .iter()
+        .enumerate()
+        .map(|(k, &w)| {
+            let s = if k == widths.len() - 1 { 4 } else { size };
+            let elems = if k < inputs.len() && inputs[k].broadcast {
+                1
+            } else {
+                len as u64
+            };
+            let buf = state.slots[k].as_ref().expect("slot allocated in run");
+            (buf.raw, 0, kernel.binding_bytes(elems, w, s))
+        })
+        .chain(table_ranges.iter().enumerate().map(|(t, &range)| {
+            let buf = state.slots[widths.len() + t]
+                .as_ref()
+                .expect("table slot allocated in run");
+            (buf.raw, 0, range)
+        }))
+        .collect()
 }
 
 /// Copies `bytes` to the start of slot `k`'s mapped memory.

@@ -1,0 +1,191 @@
+//! Buffers the engine allocates for its caller, so that a GPU job runs on
+//! them in place ([`Engine::alloc`], [`Engine::run_buffers`]).
+//!
+//! On the [`Gpu`](crate::Backend::Gpu) backend a [`HostBuffer`] is mapped
+//! device memory (host-visible and coherent; on lavapipe the very memory
+//! the shaders read): the caller fills it through a plain `&mut [R]`, and
+//! [`Engine::run_buffers`] binds ranges of it to the kernel directly, with
+//! no copy in or out. Only memory the engine fully owns is bound this way:
+//! never a caller's own slice, whose neighbouring pages a device mapping
+//! could reach. On the other backends (and for buffers of another engine)
+//! it is ordinary memory and `run_buffers` is [`Engine::run_reusing`].
+
+use crate::status::Status;
+#[cfg(feature = "gpu")]
+use crate::{engine::job_shape, Backend};
+use crate::{Engine, Kernel, Real, Result, RunInfo};
+
+/// `len` scalars of `R` allocated by an [`Engine`] (see the module
+/// documentation); it reads and writes as a slice (`Deref<Target = [R]>`).
+/// Layouts are those of the kernel table: quaternions x, y, z, w,
+/// matrices row-major, elements back to back. Starts zeroed.
+pub struct HostBuffer<R: Real> {
+    inner: Inner<R>,
+}
+
+enum Inner<R> {
+    Heap(Vec<R>),
+    #[cfg(feature = "gpu")]
+    Mapped(crate::vk::MappedBuffer, usize),
+}
+
+impl<R: Real> HostBuffer<R> {
+    /// Number of scalars.
+    pub fn len(&self) -> usize {
+        match &self.inner {
+            Inner::Heap(v) => v.len(),
+            #[cfg(feature = "gpu")]
+            Inner::Mapped(_, len) => *len,
+        }
+    }
+
+    /// Whether it holds no scalars.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether it is mapped device memory (which GPU jobs bind in place).
+    pub fn is_device_memory(&self) -> bool {
+        match &self.inner {
+            Inner::Heap(_) => false,
+            #[cfg(feature = "gpu")]
+            Inner::Mapped(..) => true,
+        }
+    }
+
+    /// The scalars.
+    pub fn as_slice(&self) -> &[R] {
+        match &self.inner {
+            Inner::Heap(v) => v,
+            #[cfg(feature = "gpu")]
+            Inner::Mapped(m, _) => bytemuck::cast_slice(m.bytes()),
+        }
+    }
+
+    /// The scalars, writable.
+    pub fn as_mut_slice(&mut self) -> &mut [R] {
+        match &mut self.inner {
+            Inner::Heap(v) => v,
+            #[cfg(feature = "gpu")]
+            Inner::Mapped(m, _) => bytemuck::cast_slice_mut(m.bytes_mut()),
+        }
+    }
+
+    #[cfg(feature = "gpu")]
+    fn mapped(&self) -> Option<&crate::vk::MappedBuffer> {
+        match &self.inner {
+            Inner::Heap(_) => None,
+            Inner::Mapped(m, _) => Some(m),
+        }
+    }
+}
+
+impl<R: Real> std::ops::Deref for HostBuffer<R> {
+    type Target = [R];
+    fn deref(&self) -> &[R] {
+        self.as_slice()
+    }
+}
+
+impl<R: Real> std::ops::DerefMut for HostBuffer<R> {
+    fn deref_mut(&mut self) -> &mut [R] {
+        self.as_mut_slice()
+    }
+}
+
+impl<R: Real> std::fmt::Debug for HostBuffer<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HostBuffer")
+            .field("len", &self.len())
+            .field("device_memory", &self.is_device_memory())
+            .finish()
+    }
+}
+
+impl Engine {
+    /// A zeroed buffer of `len` scalars for this engine's jobs: mapped
+    /// device memory on the [`Gpu`](crate::Backend::Gpu) backend, ordinary memory
+    /// otherwise (see [`crate::buffer`]).
+    ///
+    /// ```
+    /// use orient::{Backend, Engine, Kernel, Status};
+    /// let engine = Engine::new(Backend::Cpu)?;
+    /// let mut points = engine.alloc::<f32>(3 * 4)?;
+    /// points.copy_from_slice(&[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
+    /// let mut q = engine.alloc::<f32>(4)?;
+    /// let h = std::f32::consts::FRAC_1_SQRT_2;
+    /// q.copy_from_slice(&[0.0, 0.0, h, h]); // 90 degrees about z
+    /// let mut out = engine.alloc::<f32>(3 * 4)?;
+    /// let info = engine.run_buffers(Kernel::Rotate, 0, &[&points, &q], &mut [&mut out], Status::default())?;
+    /// info.status.check()?;
+    /// assert!((out[1] - 1.0).abs() < 1e-6); // x went to y
+    /// # Ok::<(), orient::Error>(())
+    /// ```
+    pub fn alloc<R: Real>(&self, len: usize) -> Result<HostBuffer<R>> {
+        #[cfg(feature = "gpu")]
+        if self.backend() == Backend::Gpu {
+            if let Some(gpu) = self.gpu() {
+                let mut m = gpu.alloc(len * std::mem::size_of::<R>())?;
+                m.bytes_mut().fill(0);
+                return Ok(HostBuffer {
+                    inner: Inner::Mapped(m, len),
+                });
+            }
+        }
+        Ok(HostBuffer {
+            inner: Inner::Heap(vec![R::default(); len]),
+        })
+    }
+
+    /// [`Engine::run_reusing`] on buffers from [`Engine::alloc`] (a kernel
+    /// without tables): on the GPU backend, when every buffer is this
+    /// engine's device memory, each chunk binds ranges of them in place,
+    /// so nothing is copied but the status words. Otherwise (other
+    /// backends, other engines' buffers) it runs on their slices.
+    pub fn run_buffers<R: Real>(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        inputs: &[&HostBuffer<R>],
+        outputs: &mut [&mut HostBuffer<R>],
+        reuse: Status,
+    ) -> Result<RunInfo> {
+        #[cfg(feature = "gpu")]
+        if let Some(gpu) = self.gpu().filter(|_| self.backend() == Backend::Gpu) {
+            let ours = |b: &HostBuffer<R>| b.mapped().is_some_and(|m| m.belongs_to(gpu));
+            if kernel.spec().tables.is_empty()
+                && inputs.iter().all(|b| ours(b))
+                && outputs.iter().all(|b| ours(b))
+            {
+                let ins: Vec<&[R]> = inputs.iter().map(|b| b.as_slice()).collect();
+                let out_lens: Vec<usize> = outputs.iter().map(|b| b.len()).collect();
+                let (n, broadcast) = job_shape(kernel, &ins, &[], &out_lens)?;
+                let mut status = reuse.bits;
+                status.truncate(n);
+                status.resize(n, 0);
+                let args: Vec<crate::vk::MappedArg<'_>> = inputs
+                    .iter()
+                    .zip(&broadcast)
+                    .map(|(b, &broadcast)| crate::vk::MappedArg {
+                        buf: b.mapped().expect("checked above"),
+                        broadcast,
+                    })
+                    .collect();
+                let outs: Vec<&crate::vk::MappedBuffer> = outputs
+                    .iter()
+                    .map(|b| b.mapped().expect("checked above"))
+                    .collect();
+                let r = gpu.run_mapped::<R>(kernel, flags, n, &args, &outs, &mut status)?;
+                return Ok(RunInfo {
+                    status: Status { bits: status },
+                    kernel_time: r.kernel_time,
+                    chunks: r.chunks,
+                    backend: Backend::Gpu,
+                });
+            }
+        }
+        let ins: Vec<&[R]> = inputs.iter().map(|b| b.as_slice()).collect();
+        let mut outs: Vec<&mut [R]> = outputs.iter_mut().map(|b| b.as_mut_slice()).collect();
+        self.run_reusing(kernel, flags, &ins, &[], &mut outs, reuse)
+    }
+}

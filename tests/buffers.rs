@@ -1,0 +1,179 @@
+//! Jobs on engine-allocated buffers (`Engine::alloc`, `run_buffers`): on
+//! the GPU they bind the buffers in place, chunk after chunk at offsets;
+//! the results must equal the reference's, with no validation message.
+#![cfg(feature = "gpu")]
+
+mod common;
+
+use common::*;
+use orient::{Backend, Engine, EngineConfig, HostBuffer, Kernel, Real, Status};
+
+/// Runs `kernel` through `run_buffers` on `engine` and through `run` on
+/// the reference; asserts equal status and outputs within tolerance.
+fn same_as_reference<R: Real>(
+    engine: &Engine,
+    kernel: Kernel,
+    inputs: &[Vec<R>],
+    n: usize,
+) -> orient::RunInfo {
+    let spec = kernel.spec();
+    let bufs: Vec<HostBuffer<R>> = inputs
+        .iter()
+        .map(|v| {
+            let mut b = engine.alloc::<R>(v.len()).unwrap();
+            b.copy_from_slice(v);
+            b
+        })
+        .collect();
+    let mut outs: Vec<HostBuffer<R>> = spec
+        .outputs
+        .iter()
+        .map(|e| engine.alloc::<R>(n * e.width()).unwrap())
+        .collect();
+    let ins: Vec<&HostBuffer<R>> = bufs.iter().collect();
+    let mut out_refs: Vec<&mut HostBuffer<R>> = outs.iter_mut().collect();
+    let run = engine
+        .run_buffers(kernel, 0, &ins, &mut out_refs, Status::default())
+        .unwrap();
+    // The same job through plain slices on the same engine, then compared
+    // with the reference by the shared differential check.
+    let slices = diff_kernel::<R>(engine, kernel, inputs, n);
+    assert_eq!(run.status, slices.status, "{kernel:?} n={n}");
+    let mut want: Vec<Vec<R>> = spec
+        .outputs
+        .iter()
+        .map(|e| vec![R::default(); n * e.width()])
+        .collect();
+    {
+        let ins: Vec<&[R]> = inputs.iter().map(|v| v.as_slice()).collect();
+        let mut o: Vec<&mut [R]> = want.iter_mut().map(|v| v.as_mut_slice()).collect();
+        engine.run(kernel, &ins, &mut o).unwrap();
+    }
+    for (got, want) in outs.iter().zip(&want) {
+        let same = got.iter().zip(want).all(|(a, b)| {
+            a.to_f64().to_bits() == b.to_f64().to_bits() || (a.is_nan_r() && b.is_nan_r())
+        });
+        assert!(
+            same,
+            "{kernel:?} n={n}: in place differs from the slice run"
+        );
+    }
+    assert_no_validation_messages(engine);
+    run
+}
+
+trait NanR {
+    fn is_nan_r(&self) -> bool;
+}
+impl<R: Real> NanR for R {
+    fn is_nan_r(&self) -> bool {
+        self.to_f64().is_nan()
+    }
+}
+
+fn kernels() -> [Kernel; 5] {
+    [
+        Kernel::Rotate,
+        Kernel::RigidQuat,
+        Kernel::QuatToMatrix,
+        Kernel::Compose,
+        Kernel::RigidMatrix,
+    ]
+}
+
+#[test]
+fn gpu_buffers_are_device_memory_and_equal_the_slice_path() {
+    let engine = gpu(EngineConfig::default());
+    assert!(engine.alloc::<f32>(10).unwrap().is_device_memory());
+    assert!(engine.alloc::<f32>(0).unwrap().is_empty());
+    for kernel in kernels() {
+        for n in [0usize, 1, 5, 255, 256, 257, 8193] {
+            same_as_reference::<f32>(
+                &engine,
+                kernel,
+                &kernel_inputs::<f32>(kernel, n, n as u64),
+                n,
+            );
+            same_as_reference::<f64>(
+                &engine,
+                kernel,
+                &kernel_inputs::<f64>(kernel, n, 7 + n as u64),
+                n,
+            );
+        }
+    }
+}
+
+/// Lowered limits force many chunks, each binding the caller's buffers at
+/// an offset; broadcast inputs are bound whole in every chunk.
+#[test]
+fn gpu_buffers_in_chunks_at_offsets() {
+    let engine = gpu(EngineConfig {
+        max_workgroup_count: Some(1),
+        ..Default::default()
+    });
+    for kernel in kernels() {
+        let chunk = engine.chunk_elements::<f32>(kernel).unwrap();
+        for n in [chunk - 1, chunk, chunk + 1, 3 * chunk + 7] {
+            let each = kernel_inputs::<f32>(kernel, n, 3 + n as u64);
+            let run = same_as_reference::<f32>(&engine, kernel, &each, n);
+            assert_eq!(run.chunks, n.div_ceil(chunk), "{kernel:?} n={n}");
+            // Everything but the first input broadcast.
+            let mut one = each.clone();
+            for (k, v) in one.iter_mut().enumerate().skip(1) {
+                let w = kernel.spec().inputs[k].width();
+                v.drain(..v.len() - w);
+            }
+            same_as_reference::<f32>(&engine, kernel, &one, n);
+        }
+    }
+}
+
+/// Buffers of another engine, or of the CPU backend, still work (through
+/// the slice path), and the CPU backend's buffers are ordinary memory.
+#[test]
+fn foreign_and_cpu_buffers_fall_back_to_slices() {
+    let a = gpu(EngineConfig::default());
+    let b = gpu(EngineConfig::default());
+    let cpu = Engine::new(Backend::Cpu).unwrap();
+    assert!(!cpu.alloc::<f32>(3).unwrap().is_device_memory());
+    let n = 1000;
+    let ins = kernel_inputs::<f32>(Kernel::Rotate, n, 1);
+    let mut p = b.alloc::<f32>(3 * n).unwrap();
+    p.copy_from_slice(&ins[0]);
+    let mut q = cpu.alloc::<f32>(4 * n).unwrap();
+    q.copy_from_slice(&ins[1]);
+    let mut out = a.alloc::<f32>(3 * n).unwrap();
+    let run = a
+        .run_buffers(
+            Kernel::Rotate,
+            0,
+            &[&p, &q],
+            &mut [&mut out],
+            Status::default(),
+        )
+        .unwrap();
+    let mut want = vec![0.0f32; 3 * n];
+    let r = a
+        .run(Kernel::Rotate, &[&ins[0], &ins[1]], &mut [&mut want])
+        .unwrap();
+    assert_eq!(run.status, r.status);
+    let same = out
+        .iter()
+        .zip(&want)
+        .all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
+    assert!(same, "foreign buffers: output differs from the slice run");
+    // A length error is the same typed error as for slices.
+    let mut short = a.alloc::<f32>(3 * n - 3).unwrap();
+    let e = a
+        .run_buffers(
+            Kernel::Rotate,
+            0,
+            &[&p, &q],
+            &mut [&mut short],
+            Status::default(),
+        )
+        .unwrap_err();
+    assert!(matches!(e, orient::Error::OutputLength { .. }), "{e}");
+    assert_no_validation_messages(&a);
+}
