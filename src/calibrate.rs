@@ -10,7 +10,7 @@
 //! one to a few hundred milliseconds per kernel on lavapipe.
 //!
 //! Cache: `$ORIENT_CACHE_DIR`, else `$XDG_CACHE_HOME/orient`, else
-//! `$HOME/.cache/orient`, file `calibration-v1.txt`, one line per kernel
+//! `$HOME/.cache/orient`, file `calibration-v2.txt`, one line per kernel
 //! and precision, keyed by the orient version and the device-selecting
 //! environment (`ORIENT_DEVICE`, `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`).
 //! Delete the file to recalibrate.
@@ -27,7 +27,7 @@ use crate::{Backend, Engine, Real};
 /// costs 60-250 µs on lavapipe, in which the CPU finishes such a job.
 pub const MIN_GPU_N: usize = 4096;
 
-const FILE: &str = "calibration-v1.txt";
+const FILE: &str = "calibration-v2.txt";
 
 /// Cached crossovers (kernel name, f64) → element count.
 pub(crate) struct Calibration {

@@ -99,22 +99,35 @@ pub struct Point {
 pub struct Op {
     pub kernel: Kernel,
     pub one: bool,
+    /// The kernel's option word, with the name it goes by (`slerp`).
+    pub flags: Option<(u32, &'static str)>,
 }
 
 impl Op {
     /// Its name on the command line and in the report.
     pub fn name(self) -> String {
         let k = self.kernel.spec().name;
-        if self.one {
-            format!("{k}_one")
-        } else {
-            k.to_string()
+        match (self.flags, self.one) {
+            (Some((_, alias)), _) => alias.to_string(),
+            (None, true) => format!("{k}_one"),
+            (None, false) => k.to_string(),
         }
     }
 
-    /// Every op `--ops` accepts: each kernel, then the `_one` variants.
+    /// Every op `--ops` accepts: each kernel (`interpolate` with its
+    /// default method, lerp), `slerp` (interpolate by slerp), then the
+    /// `_one` variants.
     pub fn all() -> Vec<Op> {
-        let each = Kernel::ALL.iter().map(|&kernel| Op { kernel, one: false });
+        let each = Kernel::ALL.iter().map(|&kernel| Op {
+            kernel,
+            one: false,
+            flags: None,
+        });
+        let slerp = Op {
+            kernel: Kernel::Interpolate,
+            one: false,
+            flags: Some((orient::interp::Method::Slerp.flags(), "slerp")),
+        };
         let one = Kernel::ALL
             .iter()
             .filter(|k| {
@@ -123,8 +136,12 @@ impl Op {
                     && s.inputs[0] == orient::kernel::Elem::Vec3
                     && s.tables.is_empty()
             })
-            .map(|&kernel| Op { kernel, one: true });
-        each.chain(one).collect()
+            .map(|&kernel| Op {
+                kernel,
+                one: true,
+                flags: None,
+            });
+        each.chain([slerp]).chain(one).collect()
     }
 
     /// Whether input `k` is one shared element.
@@ -137,6 +154,7 @@ impl Op {
 /// reused from call to call (`Engine::run_reusing`), as the outputs are.
 struct Job<R: Real> {
     kernel: Kernel,
+    flags: u32,
     ins: Vec<Vec<R>>,
     outs: Vec<Vec<R>>,
     status: orient::Status,
@@ -160,6 +178,7 @@ impl<R: Real> Job<R> {
             .collect();
         Ok(Job {
             kernel,
+            flags: op.flags.map_or(0, |f| f.0),
             ins,
             outs,
             status: orient::Status::default(),
@@ -170,7 +189,7 @@ impl<R: Real> Job<R> {
         let ins: Vec<&[R]> = self.ins.iter().map(|v| v.as_slice()).collect();
         let mut outs: Vec<&mut [R]> = self.outs.iter_mut().map(|v| v.as_mut_slice()).collect();
         let status = std::mem::take(&mut self.status);
-        let mut info = engine.run_reusing(self.kernel, 0, &ins, &[], &mut outs, status)?;
+        let mut info = engine.run_reusing(self.kernel, self.flags, &ins, &[], &mut outs, status)?;
         self.status = std::mem::take(&mut info.status);
         Ok(info)
     }
@@ -202,12 +221,12 @@ impl<R: Real> Job<R> {
             outs.push(engine.alloc::<R>(v.len())?);
         }
         let mut status = orient::Status::default();
-        let kernel = self.kernel;
+        let (kernel, flags) = (self.kernel, self.flags);
         time_calls(reps, || {
             let in_refs: Vec<&orient::HostBuffer<R>> = ins.iter().collect();
             let mut out_refs: Vec<&mut orient::HostBuffer<R>> = outs.iter_mut().collect();
             let reuse = std::mem::take(&mut status);
-            let mut info = engine.run_buffers(kernel, 0, &in_refs, &mut out_refs, reuse)?;
+            let mut info = engine.run_buffers(kernel, flags, &in_refs, &mut out_refs, reuse)?;
             status = std::mem::take(&mut info.status);
             Ok(info)
         })
@@ -424,7 +443,12 @@ fn bench<R: Real>(
             let t = Instant::now();
             fresh.prepare::<R>(kernel)?;
             let create = t.elapsed();
-            let mut job = Job::<R>::new(Op { kernel, one: false }, 1, &reference)?;
+            let op = Op {
+                kernel,
+                one: false,
+                flags: None,
+            };
+            let mut job = Job::<R>::new(op, 1, &reference)?;
             let t = Instant::now();
             job.run(&fresh)?;
             let first = t.elapsed();
