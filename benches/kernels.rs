@@ -51,11 +51,17 @@ fn kernels(c: &mut Criterion) {
         group.throughput(Throughput::Elements(N as u64));
         group.sample_size(10);
         for (name, engine) in &engines {
+            // Status words reused from call to call, as the outputs are.
+            let mut status = orient::Status::default();
             group.bench_function(BenchmarkId::new(*name, N), |b| {
                 b.iter(|| {
                     let mut outs: Vec<&mut [f32]> =
                         outputs.iter_mut().map(|v| v.as_mut_slice()).collect();
-                    engine.run(kernel, &ins, &mut outs).expect("run")
+                    let reuse = std::mem::take(&mut status);
+                    let info = engine
+                        .run_reusing(kernel, 0, &ins, &[], &mut outs, reuse)
+                        .expect("run");
+                    status = info.status;
                 })
             });
         }

@@ -4,14 +4,15 @@
 //!
 //! Measurement (the first `Auto` call of a kernel with at least
 //! [`MIN_GPU_N`] elements, when no cached value exists): both backends run
-//! the kernel on 2^16 and 2^19 seeded elements (one warm-up, then the best
-//! of three), a line `a + b n` is fitted to each, and the crossover is
+//! the kernel on 2^16 and 2^20 seeded elements (one warm-up, then the best
+//! of five), a line `a + b n` is fitted to each, and the crossover is
 //! where they meet (never, if the GPU's slope is not smaller). This costs
-//! one to a few hundred milliseconds per kernel on lavapipe.
+//! 0.2 to 1 s per kernel (and option word) on lavapipe, once.
 //!
 //! Cache: `$ORIENT_CACHE_DIR`, else `$XDG_CACHE_HOME/orient`, else
-//! `$HOME/.cache/orient`, file `calibration-v2.txt`, one line per kernel
-//! and precision, keyed by the orient version and the device-selecting
+//! `$HOME/.cache/orient`, file `calibration-v2.txt`, one line per kernel,
+//! option word (a convert or interpolate kernel's cost depends on it) and
+//! precision, keyed by the orient version and the device-selecting
 //! environment (`ORIENT_DEVICE`, `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`).
 //! Delete the file to recalibrate.
 
@@ -89,17 +90,17 @@ impl Calibration {
         }
     }
 
-    /// The cached crossover of `kernel`, if measured.
-    pub(crate) fn threshold(&self, kernel: Kernel, f64: bool) -> Option<u64> {
+    /// The cached crossover of `kernel` with option word `flags`, if measured.
+    pub(crate) fn threshold(&self, kernel: Kernel, flags: u32, f64: bool) -> Option<u64> {
         let map = self.map.lock().ok()?;
-        map.get(&(kernel.spec().name.to_string(), f64)).copied()
+        map.get(&(entry_name(kernel, flags), f64)).copied()
     }
 
     /// Remembers a crossover and rewrites the cache file (atomically; a
     /// cache that cannot be written only costs a re-measurement later).
-    pub(crate) fn store(&self, kernel: Kernel, f64: bool, n: u64) {
+    pub(crate) fn store(&self, kernel: Kernel, flags: u32, f64: bool, n: u64) {
         let Ok(mut map) = self.map.lock() else { return };
-        map.insert((kernel.spec().name.to_string(), f64), n);
+        map.insert((entry_name(kernel, flags), f64), n);
         let Some(path) = &self.path else { return };
         let mut lines: Vec<String> = std::fs::read_to_string(path)
             .unwrap_or_default()
@@ -124,6 +125,16 @@ impl Calibration {
             let _ = std::fs::rename(&tmp, path);
         }
         let _ = std::fs::remove_file(&tmp);
+    }
+}
+
+/// A cache entry's name: the kernel's, with its option word when it has
+/// one (`interpolate:2` is slerp), since the cost of a convert or
+/// interpolate kernel depends on it.
+fn entry_name(kernel: Kernel, flags: u32) -> String {
+    match flags {
+        0 => kernel.spec().name.to_string(),
+        f => format!("{}:{f}", kernel.spec().name),
     }
 }
 
@@ -155,11 +166,12 @@ fn inputs<R: Real>(elem: Elem, n: usize, seed: u64) -> Vec<R> {
     v
 }
 
-/// Best of three after a warm-up.
+/// Best of five after a warm-up.
 fn time<R: Real>(
     engine: &Engine,
     backend: Backend,
     kernel: Kernel,
+    flags: u32,
     ins: &[Vec<R>],
     n: usize,
 ) -> Option<Duration> {
@@ -172,14 +184,14 @@ fn time<R: Real>(
         .map(|e| vec![R::default(); n * e.width()])
         .collect();
     let mut best = Duration::MAX;
-    for rep in 0..4 {
+    for rep in 0..6 {
         let mut o: Vec<&mut [R]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
         let t = Instant::now();
         engine
             .execute(
                 backend,
                 kernel,
-                0,
+                flags,
                 n,
                 &refs,
                 &bcast,
@@ -197,8 +209,8 @@ fn time<R: Real>(
 
 /// Measures the element count from which the GPU is faster (u64::MAX:
 /// never). See the module documentation.
-pub(crate) fn measure<R: Real>(engine: &Engine, kernel: Kernel) -> u64 {
-    let (n1, n2) = (1usize << 16, 1usize << 19);
+pub(crate) fn measure<R: Real>(engine: &Engine, kernel: Kernel, flags: u32) -> u64 {
+    let (n1, n2) = (1usize << 16, 1usize << 20);
     let spec = kernel.spec();
     let fit = |backend: Backend| -> Option<(f64, f64)> {
         let mut t = [0.0; 2];
@@ -209,7 +221,7 @@ pub(crate) fn measure<R: Real>(engine: &Engine, kernel: Kernel) -> u64 {
                 .enumerate()
                 .map(|(k, &e)| inputs::<R>(e, n, k as u64 + 1))
                 .collect();
-            t[i] = time(engine, backend, kernel, &ins, n)?.as_secs_f64();
+            t[i] = time(engine, backend, kernel, flags, &ins, n)?.as_secs_f64();
         }
         let slope = (t[1] - t[0]) / (n2 - n1) as f64;
         Some((t[0] - slope * n1 as f64, slope))

@@ -11,7 +11,7 @@ fn auto_calibrates_once_and_caches() {
     let dir = std::env::temp_dir().join(format!("orient-auto-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::env::set_var("ORIENT_CACHE_DIR", &dir);
-    let file = dir.join("calibration-v1.txt");
+    let file = dir.join("calibration-v2.txt");
 
     let auto = Engine::new(Backend::Auto).unwrap();
     let small = vec![[1.0f32, 0.0, 0.0]; 100];
@@ -69,5 +69,22 @@ fn auto_calibrates_once_and_caches() {
             "the CPU won: Vulkan was never started"
         );
     }
+
+    // A kernel's cost depends on its option word: slerp is calibrated
+    // apart from interpolate's default (lerp).
+    let slerp = orient::interp::Method::Slerp.flags();
+    let a = vec![0.0f32, 0.0, 0.0, 1.0].repeat(n);
+    let b = vec![0.0f32, 0.0, 1.0, 0.0].repeat(n);
+    let t = vec![0.5f32; n];
+    let mut qs = vec![0.0f32; 4 * n];
+    again
+        .run_with(Kernel::Interpolate, slerp, &[&a, &b, &t], &mut [&mut qs])
+        .unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        text.contains(&format!(" interpolate:{slerp} f32 ")),
+        "slerp has its own entry:\n{text}"
+    );
+    assert!((qs[2] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-6);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -234,7 +234,8 @@ impl<R: Real> Job<R> {
 }
 
 /// Median wall time and (GPU) kernel time of `call` after one warm-up
-/// call: at least 3 calls, more while under ~1.5 s, at most `reps`.
+/// call: `reps` calls and at least 0.3 s of them (at most 1000), but no
+/// more than ~1.5 s once 3 calls are done.
 fn time_calls(
     reps: usize,
     mut call: impl FnMut() -> Result<orient::RunInfo, Failure>,
@@ -243,7 +244,15 @@ fn time_calls(
     let mut walls = Vec::new();
     let mut kernels = Vec::new();
     let start = Instant::now();
-    while walls.len() < reps && (walls.len() < 3 || start.elapsed() < Duration::from_millis(1500)) {
+    loop {
+        // Small jobs: calls for at least 0.3 s (a median of many); large
+        // ones: `reps` calls, cut short after 1.5 s (but at least 3).
+        let spent = start.elapsed();
+        let enough = walls.len() >= reps.max(3) && spent >= Duration::from_millis(300);
+        let long = walls.len() >= 3 && spent >= Duration::from_millis(1500);
+        if enough || long || walls.len() >= 1000 {
+            break;
+        }
         let t = Instant::now();
         let info = call()?;
         walls.push(t.elapsed());
