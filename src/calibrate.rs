@@ -155,10 +155,27 @@ fn inputs<R: Real>(elem: Elem, n: usize, seed: u64) -> Vec<R> {
                 let l = q.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-3);
                 v.extend(q.map(|x| R::from_f64(x / l)));
             }
-            // A rotation about z keeps the matrix valid without a conversion.
+            // The matrix of a random unit quaternion: general rotations, so
+            // that a kernel's branches (Shepperd's pivot) are as mixed as
+            // in real data, not all alike.
             Elem::Mat3 => {
-                let (c, s) = (next().cos(), (1.0 - next().cos().powi(2)).sqrt());
-                v.extend([c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0].map(R::from_f64));
+                let q = [next(), next(), next(), next()];
+                let l = q.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-3);
+                let [x, y, z, w] = q.map(|c| c / l);
+                v.extend(
+                    [
+                        1.0 - 2.0 * (y * y + z * z),
+                        2.0 * (x * y - w * z),
+                        2.0 * (x * z + w * y),
+                        2.0 * (x * y + w * z),
+                        1.0 - 2.0 * (x * x + z * z),
+                        2.0 * (y * z - w * x),
+                        2.0 * (x * z - w * y),
+                        2.0 * (y * z + w * x),
+                        1.0 - 2.0 * (x * x + y * y),
+                    ]
+                    .map(R::from_f64),
+                );
             }
             _ => v.extend((0..elem.width()).map(|_| R::from_f64(next()))),
         }

@@ -73,8 +73,8 @@ fn auto_calibrates_once_and_caches() {
     // A kernel's cost depends on its option word: slerp is calibrated
     // apart from interpolate's default (lerp).
     let slerp = orient::interp::Method::Slerp.flags();
-    let a = vec![0.0f32, 0.0, 0.0, 1.0].repeat(n);
-    let b = vec![0.0f32, 0.0, 1.0, 0.0].repeat(n);
+    let a = [0.0f32, 0.0, 0.0, 1.0].repeat(n);
+    let b = [0.0f32, 0.0, 1.0, 0.0].repeat(n);
     let t = vec![0.5f32; n];
     let mut qs = vec![0.0f32; 4 * n];
     again
