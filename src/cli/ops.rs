@@ -42,11 +42,14 @@ fn run<R: Real>(
     n_out: usize,
     status: &mut [u32],
 ) -> Result<Vec<R>, Failure> {
-    let width = kernel.spec().outputs[0].width();
-    let mut out = vec![R::default(); n_out * width];
-    let info = engine.run(kernel, inputs, &mut [&mut out])?;
-    io::merge(status, &info.status);
-    Ok(out)
+    run_spare(
+        engine,
+        &mut stream::Spare::default(),
+        kernel,
+        inputs,
+        n_out,
+        status,
+    )
 }
 
 /// [`run`] into the buffers of `spare` (an earlier chunk's), which the

@@ -89,6 +89,17 @@ crate::cpu::twin! {
         }
     }
 
+    /// The translations of elements `first..first + n`: a block of LANES
+    /// copies of a shared one (zeros without any), and the range's own
+    /// scalars when there is one per element.
+    fn translations<'a>(trans: Option<Arg<'a, R>>, first: usize, n: usize) -> ([R; 3 * LANES], Option<&'a [R]>) {
+        match trans {
+            Some(t) if t.broadcast => (std::array::from_fn(|k| t.data[k % 3]), None),
+            Some(t) => ([0.0; 3 * LANES], Some(&t.data[first * 3..(first + n) * 3])),
+            None => ([0.0; 3 * LANES], None),
+        }
+    }
+
     /// Every point of `status`'s range by one matrix: blocks of LANES, then
     /// the tail one point at a time through the same function.
     fn affine_all(
@@ -102,8 +113,7 @@ crate::cpu::twin! {
     ) {
         let n = status.len();
         let pts = &points[first * 3..(first + n) * 3];
-        let one: [R; 3 * LANES] = std::array::from_fn(|k| trans.data[k % 3]);
-        let each = (!trans.broadcast).then(|| &trans.data[first * 3..(first + n) * 3]);
+        let (one, each) = translations(Some(trans), first, n);
         let w = 3 * LANES;
         let blocks = n / LANES;
         for b in 0..blocks {
@@ -257,13 +267,7 @@ crate::cpu::twin! {
         let n = status.len();
         let pts = &ins[0].data[first * 3..(first + n) * 3];
         let trans = if ADD { Some(ins[2]) } else { None };
-        let t_one: [R; 3 * LANES] = match trans {
-            Some(t) if t.broadcast => std::array::from_fn(|k| t.data[k % 3]),
-            _ => [0.0; 3 * LANES],
-        };
-        let t_each = trans
-            .filter(|t| !t.broadcast)
-            .map(|t| &t.data[first * 3..(first + n) * 3]);
+        let (t_one, t_each) = translations(trans, first, n);
         let q_at = |a: usize, b: usize| if SHARED { qs } else { &qs[4 * a..4 * b] };
         let w = 3 * LANES;
         let blocks = n / LANES;

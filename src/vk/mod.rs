@@ -696,12 +696,7 @@ impl Gpu {
     /// Creates the pipeline of `kernel` now (it is otherwise created by the
     /// first job that needs it).
     pub(crate) fn prepare(&self, kernel: Kernel, f64: bool) -> Result<()> {
-        if f64 && !self.device.info.shader_f64 {
-            return Err(Error::Unsupported(format!(
-                "shaderFloat64 on {}",
-                self.device.info.name
-            )));
-        }
+        self.usable(f64)?;
         let mut state = self
             .state
             .lock()
@@ -915,6 +910,21 @@ impl Gpu {
         }
     }
 
+    /// Whether a job may run: the device is not lost, and f64 jobs need
+    /// shaderFloat64.
+    fn usable(&self, f64: bool) -> Result<()> {
+        if self.device.lost.load(Ordering::SeqCst) {
+            return Err(Error::DeviceLost("an earlier job lost this device".into()));
+        }
+        if f64 && !self.device.info.shader_f64 {
+            return Err(Error::Unsupported(format!(
+                "shaderFloat64 on {}",
+                self.device.info.name
+            )));
+        }
+        Ok(())
+    }
+
     /// Runs `kernel` over `n` elements: `inputs` (flat scalars) and
     /// `outputs` (flat scalars, `n` elements each) as in the kernel table,
     /// `status` one word per element; `tables` are bound whole in every
@@ -930,15 +940,7 @@ impl Gpu {
         outputs: &mut [&mut [R]],
         status: &mut [u32],
     ) -> Result<GpuRun> {
-        if self.device.lost.load(Ordering::SeqCst) {
-            return Err(Error::DeviceLost("an earlier job lost this device".into()));
-        }
-        if R::IS_F64 && !self.device.info.shader_f64 {
-            return Err(Error::Unsupported(format!(
-                "shaderFloat64 on {}",
-                self.device.info.name
-            )));
-        }
+        self.usable(R::IS_F64)?;
         let spec: &KernelSpec = kernel.spec();
         if n == 0 {
             return Ok(GpuRun {
@@ -1311,15 +1313,7 @@ impl Gpu {
         outputs: &[&MappedBuffer],
         status: &mut [u32],
     ) -> Result<GpuRun> {
-        if self.device.lost.load(Ordering::SeqCst) {
-            return Err(Error::DeviceLost("an earlier job lost this device".into()));
-        }
-        if R::IS_F64 && !self.device.info.shader_f64 {
-            return Err(Error::Unsupported(format!(
-                "shaderFloat64 on {}",
-                self.device.info.name
-            )));
-        }
+        self.usable(R::IS_F64)?;
         let spec = kernel.spec();
         if n == 0 {
             return Ok(GpuRun {
