@@ -69,17 +69,23 @@ impl Renderer {
             let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
             let mut features =
                 vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
-            let mut messenger = vk::DebugUtilsMessengerCreateInfoEXT::default()
-                .message_severity(
-                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
-                        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
-                )
-                .message_type(
-                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
-                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-                )
-                .pfn_user_callback(Some(on_message));
+            // One create info for the instance's chain (messages during
+            // instance creation) and a fresh one, with no pNext, for the
+            // messenger itself.
+            let messenger_info = || {
+                vk::DebugUtilsMessengerCreateInfoEXT::default()
+                    .message_severity(
+                        vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                            | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                    )
+                    .message_type(
+                        vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                            | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                            | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                    )
+                    .pfn_user_callback(Some(on_message))
+            };
+            let mut messenger = messenger_info();
             let info = vk::InstanceCreateInfo::default()
                 .application_info(&app)
                 .enabled_layer_names(&layers)
@@ -90,7 +96,9 @@ impl Renderer {
                 .create_instance(&info, None)
                 .expect("instance with validation");
             let du = ash::ext::debug_utils::Instance::new(&entry, &instance);
-            let m = du.create_debug_utils_messenger(&messenger, None).unwrap();
+            let m = du
+                .create_debug_utils_messenger(&messenger_info(), None)
+                .unwrap();
             let phys = instance.enumerate_physical_devices().unwrap()[0];
             let family = instance
                 .get_physical_device_queue_family_properties(phys)
@@ -215,7 +223,8 @@ fn barrier(
 pub struct Report {
     /// Every validation-layer message (none expected).
     pub messages: Vec<String>,
-    /// Largest |GPU - reference| over checked matrix entries.
+    /// Largest |GPU - reference| over checked matrix entries (and, relative
+    /// to max(1, |reference|), over the rotated particles).
     pub max_diff: f32,
     /// Wall time of each frame (record, submit, wait).
     pub frame_times: Vec<std::time::Duration>,
@@ -423,6 +432,87 @@ pub fn run(frames: usize, tracks: usize) -> Report {
             }
         }
     }
+    // The renderer also turns its m particles by one rotation: `rotate`, a
+    // packed kernel, whose bindings are rounded up to a whole 4-scalar
+    // word (`Kernel::binding_bytes`), so the buffers are sized by it; m is
+    // not a multiple of 4, so the tail group is partial.
+    let m = 1001usize;
+    let pts: Vec<f32> = (0..3 * m).map(|i| (i % 17) as f32 - 8.0).collect();
+    let q = [0.0f32, 0.0, 0.6, 0.8];
+    let rot = Kernel::Rotate;
+    let (p_b, q_b) = (
+        r.buffer(rot.binding_bytes(m as u64, 3, 4)),
+        r.buffer(rot.binding_bytes(1, 4, 4)),
+    );
+    let (o_b, s_b) = (
+        r.buffer(rot.binding_bytes(m as u64, 3, 4)),
+        r.buffer(rot.binding_bytes(m as u64, 1, 4)),
+    );
+    r.write(&p_b, &pts);
+    r.write(&q_b, &q);
+    // SAFETY (particles): recording and submitting one more command buffer;
+    // the previous frame's fence was waited for.
+    unsafe {
+        r.device
+            .begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+            .unwrap();
+        barrier(
+            &r,
+            cmd,
+            (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_WRITE),
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            ),
+        );
+        engine
+            .record::<f32>(
+                cmd,
+                rot,
+                0,
+                m as u32,
+                &Recording {
+                    inputs: &[slice(&p_b, m), slice(&q_b, 1)],
+                    outputs: &[slice(&o_b, m)],
+                    status: slice(&s_b, m),
+                    tables: &[],
+                },
+            )
+            .unwrap();
+        barrier(
+            &r,
+            cmd,
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            ),
+            (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+        );
+        r.device.end_command_buffer(cmd).unwrap();
+        let cmds = [cmd];
+        r.device
+            .queue_submit(
+                r.queue,
+                &[vk::SubmitInfo::default().command_buffers(&cmds)],
+                fence,
+            )
+            .unwrap();
+        r.device.wait_for_fences(&[fence], true, u64::MAX).unwrap();
+        r.device.reset_fences(&[fence]).unwrap();
+    }
+    let got: Vec<f32> = r.read(&o_b, 3 * m);
+    let status: Vec<u32> = r.read(&s_b, m);
+    if let Some(bad) = status.iter().position(|&s| s != 0) {
+        MESSAGES.lock().unwrap().push(format!(
+            "particles: status {:#x} at point {bad}",
+            status[bad]
+        ));
+    }
+    let mut want = vec![0.0f32; 3 * m];
+    reference.run(rot, &[&pts, &q], &mut [&mut want]).unwrap();
+    for (a, b) in got.iter().zip(&want) {
+        max_diff = max_diff.max((a - b).abs() / b.abs().max(1.0));
+    }
     drop(engine);
     // SAFETY: the engine is gone and waited for the device; tear down.
     unsafe {
@@ -431,7 +521,8 @@ pub fn run(frames: usize, tracks: usize) -> Report {
         r.device.destroy_command_pool(pool, None);
     }
     for b in [
-        times_b, keys_b, staging_b, koff_b, soff_b, at_b, out_b, status_b, readback_b,
+        times_b, keys_b, staging_b, koff_b, soff_b, at_b, out_b, status_b, readback_b, p_b, q_b,
+        o_b, s_b,
     ] {
         r.free(b);
     }
