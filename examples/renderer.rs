@@ -191,6 +191,29 @@ impl Renderer {
         out
     }
 
+    /// Ends `cmd`, submits it and waits for `fence` (then resets it).
+    ///
+    /// # Safety
+    /// `cmd` must be recording on this device and `fence` unsignaled.
+    unsafe fn submit_and_wait(&self, cmd: vk::CommandBuffer, fence: vk::Fence) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            self.device.end_command_buffer(cmd).unwrap();
+            let cmds = [cmd];
+            self.device
+                .queue_submit(
+                    self.queue,
+                    &[vk::SubmitInfo::default().command_buffers(&cmds)],
+                    fence,
+                )
+                .unwrap();
+            self.device
+                .wait_for_fences(&[fence], true, u64::MAX)
+                .unwrap();
+            self.device.reset_fences(&[fence]).unwrap();
+        }
+    }
+
     fn free(&self, b: Buf) {
         // SAFETY: the device is idle when buffers are freed.
         unsafe {
@@ -386,17 +409,7 @@ pub fn run(frames: usize, tracks: usize) -> Report {
                 ),
                 (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
             );
-            r.device.end_command_buffer(cmd).unwrap();
-            let cmds = [cmd];
-            r.device
-                .queue_submit(
-                    r.queue,
-                    &[vk::SubmitInfo::default().command_buffers(&cmds)],
-                    fence,
-                )
-                .unwrap();
-            r.device.wait_for_fences(&[fence], true, u64::MAX).unwrap();
-            r.device.reset_fences(&[fence]).unwrap();
+            r.submit_and_wait(cmd, fence);
         }
         frame_times.push(started.elapsed());
         let got: Vec<[f32; 9]> = r.read(&readback_b, n);
@@ -488,17 +501,7 @@ pub fn run(frames: usize, tracks: usize) -> Report {
             ),
             (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
         );
-        r.device.end_command_buffer(cmd).unwrap();
-        let cmds = [cmd];
-        r.device
-            .queue_submit(
-                r.queue,
-                &[vk::SubmitInfo::default().command_buffers(&cmds)],
-                fence,
-            )
-            .unwrap();
-        r.device.wait_for_fences(&[fence], true, u64::MAX).unwrap();
-        r.device.reset_fences(&[fence]).unwrap();
+        r.submit_and_wait(cmd, fence);
     }
     let got: Vec<f32> = r.read(&o_b, 3 * m);
     let status: Vec<u32> = r.read(&s_b, m);

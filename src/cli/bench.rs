@@ -467,28 +467,20 @@ fn bench<R: Real>(
             compile.push((kernel.spec().name, create, first, second));
         }
     }
+    let report = Report {
+        device: &device,
+        driver: &driver,
+        ceil: &ceil,
+        points: &points,
+        latency: &latency,
+        engine_create,
+        compile: &compile,
+        dtype: R::NAME,
+    };
     if as_json {
-        print_json(
-            &device,
-            &driver,
-            &ceil,
-            &points,
-            &latency,
-            engine_create,
-            &compile,
-            R::NAME,
-        );
+        print_json(&report);
     } else {
-        print_table(
-            &device,
-            &driver,
-            &ceil,
-            &points,
-            &latency,
-            engine_create,
-            &compile,
-            R::NAME,
-        );
+        print_table(&report);
     }
     if let Some(path) = plot {
         let svg = super::plot::throughput_svg(&points, &ceil, &device, R::NAME);
@@ -502,17 +494,30 @@ fn bench<R: Real>(
 type Latency<'a> = (usize, &'a str, Duration);
 type Compile<'a> = (&'a str, Duration, Duration, Duration);
 
-#[allow(clippy::too_many_arguments)]
-fn print_table(
-    device: &str,
-    driver: &str,
-    ceil: &Ceiling,
-    points: &[Point],
-    latency: &[Latency<'_>],
+/// Everything one run measured, as the text and JSON printers take it.
+#[derive(Clone, Copy)]
+struct Report<'a> {
+    device: &'a str,
+    driver: &'a str,
+    ceil: &'a Ceiling,
+    points: &'a [Point],
+    latency: &'a [Latency<'a>],
     engine_create: Duration,
-    compile: &[Compile<'_>],
-    dtype: &str,
-) {
+    compile: &'a [Compile<'a>],
+    dtype: &'a str,
+}
+
+fn print_table(r: &Report<'_>) {
+    let Report {
+        device,
+        driver,
+        ceil,
+        points,
+        latency,
+        engine_create,
+        compile,
+        dtype,
+    } = *r;
     println!("orient bench ({dtype}) on {device} [{driver}]");
     println!(
         "memory ceiling ({} threads, {} MiB arrays): copy {:.1} GB/s, triad {:.1} GB/s",
@@ -557,17 +562,17 @@ fn print_table(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn print_json(
-    device: &str,
-    driver: &str,
-    ceil: &Ceiling,
-    points: &[Point],
-    latency: &[Latency<'_>],
-    engine_create: Duration,
-    compile: &[Compile<'_>],
-    dtype: &str,
-) {
+fn print_json(r: &Report<'_>) {
+    let Report {
+        device,
+        driver,
+        ceil,
+        points,
+        latency,
+        engine_create,
+        compile,
+        dtype,
+    } = *r;
     let results: Vec<String> = points
         .iter()
         .map(|p| {

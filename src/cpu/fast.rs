@@ -241,16 +241,22 @@ crate::cpu::twin! {
     /// shared quaternion is normalized once by the same [`normalize`] the
     /// per-point lanes use, so a point's result does not depend on whether
     /// the job (or a streamed chunk of it) broadcast it.
-    fn quat_all<const ADD: bool>(kernel: crate::Kernel, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize) {
+    /// Returns false, having done nothing, when a shared quaternion is
+    /// [`undecided`] (the twin loop then runs the range).
+    fn quat_all<const ADD: bool>(kernel: crate::Kernel, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize) -> bool {
         if ins[1].broadcast {
             let q: [R; 4] = ins[1].data[..4].try_into().expect("four scalars");
             let (u, n2) = normalize(q);
+            if undecided(n2) {
+                return false;
+            }
             quat_range::<ADD, true>(kernel, ins, &u, n2, out, status, first)
         } else {
             let n = status.len();
             let qs = &ins[1].data[first * 4..(first + n) * 4];
             quat_range::<ADD, false>(kernel, ins, qs, 0.0, out, status, first)
         }
+        true
     }
 
     /// [`quat_all`] with `qs` as [`quat_lanes`] takes it (the range's
@@ -312,12 +318,15 @@ crate::cpu::twin! {
                         return affine_all(&rows, ins[0].data, ins[2], outs[0], st, first, st_base);
                     }
                 }
-            } else if !ins[1].broadcast || !undecided(load4(&ins[1].data[..4]).length_squared()) {
-                return if add {
+            } else {
+                let done = if add {
                     quat_all::<true>(kernel, ins, outs[0], st, first)
                 } else {
                     quat_all::<false>(kernel, ins, outs[0], st, first)
                 };
+                if done {
+                    return;
+                }
             }
         }
         // Rare shapes (one point against many rotations, an invalid shared

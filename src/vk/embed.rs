@@ -274,7 +274,7 @@ impl Gpu {
             let p = self.pipeline(&mut state, kernel, R::IS_F64)?;
             (p.raw, p.layout, p.set_layout, p.workgroup)
         };
-        let groups = n.div_ceil(workgroup * kernel.elems_per_invocation());
+        let groups = super::workgroups(kernel, workgroup, n);
         if groups > self.device.info.max_workgroup_count[0] {
             return Err(Error::Config(format!(
                 "{name}: {n} elements need {groups} workgroups, more than maxComputeWorkGroupCount[0] ({}); record several dispatches",
@@ -303,20 +303,7 @@ impl Gpu {
         // SAFETY: `cmd` is recording on this device (caller's contract); the
         // pipeline, layout and set are orient's and live until the engine
         // is dropped, which waits for the device to be idle.
-        unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
-            d.cmd_push_constants(
-                cmd,
-                layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                bytemuck::cast_slice(&push),
-            );
-            if groups > 0 {
-                d.cmd_dispatch(cmd, groups, 1, 1);
-            }
-        }
+        unsafe { super::cmd_kernel(d, cmd, (raw, layout, set), &push, groups) };
         Ok(())
     }
 

@@ -1048,7 +1048,8 @@ impl Gpu {
                 f64: R::IS_F64,
             };
             let bindings = slot_bindings(&state, kernel, inputs, &widths, &table_ranges, len, size);
-            let t = self.dispatch(&mut state, kernel, &job, &bindings, bcast_mask(inputs))?;
+            let bcast = bcast_mask(inputs.iter().map(|a| a.broadcast));
+            let t = self.dispatch(&mut state, kernel, &job, &bindings, bcast)?;
             match t {
                 Some(t) => total += t,
                 None => timed = false,
@@ -1096,7 +1097,7 @@ impl Gpu {
             (p.raw, p.layout, p.set, p.workgroup)
         };
         let push: [u32; 4] = [len as u32, bcast, flags, job.first];
-        let groups = (len as u32).div_ceil(workgroup * kernel.elems_per_invocation());
+        let groups = workgroups(kernel, workgroup, len as u32);
         let timed = state.queries != vk::QueryPool::null();
         // SAFETY (this block): the previous submission has completed (we
         // waited on its fence), so the descriptor set and command buffer are
@@ -1118,16 +1119,7 @@ impl Gpu {
                 d.cmd_reset_query_pool(cmd, state.queries, 0, 2);
                 d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, state.queries, 0);
             }
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
-            d.cmd_push_constants(
-                cmd,
-                layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                bytemuck::cast_slice(&push),
-            );
-            d.cmd_dispatch(cmd, groups, 1, 1);
+            cmd_kernel(d, cmd, (raw, layout, set), &push, groups);
             let barrier = [vk::MemoryBarrier::default()
                 .src_access_mask(vk::AccessFlags::SHADER_WRITE)
                 .dst_access_mask(vk::AccessFlags::HOST_READ)];
@@ -1359,11 +1351,7 @@ impl Gpu {
             status_slot,
             kernel.binding_bytes(chunk as u64, 1, 4),
         )?;
-        let bcast = inputs
-            .iter()
-            .enumerate()
-            .filter(|(_, a)| a.broadcast)
-            .fold(0, |m, (k, _)| m | (1 << k));
+        let bcast = bcast_mask(inputs.iter().map(|a| a.broadcast));
         let (mut total, mut timed, mut chunks, mut start) = (Duration::ZERO, true, 0, 0);
         while start < n {
             let len = chunk.min(n - start);
@@ -1410,12 +1398,49 @@ impl Gpu {
 }
 
 /// Bit k set for each broadcast input k (the shader's `pc.bcast`).
-fn bcast_mask<R>(inputs: &[GpuArg<'_, R>]) -> u32 {
-    inputs
-        .iter()
+fn bcast_mask(broadcast: impl IntoIterator<Item = bool>) -> u32 {
+    broadcast
+        .into_iter()
         .enumerate()
-        .filter(|(_, a)| a.broadcast)
+        .filter(|&(_, b)| b)
         .fold(0, |m, (k, _)| m | (1 << k))
+}
+
+/// Workgroups of `workgroup` invocations that `n` elements of `kernel`
+/// need (each invocation handles `elems_per_invocation` of them).
+fn workgroups(kernel: Kernel, workgroup: u32, n: u32) -> u32 {
+    n.div_ceil(workgroup * kernel.elems_per_invocation())
+}
+
+/// Records one kernel dispatch into `cmd`: pipeline, descriptor set, push
+/// constants, then `groups` workgroups (none when 0). The one place both
+/// the engine's own jobs and `Engine::record` record a kernel.
+///
+/// # Safety
+/// `cmd` must be recording on `d`; the pipeline, layout and set must be
+/// live objects of `d` that outlive the command buffer's execution.
+unsafe fn cmd_kernel(
+    d: &ash::Device,
+    cmd: vk::CommandBuffer,
+    (raw, layout, set): (vk::Pipeline, vk::PipelineLayout, vk::DescriptorSet),
+    push: &[u32; 4],
+    groups: u32,
+) {
+    // SAFETY: guaranteed by the caller.
+    unsafe {
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, raw);
+        d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+        d.cmd_push_constants(
+            cmd,
+            layout,
+            vk::ShaderStageFlags::COMPUTE,
+            0,
+            bytemuck::cast_slice(push),
+        );
+        if groups > 0 {
+            d.cmd_dispatch(cmd, groups, 1, 1);
+        }
+    }
 }
 
 /// The bindings of a chunk of `len` elements held in the engine's slots:
