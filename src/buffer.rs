@@ -10,6 +10,7 @@
 //! could reach. On the other backends (and for buffers of another engine)
 //! it is ordinary memory and `run_buffers` is [`Engine::run_reusing`].
 
+use crate::kernel::Table;
 use crate::status::Status;
 #[cfg(feature = "gpu")]
 use crate::{engine::job_shape, Backend};
@@ -116,7 +117,7 @@ impl Engine {
     /// let h = std::f32::consts::FRAC_1_SQRT_2;
     /// q.copy_from_slice(&[0.0, 0.0, h, h]); // 90 degrees about z
     /// let mut out = engine.alloc::<f32>(3 * 4)?;
-    /// let info = engine.run_buffers(Kernel::Rotate, 0, &[&points, &q], &mut [&mut out], Status::default())?;
+    /// let info = engine.run_buffers(Kernel::Rotate, 0, &[&points, &q], &[], &mut [&mut out], Status::default())?;
     /// info.status.check()?;
     /// assert!((out[1] - 1.0).abs() < 1e-6); // x went to y
     /// # Ok::<(), orient::Error>(())
@@ -137,29 +138,28 @@ impl Engine {
         })
     }
 
-    /// [`Engine::run_reusing`] on buffers from [`Engine::alloc`] (a kernel
-    /// without tables): on the GPU backend, when every buffer is this
-    /// engine's device memory, each chunk binds ranges of them in place,
-    /// so nothing is copied but the status words. Otherwise (other
-    /// backends, other engines' buffers) it runs on their slices.
+    /// [`Engine::run_reusing`] on buffers from [`Engine::alloc`]: on the
+    /// GPU backend, when every buffer is this engine's device memory, each
+    /// chunk binds ranges of them in place, so nothing is copied but the
+    /// status words (and the `tables`, once per call: they are small and
+    /// bound whole). Otherwise (other backends, other engines' buffers) it
+    /// runs on their slices.
     pub fn run_buffers<R: Real>(
         &self,
         kernel: Kernel,
         flags: u32,
         inputs: &[&HostBuffer<R>],
+        tables: &[Table<'_, R>],
         outputs: &mut [&mut HostBuffer<R>],
         reuse: Status,
     ) -> Result<RunInfo> {
         #[cfg(feature = "gpu")]
         if let Some(gpu) = self.gpu().filter(|_| self.backend() == Backend::Gpu) {
             let ours = |b: &HostBuffer<R>| b.mapped().is_some_and(|m| m.belongs_to(gpu));
-            if kernel.spec().tables.is_empty()
-                && inputs.iter().all(|b| ours(b))
-                && outputs.iter().all(|b| ours(b))
-            {
+            if inputs.iter().all(|b| ours(b)) && outputs.iter().all(|b| ours(b)) {
                 let ins: Vec<&[R]> = inputs.iter().map(|b| b.as_slice()).collect();
                 let out_lens: Vec<usize> = outputs.iter().map(|b| b.len()).collect();
-                let (n, broadcast) = job_shape(kernel, &ins, &[], &out_lens)?;
+                let (n, broadcast) = job_shape(kernel, &ins, tables, &out_lens)?;
                 let mut status = reuse.bits;
                 status.truncate(n);
                 status.resize(n, 0);
@@ -175,7 +175,9 @@ impl Engine {
                     .iter()
                     .map(|b| b.mapped().expect("checked above"))
                     .collect();
-                let r = gpu.run_mapped::<R>(kernel, flags, n, &args, &outs, &mut status)?;
+                let table_bytes: Vec<&[u8]> = tables.iter().map(|t| t.bytes()).collect();
+                let r =
+                    gpu.run_mapped::<R>(kernel, flags, n, &args, &table_bytes, &outs, &mut status)?;
                 return Ok(RunInfo {
                     status: Status { bits: status },
                     kernel_time: r.kernel_time,
@@ -186,6 +188,6 @@ impl Engine {
         }
         let ins: Vec<&[R]> = inputs.iter().map(|b| b.as_slice()).collect();
         let mut outs: Vec<&mut [R]> = outputs.iter_mut().map(|b| b.as_mut_slice()).collect();
-        self.run_reusing(kernel, flags, &ins, &[], &mut outs, reuse)
+        self.run_reusing(kernel, flags, &ins, tables, &mut outs, reuse)
     }
 }

@@ -635,6 +635,20 @@ pub(crate) fn job_shape<R: Real>(
             tables.len()
         )));
     }
+    for (t, table) in tables.iter().enumerate() {
+        if let Table::Index(offsets) = table {
+            if let Some(i) = offsets.windows(2).position(|w| w[1] < w[0]) {
+                return Err(Error::Config(format!(
+                    "table {t} of kernel {} holds offsets, which must not decrease: entry {} is {}, entry {} is {}",
+                    spec.name,
+                    i,
+                    offsets[i],
+                    i + 1,
+                    offsets[i + 1]
+                )));
+            }
+        }
+    }
     let mut lens = Vec::with_capacity(inputs.len());
     for (k, (data, elem)) in inputs.iter().zip(spec.inputs).enumerate() {
         if data.len() % elem.width() != 0 {

@@ -42,7 +42,9 @@ pub const MAX_IO: usize = 4;
 pub enum Column {
     /// Elements of a floating-point layout in the job's precision.
     Elem(Elem),
-    /// `u32` indices (offsets into other tables).
+    /// `u32` offsets into other tables or into the elements; they must
+    /// not decrease (checked before a job runs: [`Error::Config`](crate::Error::Config)
+    /// names the entry).
     Index,
 }
 

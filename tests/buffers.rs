@@ -33,7 +33,7 @@ fn same_as_reference<R: Real>(
     let ins: Vec<&HostBuffer<R>> = bufs.iter().collect();
     let mut out_refs: Vec<&mut HostBuffer<R>> = outs.iter_mut().collect();
     let run = engine
-        .run_buffers(kernel, 0, &ins, &mut out_refs, Status::default())
+        .run_buffers(kernel, 0, &ins, &[], &mut out_refs, Status::default())
         .unwrap();
     // The same job through plain slices on the same engine, then compared
     // with the reference by the shared differential check.
@@ -149,6 +149,7 @@ fn foreign_and_cpu_buffers_fall_back_to_slices() {
             Kernel::Rotate,
             0,
             &[&p, &q],
+            &[],
             &mut [&mut out],
             Status::default(),
         )
@@ -170,10 +171,86 @@ fn foreign_and_cpu_buffers_fall_back_to_slices() {
             Kernel::Rotate,
             0,
             &[&p, &q],
+            &[],
             &mut [&mut short],
             Status::default(),
         )
         .unwrap_err();
     assert!(matches!(e, orient::Error::OutputLength { .. }), "{e}");
     assert_no_validation_messages(&a);
+}
+
+/// A kernel with tables (keyframe sampling) on engine buffers, in many
+/// chunks: the tables are bound whole in every chunk, and the result is
+/// the slice path's bit for bit and the reference's within tolerance.
+#[test]
+fn gpu_buffers_with_tables_in_chunks() {
+    let engine = gpu(EngineConfig {
+        max_workgroup_count: Some(1),
+        ..Default::default()
+    });
+    // Three tracks of 5, 1 and 9 keys (unevenly spaced times); 700, 0 and
+    // 1301 samples, some outside their track's times.
+    let key_offsets = [0u32, 5, 6, 15];
+    let sample_offsets = [0u32, 700, 700, 2001];
+    let n = 2001;
+    let times: Vec<f32> = (0..15)
+        .map(|k| {
+            [
+                0.0, 0.5, 2.0, 2.25, 4.0, 1.0, -1.0, 0.0, 0.1, 0.2, 1.0, 3.0, 3.5, 7.0, 8.0,
+            ][k]
+        })
+        .collect();
+    let mut keys = Vec::new();
+    for k in 0..15 {
+        let (s, c) = (0.3 * k as f32).sin_cos();
+        keys.extend([0.6 * s, 0.0, 0.8 * s, c]);
+    }
+    let at: Vec<f32> = (0..n)
+        .map(|i| ((i * 7919) % 1000) as f32 / 100.0 - 1.5)
+        .collect();
+    let tables = [
+        orient::kernel::Table::Real(&times),
+        orient::kernel::Table::Real(&keys),
+        orient::kernel::Table::Index(&key_offsets),
+        orient::kernel::Table::Index(&sample_offsets),
+    ];
+    let kernel = Kernel::Sample;
+    let flags = orient::interp::SampleMethod::Slerp.flags();
+    let mut at_buf = engine.alloc::<f32>(n).unwrap();
+    at_buf.copy_from_slice(&at);
+    let mut out = engine.alloc::<f32>(4 * n).unwrap();
+    let run = engine
+        .run_buffers(
+            kernel,
+            flags,
+            &[&at_buf],
+            &tables,
+            &mut [&mut out],
+            Status::default(),
+        )
+        .unwrap();
+    assert!(run.chunks > 2, "{} chunks", run.chunks);
+    let mut want = vec![0.0f32; 4 * n];
+    let slices = engine
+        .run_tables(kernel, flags, &[&at], &tables, &mut [&mut want])
+        .unwrap();
+    assert_eq!(run.status, slices.status);
+    assert!(out
+        .iter()
+        .zip(&want)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    let mut refd = vec![0.0f32; 4 * n];
+    let r = reference()
+        .run_tables(kernel, flags, &[&at], &tables, &mut [&mut refd])
+        .unwrap();
+    assert_eq!(run.status, r.status);
+    let tol = tolerance::<f32>(kernel);
+    for i in 0..n {
+        for c in 0..4 {
+            let (g, w) = (out[4 * i + c], refd[4 * i + c]);
+            assert!((g - w).abs() as f64 <= tol, "sample {i}: {g} vs {w}");
+        }
+    }
+    assert_no_validation_messages(&engine);
 }

@@ -595,6 +595,87 @@ fn info_and_demo() {
     assert_eq!(code(&run(&["demo", "--n", "many"])), 2);
 }
 
+/// `orient bench --json`: one result per op, size and backend, with
+/// bytes/s and the fraction of the ceiling measured in the same run
+/// consistent with elements/s and the documented bytes per element; the
+/// `sample` op runs on real tracks (its status would fail the run
+/// otherwise); the plot is an SVG written through a temporary file.
+#[test]
+fn bench_json_and_plot() {
+    let d = Dir::new("bench");
+    let svg = d.p("b.svg");
+    std::fs::write(&svg, "old").unwrap();
+    let o = ok(&[
+        "bench",
+        "--ops",
+        "rotate_one,sample",
+        "--n",
+        "1000,2^11",
+        "--json",
+        "--quiet",
+        "--reps",
+        "1",
+        "--plot",
+        &svg,
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let num = |obj: &str, key: &str| -> f64 {
+        let at = obj
+            .find(&format!("\"{key}\":"))
+            .unwrap_or_else(|| panic!("{key} in {obj}"));
+        let rest = &obj[at + key.len() + 3..];
+        let end = rest.find([',', '}']).unwrap();
+        rest[..end].parse().unwrap()
+    };
+    let triad = num(&text[text.find("\"ceiling\"").unwrap()..], "triad_gbs");
+    assert!(triad > 0.1 && num(&text, "copy_gbs") > 0.1, "{text}");
+    let mut backends = vec!["cpu", "reference", "auto"];
+    if cfg!(feature = "gpu") {
+        backends.extend(["gpu-kernel", "gpu-slice", "gpu-e2e"]);
+    }
+    for (op, bytes) in [("rotate_one", 28.0), ("sample", 24.0)] {
+        for n in [1000, 2048] {
+            for b in &backends {
+                let key = format!("{{\"op\":\"{op}\",\"n\":{n},\"backend\":\"{b}\",");
+                assert_eq!(text.matches(&key).count(), 1, "{key} in {text}");
+                let obj = &text[text.find(&key).unwrap()..];
+                let obj = &obj[..obj.find('}').unwrap() + 1];
+                let (eps, gbs) = (num(obj, "elems_per_s"), num(obj, "gbs"));
+                assert!(eps.is_finite() && eps > 0.0, "{obj}");
+                assert!(
+                    (gbs - eps * bytes / 1e9).abs() <= 1e-9 * gbs.max(1.0),
+                    "{obj}"
+                );
+                assert!(
+                    (num(obj, "fraction_of_triad") - gbs / triad).abs() < 1e-9,
+                    "{obj}"
+                );
+            }
+        }
+    }
+    assert!(
+        text.contains("\"latency\":[") && text.contains("\"compile\":"),
+        "{text}"
+    );
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.contains("<svg") && plot.contains("sample"), "{plot}");
+    assert!(
+        std::fs::read_dir(&d.0).unwrap().count() == 1,
+        "no temporary left"
+    );
+    assert_eq!(code(&run(&["bench", "--ops", "nope"])), 2);
+    assert_eq!(
+        code(&run(&[
+            "bench",
+            "--ops",
+            "sample",
+            "--plot",
+            &d.0.to_string_lossy()
+        ])),
+        2
+    );
+}
+
 /// A loader with no usable driver: `--backend gpu` fails with exit 4 and
 /// says how to fix it; `auto` falls back to the CPU with a one-line notice.
 #[cfg(feature = "gpu")]

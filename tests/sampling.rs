@@ -417,3 +417,138 @@ fn a_million_samples_over_ten_thousand_tracks_in_one_call() {
     });
     assert!(e < 3e-6, "max diff {e}");
 }
+
+/// The searches' first guesses (the workgroup's track, equal sample
+/// counts, evenly spaced keys) may be wrong by one or more; whatever they
+/// guess, every backend finds the segment a linear scan finds. Tracks of
+/// 1599 or 1600 samples (the guess drifts), short and empty tracks, evenly
+/// and unevenly spaced keys, samples exactly on keys, many workgroups and
+/// chunks; the sample equals slerp on the scanned segment.
+#[test]
+fn first_guesses_never_change_the_segment() {
+    let lens: Vec<usize> = (0..40).map(|t| [32, 32, 5, 1, 32, 2][t % 6]).collect();
+    let counts: Vec<usize> = (0..40)
+        .map(|t| [1599, 1600, 7, 0, 1600, 300][t % 6])
+        .collect();
+    let (mut times, mut keys, mut offsets) = (Vec::new(), Vec::new(), vec![0]);
+    let (mut at, mut at_offsets) = (Vec::new(), vec![0]);
+    let mut x = 0.25f64;
+    let mut rnd = || {
+        x = (x * 16807.0 + 0.5) % 2147483647.0;
+        x / 2147483647.0
+    };
+    for (t, (&k, &m)) in lens.iter().zip(&counts).enumerate() {
+        let t0 = offsets[t];
+        for j in 0..k {
+            // Every third track unevenly spaced.
+            let tj = if t % 3 == 2 {
+                (j * j) as f64 * 0.5
+            } else {
+                j as f64
+            };
+            times.push(tj);
+            keys.push(aa([rnd(), rnd() - 0.5, 1.0], 3.0 * rnd()));
+        }
+        offsets.push(keys.len());
+        let span = times[keys.len() - 1] - times[t0];
+        for i in 0..m {
+            at.push(if i % 5 == 0 {
+                times[t0 + i % k]
+            } else {
+                times[t0] + rnd() * span
+            });
+        }
+        at_offsets.push(at.len());
+    }
+    let tracks = Tracks::new(&times, &keys, &offsets).unwrap();
+    let k = tracks.keys();
+    let key = |i: usize| -> [f64; 4] { [k[4 * i], k[4 * i + 1], k[4 * i + 2], k[4 * i + 3]] };
+    let reference = common::reference();
+    let (mut a, mut b, mut h) = (Vec::new(), Vec::new(), Vec::new());
+    for t in 0..lens.len() {
+        let (k0, k1) = (offsets[t], offsets[t + 1]);
+        for &s in &at[at_offsets[t]..at_offsets[t + 1]] {
+            let j = if k1 - k0 == 1 {
+                k0
+            } else {
+                (k0..k1 - 1).rev().find(|&j| times[j] <= s).unwrap()
+            };
+            let j1 = (j + 1).min(k1 - 1);
+            let hh = if j1 == j {
+                0.0
+            } else {
+                ((s - times[j]) / (times[j1] - times[j])).clamp(0.0, 1.0)
+            };
+            a.push(key(j));
+            b.push(key(j1));
+            h.push(hh);
+        }
+    }
+    let mut want = vec![[0.0; 4]; at.len()];
+    reference
+        .interpolate(&a, &b, &h, Method::Slerp, &mut want)
+        .unwrap();
+    #[allow(unused_mut)]
+    let mut runs = vec![(engines(), 1e-12)];
+    #[cfg(feature = "gpu")]
+    runs.push((
+        vec![common::gpu(EngineConfig {
+            max_workgroup_count: Some(7),
+            ..Default::default()
+        })],
+        1e-12,
+    ));
+    for (es, tol) in runs {
+        for e in es {
+            let mut out = vec![[0.0; 4]; at.len()];
+            let st = e
+                .sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut out)
+                .unwrap();
+            assert!(st.bits.iter().all(|&s| s == 0), "{:?}", e.backend());
+            for i in 0..at.len() {
+                let d = (0..4).fold(0.0f64, |d, c| d.max((out[i][c] - want[i][c]).abs()));
+                assert!(
+                    d <= tol,
+                    "{:?} sample {i}: {:?} vs {:?}",
+                    e.backend(),
+                    out[i],
+                    want[i]
+                );
+            }
+            common::assert_no_validation_messages(&e);
+        }
+    }
+}
+
+/// Offsets tables that decrease are refused before a job runs, naming the
+/// table and the entry.
+#[test]
+fn decreasing_offsets_are_a_typed_error() {
+    for e in engines() {
+        let times = [0.0f32, 1.0];
+        let keys = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let at = [0.5f32; 3];
+        let mut out = [0.0f32; 12];
+        let err = e
+            .run_tables(
+                orient::Kernel::Sample,
+                SampleMethod::Slerp.flags(),
+                &[&at],
+                &[
+                    orient::kernel::Table::Real(&times),
+                    orient::kernel::Table::Real(&keys),
+                    orient::kernel::Table::Index(&[0, 2]),
+                    orient::kernel::Table::Index(&[0, 3, 2]),
+                ],
+                &mut [&mut out],
+            )
+            .unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            matches!(err, Error::Config(_))
+                && msg.contains("table 3")
+                && msg.contains("entry 2 is 2"),
+            "{msg}"
+        );
+    }
+}

@@ -6,7 +6,14 @@
 // key_times and keys (all tracks back to back, keys sign-aligned along each
 // track by the host), key_offsets and sample_offsets (T+1 each: track t owns
 // keys key_offsets[t] .. key_offsets[t+1] and samples sample_offsets[t] ..).
-// Each sample finds its track, then its segment, by binary search. Times
+// Each sample finds its track, then its segment, by first guesses (the
+// track of the workgroup's first sample, then tracks of equal sample
+// counts; evenly spaced keys) checked against their neighbours, then
+// binary search in what the guesses left. The offsets never decrease (the
+// engine checks), so the track is the one holding the sample however good
+// the guess, and with increasing times so is the segment (measured on
+// lavapipe, 1600 random-time samples per track of 32 keys: 14 -> 21 M/s
+// against binary search alone). Times
 // outside a track clamp to its end keys (bit 512); a segment whose times do
 // not increase sets bit 256. Methods: slerp, nlerp, squad (Shoemake, with
 // the end keys as their own neighbours).
@@ -24,45 +31,97 @@ TABLE(4, QuatElem, keys)
 INDEX_TABLE(5, key_offsets)
 INDEX_TABLE(6, sample_offsets)
 
+// The track of sample g if all `tracks` had equal sample counts (`rate`
+// tracks per sample), within 0 .. tracks - 1.
+uint track_guess(uint g, REAL rate, uint tracks) {
+    return uint(min(REAL(g) * rate, REAL(tracks - 1u)));
+}
+
 VEC4 sample_one(uint g, REAL s, out uint st) {
     st = 0u;
     uint nsoff = uint(sample_offsets.length());
     uint nkoff = uint(key_offsets.length());
     if (nsoff < 2u || nkoff < nsoff) { st = ST_KEY_ORDER; return nan4(); }
-    uint lo = 0u, hi = nsoff - 1u;
-    while (hi - lo > 1u) {
-        uint mid = (lo + hi) / 2u;
-        if (sample_offsets[mid] <= g) lo = mid; else hi = mid;
-    }
     uint nkeys = min(uint(key_times.length()), uint(keys.length()));
-    uint k1 = min(key_offsets[lo + 1u], nkeys);
-    uint k0 = min(key_offsets[lo], k1);
+    // The track: first the one holding the workgroup's first sample,
+    // guessed from equal sample counts per track. Its index and everything
+    // read through it are the same for the whole workgroup, which lavapipe
+    // reads once instead of per lane.
+    uint tracks = nsoff - 1u;
+    REAL rate = REAL(tracks) / REAL(max(sample_offsets[tracks], 1u));
+    uint wt = track_guess(pc.first + gl_WorkGroupID.x * gl_WorkGroupSize.x, rate, tracks);
+    uint lo = wt;
+    uint k1 = min(key_offsets[wt + 1u], nkeys);
+    uint k0 = min(key_offsets[wt], k1);
+    if (!(sample_offsets[wt] <= g && g < sample_offsets[wt + 1u])) {
+        // Otherwise this sample's own guess, checked with its neighbours,
+        // then binary search in what that left.
+        uint tg = track_guess(g, rate, tracks);
+        lo = 0u;
+        uint hi = tracks;
+        if (sample_offsets[tg] <= g) {
+            lo = tg;
+            if (sample_offsets[tg + 1u] > g) hi = tg + 1u;
+            else if (tg + 2u <= tracks && sample_offsets[tg + 2u] > g) { lo = tg + 1u; hi = tg + 2u; }
+        } else {
+            hi = tg;
+            if (tg > 0u && sample_offsets[tg - 1u] <= g) lo = tg - 1u;
+        }
+        while (hi - lo > 1u) {
+            uint mid = (lo + hi) / 2u;
+            if (sample_offsets[mid] <= g) lo = mid; else hi = mid;
+        }
+        k1 = min(key_offsets[lo + 1u], nkeys);
+        k0 = min(key_offsets[lo], k1);
+    }
     if (k1 == k0) { st = ST_KEY_ORDER; return nan4(); }
     if (nonfinite(s)) st |= ST_NONFINITE;
+    REAL t0 = key_times[k0].v[0];
+    REAL tl = key_times[k1 - 1u].v[0];
     uint j;
     REAL h;
     if (k1 - k0 == 1u) {
         j = k0;
         h = REAL(0);
-        if (s != key_times[k0].v[0]) st |= ST_CLAMPED;
-    } else if (s < key_times[k0].v[0]) {
+        if (s != t0) st |= ST_CLAMPED;
+    } else if (s < t0) {
         j = k0;
         h = REAL(0);
         st |= ST_CLAMPED;
-    } else if (s > key_times[k1 - 1u].v[0]) {
+    } else if (s > tl) {
         j = k1 - 2u;
         h = REAL(1);
         st |= ST_CLAMPED;
     } else {
+        // The segment: a guess from evenly spaced keys, then binary search
+        // in what it left, keeping the times at both ends (ta <= s, and
+        // s < tb or b is the last key). r is NaN for a NaN s or an infinite
+        // span: no guess then.
         uint a = k0, b = k1 - 1u;
+        REAL ta = t0, tb = tl;
+        REAL r = (s - t0) / (tl - t0);
+        if (r >= REAL(0) && r <= REAL(1)) {
+            uint jg = k0 + min(uint(r * REAL(b - k0)), b - k0 - 1u);
+            REAL tg = key_times[jg].v[0];
+            if (tg <= s) {
+                a = jg;
+                ta = tg;
+                REAL tn = key_times[jg + 1u].v[0];
+                if (tn > s) { b = jg + 1u; tb = tn; }
+            } else {
+                b = jg;
+                tb = tg;
+            }
+        }
         while (b - a > 1u) {
             uint mid = (a + b) / 2u;
-            if (key_times[mid].v[0] <= s) a = mid; else b = mid;
+            REAL tm = key_times[mid].v[0];
+            if (tm <= s) { a = mid; ta = tm; } else { b = mid; tb = tm; }
         }
         j = a;
-        REAL dt = key_times[j + 1u].v[0] - key_times[j].v[0];
+        REAL dt = tb - ta;
         if (!(dt > REAL(0))) st |= ST_KEY_ORDER;
-        h = clamp((s - key_times[j].v[0]) / dt, REAL(0), REAL(1));
+        h = clamp((s - ta) / dt, REAL(0), REAL(1));
     }
     uint j1 = min(j + 1u, k1 - 1u);
     VEC4 q0, q1;

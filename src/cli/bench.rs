@@ -9,15 +9,21 @@
 //! (`rotate_one`, `rigid_quat_one`, `rigid_matrix_one`): every point by
 //! one shared rotation (and translation), the broadcast case.
 //!
+//! `sample` is keyframe sampling by slerp: tracks of 32 keys, 1600 samples
+//! per track at random times (see `Tracks`).
+//!
 //! Bytes per element of an op: every input and output element it reads or
-//! writes plus the 4-byte status word (broadcast inputs are not counted);
-//! e.g. rotate f32 with a quaternion per point is 12 + 16 + 12 + 4 = 44 B,
-//! rotate_one 12 + 12 + 4 = 28 B.
+//! writes plus the 4-byte status word (broadcast inputs and the tables of
+//! `sample`, under 2 % of its traffic and cache-resident per track,
+//! are not counted); e.g. rotate f32 with a quaternion per point is
+//! 12 + 16 + 12 + 4 = 44 B, rotate_one 12 + 12 + 4 = 28 B, sample 4 + 16 + 4
+//! = 24 B.
 
 use std::time::{Duration, Instant};
 
 use super::demo::inputs;
 use super::{json, Args, Failure};
+use orient::kernel::Table;
 use orient::{Backend, Engine, Kernel, Real};
 
 /// Copy and triad bandwidth with all threads (GB = 1e9 bytes).
@@ -115,8 +121,9 @@ impl Op {
     }
 
     /// Every op `--ops` accepts: each kernel (`interpolate` with its
-    /// default method, lerp), `slerp` (interpolate by slerp), then the
-    /// `_one` variants.
+    /// default method, lerp), `slerp` (interpolate by slerp), `sample`
+    /// (keyframe sampling by slerp, see [`Tracks`]), then the `_one`
+    /// variants.
     pub fn all() -> Vec<Op> {
         let each = Kernel::ALL.iter().map(|&kernel| Op {
             kernel,
@@ -127,6 +134,11 @@ impl Op {
             kernel: Kernel::Interpolate,
             one: false,
             flags: Some((orient::interp::Method::Slerp.flags(), "slerp")),
+        };
+        let sample = Op {
+            kernel: Kernel::Sample,
+            one: false,
+            flags: Some((orient::interp::SampleMethod::Slerp.flags(), "sample")),
         };
         let one = Kernel::ALL
             .iter()
@@ -141,7 +153,7 @@ impl Op {
                 one: true,
                 flags: None,
             });
-        each.chain([slerp]).chain(one).collect()
+        each.chain([slerp, sample]).chain(one).collect()
     }
 
     /// Whether input `k` is one shared element.
@@ -156,8 +168,71 @@ struct Job<R: Real> {
     kernel: Kernel,
     flags: u32,
     ins: Vec<Vec<R>>,
+    tables: Option<Tracks<R>>,
     outs: Vec<Vec<R>>,
     status: orient::Status,
+}
+
+/// The tables of the keyframe-sampling kernels for `n` samples: tracks of
+/// 32 keys (random rotations, sign-aligned, one time unit apart), 1600
+/// samples per track (fewer tracks for small N), sample times uniformly
+/// random over the track, so neighbouring samples rarely share a segment.
+struct Tracks<R> {
+    times: Vec<R>,
+    keys: Vec<R>,
+    key_offsets: Vec<u32>,
+    sample_offsets: Vec<u32>,
+}
+
+impl<R: Real> Tracks<R> {
+    const KEYS: usize = 32;
+    const SAMPLES: usize = 1600;
+
+    /// The tracks and the sample times.
+    fn new(n: usize, rng: &mut super::rng::Rng) -> Result<(Self, Vec<R>), Failure> {
+        let tracks = n.div_ceil(Self::SAMPLES).max(1);
+        let big = || Failure::usage("sample: at most 2^32 samples");
+        let mut keys = Vec::with_capacity(tracks * Self::KEYS * 4);
+        let mut prev = [0.0f64; 4];
+        for k in 0..tracks * Self::KEYS {
+            let mut q = rng.quat();
+            if k % Self::KEYS > 0 && (0..4).map(|c| q[c] * prev[c]).sum::<f64>() < 0.0 {
+                q = q.map(|c| -c);
+            }
+            prev = q;
+            keys.extend(q.map(R::from_f64));
+        }
+        let times = (0..tracks * Self::KEYS)
+            .map(|k| R::from_f64((k % Self::KEYS) as f64))
+            .collect();
+        let key_offsets = (0..=tracks)
+            .map(|t| u32::try_from(t * Self::KEYS).map_err(|_| big()))
+            .collect::<Result<_, _>>()?;
+        let sample_offsets = (0..=tracks)
+            .map(|t| u32::try_from(t * n / tracks).map_err(|_| big()))
+            .collect::<Result<_, _>>()?;
+        let span = (Self::KEYS - 1) as f64;
+        let at = (0..n).map(|_| R::from_f64(rng.unit() * span)).collect();
+        let tables = Tracks {
+            times,
+            keys,
+            key_offsets,
+            sample_offsets,
+        };
+        Ok((tables, at))
+    }
+
+    /// The kernel's tables (none without tracks).
+    fn all(tracks: Option<&Self>) -> Vec<Table<'_, R>> {
+        tracks.map_or(Vec::new(), |t| {
+            vec![
+                Table::Real(&t.times),
+                Table::Real(&t.keys),
+                Table::Index(&t.key_offsets),
+                Table::Index(&t.sample_offsets),
+            ]
+        })
+    }
 }
 
 impl<R: Real> Job<R> {
@@ -165,12 +240,22 @@ impl<R: Real> Job<R> {
         let kernel = op.kernel;
         let spec = kernel.spec();
         let mut rng = super::rng::Rng::new(0xBE4C ^ n as u64);
-        let ins = spec
-            .inputs
-            .iter()
-            .enumerate()
-            .map(|(k, &e)| inputs::<R>(e, if op.broadcast(k) { 1 } else { n }, &mut rng, reference))
-            .collect::<Result<_, _>>()?;
+        // The kernels with tables are the keyframe-sampling ones, which
+        // take sample times and these tracks.
+        let (ins, tables) = if spec.tables.is_empty() {
+            let ins = spec
+                .inputs
+                .iter()
+                .enumerate()
+                .map(|(k, &e)| {
+                    inputs::<R>(e, if op.broadcast(k) { 1 } else { n }, &mut rng, reference)
+                })
+                .collect::<Result<_, _>>()?;
+            (ins, None)
+        } else {
+            let (tracks, at) = Tracks::new(n, &mut rng)?;
+            (vec![at], Some(tracks))
+        };
         let outs = spec
             .outputs
             .iter()
@@ -180,16 +265,19 @@ impl<R: Real> Job<R> {
             kernel,
             flags: op.flags.map_or(0, |f| f.0),
             ins,
+            tables,
             outs,
             status: orient::Status::default(),
         })
     }
 
     fn run(&mut self, engine: &Engine) -> Result<orient::RunInfo, Failure> {
+        let tables = Tracks::all(self.tables.as_ref());
         let ins: Vec<&[R]> = self.ins.iter().map(|v| v.as_slice()).collect();
         let mut outs: Vec<&mut [R]> = self.outs.iter_mut().map(|v| v.as_mut_slice()).collect();
         let status = std::mem::take(&mut self.status);
-        let mut info = engine.run_reusing(self.kernel, self.flags, &ins, &[], &mut outs, status)?;
+        let mut info =
+            engine.run_reusing(self.kernel, self.flags, &ins, &tables, &mut outs, status)?;
         self.status = std::mem::take(&mut info.status);
         Ok(info)
     }
@@ -222,11 +310,13 @@ impl<R: Real> Job<R> {
         }
         let mut status = orient::Status::default();
         let (kernel, flags) = (self.kernel, self.flags);
+        let tables = Tracks::all(self.tables.as_ref());
         time_calls(reps, || {
             let in_refs: Vec<&orient::HostBuffer<R>> = ins.iter().collect();
             let mut out_refs: Vec<&mut orient::HostBuffer<R>> = outs.iter_mut().collect();
             let reuse = std::mem::take(&mut status);
-            let mut info = engine.run_buffers(kernel, flags, &in_refs, &mut out_refs, reuse)?;
+            let mut info =
+                engine.run_buffers(kernel, flags, &in_refs, &tables, &mut out_refs, reuse)?;
             status = std::mem::take(&mut info.status);
             Ok(info)
         })
@@ -235,12 +325,16 @@ impl<R: Real> Job<R> {
 
 /// Median wall time and (GPU) kernel time of `call` after one warm-up
 /// call: `reps` calls and at least 0.3 s of them (at most 1000), but no
-/// more than ~1.5 s once 3 calls are done.
+/// more than ~1.5 s once 3 calls are done. The warm-up's status must show
+/// no invalid element: a benchmark of the error path would mislead.
 fn time_calls(
     reps: usize,
     mut call: impl FnMut() -> Result<orient::RunInfo, Failure>,
 ) -> Result<(Duration, Option<Duration>), Failure> {
-    call()?;
+    call()?
+        .status
+        .check()
+        .map_err(|e| Failure::runtime(format!("bench inputs: {e}")))?;
     let mut walls = Vec::new();
     let mut kernels = Vec::new();
     let start = Instant::now();
@@ -314,7 +408,12 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
         Some(s) => parse_list(&s)?,
     };
     let as_json = args.flag("--json");
-    let plot = args.value("--plot")?;
+    // The plot replaces an earlier one (it is regenerated, not data);
+    // checked now, written at the end through a temporary file.
+    let plot = match args.value("--plot")? {
+        Some(p) => Some(super::io::Output::check(&p, &[], true)?),
+        None => None,
+    };
     let quiet = args.flag("--quiet");
     let f64 = match args.value("--dtype")?.as_deref() {
         None | Some("f32") => false,
@@ -344,7 +443,7 @@ fn bench<R: Real>(
     ns: &[usize],
     reps: usize,
     as_json: bool,
-    plot: Option<String>,
+    plot: Option<super::io::Output>,
     quiet: bool,
 ) -> Result<(), Failure> {
     let progress = |msg: &str| {
@@ -482,11 +581,10 @@ fn bench<R: Real>(
     } else {
         print_table(&report);
     }
-    if let Some(path) = plot {
+    if let Some(out) = plot {
         let svg = super::plot::throughput_svg(&points, &ceil, &device, R::NAME);
-        std::fs::write(&path, svg)
-            .map_err(|e| Failure::runtime(format!("cannot write {path}: {e}")))?;
-        progress(&format!("plot written to {path}"));
+        out.write_bytes(svg.as_bytes())?;
+        progress(&format!("plot written to {}", out.path()));
     }
     Ok(())
 }

@@ -543,13 +543,36 @@ impl Output {
             npy::write(&mut w, shape, data).map_err(fail)?;
             return w.flush().map_err(fail);
         }
+        self.commit(|w| npy::write(w, shape, data)).map_err(fail)
+    }
+
+    /// Writes `bytes` (a plot, a shader) the same way: to stdout for `-`,
+    /// else a temporary file beside the target, renamed over it.
+    pub fn write_bytes(&self, bytes: &[u8]) -> Result<(), Failure> {
+        let fail = |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.path));
+        if self.path == "-" {
+            let mut out = std::io::stdout().lock();
+            return out
+                .write_all(bytes)
+                .and_then(|()| out.flush())
+                .map_err(fail);
+        }
+        self.commit(|w| w.write_all(bytes)).map_err(fail)
+    }
+
+    /// Runs `fill` on a temporary file beside the target, then syncs and
+    /// renames it over the target; on any error the temporary is removed.
+    fn commit(
+        &self,
+        fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+    ) -> std::io::Result<()> {
         let (tmp, target) = self.temporary();
         let target = target.unwrap_or_default();
         super::interrupt::register(&tmp);
         let result = (|| {
             let f = std::fs::File::create(&tmp)?;
             let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-            npy::write(&mut w, shape, data)?;
+            fill(&mut w)?;
             let f = w.into_inner().map_err(|e| e.into_error())?;
             f.sync_all()?;
             std::fs::rename(&tmp, &target)
@@ -558,7 +581,7 @@ impl Output {
             let _ = std::fs::remove_file(&tmp);
         }
         super::interrupt::unregister(&tmp);
-        result.map_err(fail)
+        result
     }
 }
 

@@ -46,14 +46,7 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
         .map_err(|e| Failure::runtime(format!("cannot create {}: {e}", dir.display())))?;
     for (name, bytes) in &files {
         let target = dir.join(name);
-        let tmp = dir.join(format!(".{name}.orient-{}.tmp", std::process::id()));
-        super::interrupt::register(&tmp);
-        let r = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, &target));
-        if r.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        super::interrupt::unregister(&tmp);
-        r.map_err(|e| Failure::runtime(format!("cannot write {}: {e}", target.display())))?;
+        super::io::Output::check(&target.to_string_lossy(), &[], true)?.write_bytes(bytes)?;
     }
     if !quiet {
         eprintln!(

@@ -335,11 +335,29 @@ crate::cpu::twin! {
         if soff.len() < 2 || koff.len() < soff.len() {
             return (nan, KEYS_NOT_INCREASING);
         }
+        // The shader first tries the track of its workgroup's first sample,
+        // which gives the same track when the offsets do not decrease (the
+        // engine checks that); then it searches as here: a guess from equal
+        // sample counts, checked with its neighbours, then binary search.
         let tracks = soff.len() - 1;
+        let rate = tracks as R / soff[tracks].max(1) as R;
+        let tg = (g as R * rate).min((tracks - 1) as R) as usize;
         let (mut lo, mut hi) = (0usize, tracks);
+        let at = |k: usize| soff[k] as usize;
+        if at(tg) <= g {
+            lo = tg;
+            if at(tg + 1) > g {
+                hi = tg + 1;
+            } else if tg + 2 <= tracks && at(tg + 2) > g {
+                (lo, hi) = (tg + 1, tg + 2);
+            }
+        } else {
+            hi = tg;
+            if tg > 0 && at(tg - 1) <= g { lo = tg - 1; }
+        }
         while hi - lo > 1 {
             let mid = (lo + hi) / 2;
-            if soff[mid] as usize <= g { lo = mid; } else { hi = mid; }
+            if at(mid) <= g { lo = mid; } else { hi = mid; }
         }
         let nkeys = times.len().min(keys.len() / 4);
         let k1 = (koff[lo + 1] as usize).min(nkeys);
@@ -349,31 +367,48 @@ crate::cpu::twin! {
             return (nan, KEYS_NOT_INCREASING);
         }
         if !s.is_finite() { st |= NONFINITE; }
+        let (t0, tl) = (times[k0], times[k1 - 1]);
         let (j, h);
         if k1 - k0 == 1 {
             j = k0;
             h = 0.0;
-            if s != times[k0] { st |= OUT_OF_RANGE; }
-        } else if s < times[k0] {
+            if s != t0 { st |= OUT_OF_RANGE; }
+        } else if s < t0 {
             j = k0;
             h = 0.0;
             st |= OUT_OF_RANGE;
-        } else if s > times[k1 - 1] {
+        } else if s > tl {
             j = k1 - 2;
             h = 1.0;
             st |= OUT_OF_RANGE;
         } else {
-            let (mut lo, mut hi) = (k0, k1 - 1);
-            while hi - lo > 1 {
-                let mid = (lo + hi) / 2;
-                if times[mid] <= s { lo = mid; } else { hi = mid; }
+            // A guess from evenly spaced keys, then binary search, keeping
+            // the times at both ends (as the shader).
+            let (mut a, mut b) = (k0, k1 - 1);
+            let (mut ta, mut tb) = (t0, tl);
+            let r = (s - t0) / (tl - t0);
+            if (0.0..=1.0).contains(&r) {
+                let jg = k0 + ((r * (b - k0) as R) as usize).min(b - k0 - 1);
+                let tg = times[jg];
+                if tg <= s {
+                    (a, ta) = (jg, tg);
+                    let tn = times[jg + 1];
+                    if tn > s { (b, tb) = (jg + 1, tn); }
+                } else {
+                    (b, tb) = (jg, tg);
+                }
             }
-            j = lo;
-            let dt = times[j + 1] - times[j];
+            while b - a > 1 {
+                let mid = (a + b) / 2;
+                let tm = times[mid];
+                if tm <= s { (a, ta) = (mid, tm); } else { (b, tb) = (mid, tm); }
+            }
+            j = a;
+            let dt = tb - ta;
             if dt.is_nan() || dt <= 0.0 {
                 st |= KEYS_NOT_INCREASING;
             }
-            h = ((s - times[j]) / dt).clamp(0.0, 1.0);
+            h = ((s - ta) / dt).clamp(0.0, 1.0);
         }
         let j1 = (j + 1).min(k1 - 1);
         let (q0, s0) = quat_check(key(keys, j));

@@ -974,34 +974,7 @@ impl Gpu {
             .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
         let per_group =
             self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup * kernel.elems_per_invocation();
-        if !tables.is_empty() && u32::try_from(n).is_err() {
-            return Err(Error::Config(format!(
-                "kernel {} indexes elements with 32 bits; {n} elements are too many",
-                spec.name
-            )));
-        }
-        // Tables are bound whole: each must fit one binding, and all of them
-        // with one workgroup's worth of elements must fit the budget.
-        let mut reserved = 0u64;
-        for (t, bytes) in tables.iter().enumerate() {
-            let len = bytes.len() as u64;
-            if len > self.limits.max_binding_bytes {
-                return Err(Error::TableTooLarge {
-                    what: format!("table {t} of kernel {}", spec.name),
-                    bytes: len,
-                    limit: self.limits.max_binding_bytes,
-                });
-            }
-            reserved += len;
-        }
-        let group_bytes = elem_bytes.iter().sum::<u64>() * u64::from(per_group);
-        if !tables.is_empty() && reserved + group_bytes > self.limits.budget {
-            return Err(Error::TableTooLarge {
-                what: format!("the tables of kernel {}", spec.name),
-                bytes: reserved,
-                limit: self.limits.budget.saturating_sub(group_bytes),
-            });
-        }
+        let reserved = self.table_bytes(spec, n, tables, &elem_bytes, per_group)?;
         let chunk = self
             .chunk_elements_beside(&elem_bytes, kernel, R::IS_F64, reserved)
             .min(n as u64) as usize;
@@ -1020,11 +993,7 @@ impl Gpu {
                 write_slot(&state, k, bytemuck::cast_slice(a.data));
             }
         }
-        let table_ranges: Vec<u64> = tables.iter().map(|b| (b.len() as u64).max(4)).collect();
-        for (t, bytes) in tables.iter().enumerate() {
-            self.ensure_slot(&mut state, widths.len() + t, table_ranges[t])?;
-            write_slot(&state, widths.len() + t, bytes);
-        }
+        let table_ranges = self.write_tables(&mut state, widths.len(), tables)?;
         let mut total = Duration::ZERO;
         let mut timed = true;
         let mut chunks = 0;
@@ -1075,6 +1044,61 @@ impl Gpu {
             kernel_time: timed.then_some(total),
             chunks,
         })
+    }
+
+    /// Checks `tables` (bound whole in every chunk) against the limits:
+    /// elements indexed with 32 bits, each table within one binding, all
+    /// of them with one workgroup's worth (`per_group`) of elements of
+    /// `elem_bytes` within the budget. Returns their bytes.
+    fn table_bytes(
+        &self,
+        spec: &KernelSpec,
+        n: usize,
+        tables: &[&[u8]],
+        elem_bytes: &[u64],
+        per_group: u32,
+    ) -> Result<u64> {
+        if tables.is_empty() {
+            return Ok(0);
+        }
+        if u32::try_from(n).is_err() {
+            return Err(Error::Config(format!(
+                "kernel {} indexes elements with 32 bits; {n} elements are too many",
+                spec.name
+            )));
+        }
+        let mut reserved = 0u64;
+        for (t, bytes) in tables.iter().enumerate() {
+            let len = bytes.len() as u64;
+            if len > self.limits.max_binding_bytes {
+                return Err(Error::TableTooLarge {
+                    what: format!("table {t} of kernel {}", spec.name),
+                    bytes: len,
+                    limit: self.limits.max_binding_bytes,
+                });
+            }
+            reserved += len;
+        }
+        let group_bytes = elem_bytes.iter().sum::<u64>() * u64::from(per_group);
+        if reserved + group_bytes > self.limits.budget {
+            return Err(Error::TableTooLarge {
+                what: format!("the tables of kernel {}", spec.name),
+                bytes: reserved,
+                limit: self.limits.budget.saturating_sub(group_bytes),
+            });
+        }
+        Ok(reserved)
+    }
+
+    /// Writes `tables` into the slots from `first` on, once for a whole
+    /// job; returns their binding ranges.
+    fn write_tables(&self, state: &mut State, first: usize, tables: &[&[u8]]) -> Result<Vec<u64>> {
+        let ranges: Vec<u64> = tables.iter().map(|b| (b.len() as u64).max(4)).collect();
+        for (t, bytes) in tables.iter().enumerate() {
+            self.ensure_slot(state, first + t, ranges[t])?;
+            write_slot(state, first + t, bytes);
+        }
+        Ok(ranges)
     }
 
     /// Records, submits and waits for one chunk on `bindings` (buffer,
@@ -1293,15 +1317,18 @@ impl Gpu {
 
     /// Runs `kernel` over `n` elements directly on mapped buffers: each
     /// chunk binds a range of the caller's buffers (no copy in or out;
-    /// only the status words come back through a slot). Chunks are a
+    /// only the status words come back through a slot). `tables` are
+    /// written to slots once and bound whole in every chunk. Chunks are a
     /// multiple of minStorageBufferOffsetAlignment elements, so every
     /// offset is a multiple of it in bytes.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn run_mapped<R: Real>(
         &self,
         kernel: Kernel,
         flags: u32,
         n: usize,
         inputs: &[MappedArg<'_>],
+        tables: &[&[u8]],
         outputs: &[&MappedBuffer],
         status: &mut [u32],
     ) -> Result<GpuRun> {
@@ -1327,12 +1354,14 @@ impl Gpu {
             .state
             .lock()
             .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
-        self.pipeline(&mut state, kernel, R::IS_F64)?;
+        let per_group =
+            self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup * kernel.elems_per_invocation();
+        let reserved = self.table_bytes(spec, n, tables, &elem_bytes, per_group)?;
         // Whole multiples of the offset alignment A (a power of two at most
         // 256): every chunk's byte offset, start * width * size, is then a
         // multiple of A.
         let align = self.device.min_offset_alignment.clamp(1, 256);
-        let chunk = self.chunk_elements_beside(&elem_bytes, kernel, R::IS_F64, 0);
+        let chunk = self.chunk_elements_beside(&elem_bytes, kernel, R::IS_F64, reserved);
         if chunk < n as u64 && chunk < align {
             return Err(Error::Config(format!(
                 "{}: chunks of {chunk} elements cannot start at multiples of minStorageBufferOffsetAlignment ({align}); raise the limits",
@@ -1351,6 +1380,7 @@ impl Gpu {
             status_slot,
             kernel.binding_bytes(chunk as u64, 1, 4),
         )?;
+        let table_ranges = self.write_tables(&mut state, status_slot + 1, tables)?;
         let bcast = bcast_mask(inputs.iter().map(|a| a.broadcast));
         let (mut total, mut timed, mut chunks, mut start) = (Duration::ZERO, true, 0, 0);
         while start < n {
@@ -1372,6 +1402,12 @@ impl Gpu {
             }
             let st = state.slots[status_slot].as_ref().expect("status slot");
             bindings.push((st.raw, 0, kernel.binding_bytes(len as u64, 1, 4)));
+            for (t, &r) in table_ranges.iter().enumerate() {
+                let slot = state.slots[status_slot + 1 + t]
+                    .as_ref()
+                    .expect("table slot");
+                bindings.push((slot.raw, 0, r));
+            }
             let job = Chunk {
                 flags,
                 first: start as u32,
