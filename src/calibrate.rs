@@ -11,8 +11,9 @@
 //!
 //! Cache: `$ORIENT_CACHE_DIR`, else `$XDG_CACHE_HOME/orient`, else
 //! `$HOME/.cache/orient`, file `calibration-v2.txt`, one line per kernel,
-//! option word (a convert or interpolate kernel's cost depends on it) and
-//! precision, keyed by the orient version and the device-selecting
+//! option word (a convert or interpolate kernel's cost depends on it),
+//! set of broadcast inputs (rotating by one quaternion costs less than by
+//! one per point) and precision, keyed by the orient version and the device-selecting
 //! environment (`ORIENT_DEVICE`, `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`).
 //! Delete the file to recalibrate.
 
@@ -90,17 +91,25 @@ impl Calibration {
         }
     }
 
-    /// The cached crossover of `kernel` with option word `flags`, if measured.
-    pub(crate) fn threshold(&self, kernel: Kernel, flags: u32, f64: bool) -> Option<u64> {
+    /// The cached crossover of `kernel` with option word `flags` and the
+    /// broadcast inputs `broadcast`, if measured.
+    pub(crate) fn threshold(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        broadcast: &[bool],
+        f64: bool,
+    ) -> Option<u64> {
         let map = self.map.lock().ok()?;
-        map.get(&(entry_name(kernel, flags), f64)).copied()
+        map.get(&(entry_name(kernel, flags, broadcast), f64))
+            .copied()
     }
 
     /// Remembers a crossover and rewrites the cache file (atomically; a
     /// cache that cannot be written only costs a re-measurement later).
-    pub(crate) fn store(&self, kernel: Kernel, flags: u32, f64: bool, n: u64) {
+    pub(crate) fn store(&self, kernel: Kernel, flags: u32, broadcast: &[bool], f64: bool, n: u64) {
         let Ok(mut map) = self.map.lock() else { return };
-        map.insert((entry_name(kernel, flags), f64), n);
+        map.insert((entry_name(kernel, flags, broadcast), f64), n);
         let Some(path) = &self.path else { return };
         let mut lines: Vec<String> = std::fs::read_to_string(path)
             .unwrap_or_default()
@@ -130,12 +139,22 @@ impl Calibration {
 
 /// A cache entry's name: the kernel's, with its option word when it has
 /// one (`interpolate:2` is slerp), since the cost of a convert or
-/// interpolate kernel depends on it.
-fn entry_name(kernel: Kernel, flags: u32) -> String {
-    match flags {
-        0 => kernel.spec().name.to_string(),
-        f => format!("{}:{f}", kernel.spec().name),
+/// interpolate kernel depends on it, and the broadcast inputs as a bit
+/// mask when there are any (`rotate@2` is rotate by one quaternion: the
+/// CPU's fast path for it moves less memory than one per point).
+fn entry_name(kernel: Kernel, flags: u32, broadcast: &[bool]) -> String {
+    let mut name = kernel.spec().name.to_string();
+    if flags != 0 {
+        name += &format!(":{flags}");
     }
+    let mask = broadcast
+        .iter()
+        .enumerate()
+        .fold(0u32, |m, (k, &b)| if b { m | 1 << k } else { m });
+    if mask != 0 {
+        name += &format!("@{mask}");
+    }
+    name
 }
 
 /// Seeded valid inputs for one element layout.
@@ -190,11 +209,11 @@ fn time<R: Real>(
     kernel: Kernel,
     flags: u32,
     ins: &[Vec<R>],
+    bcast: &[bool],
     n: usize,
 ) -> Option<Duration> {
     let spec = kernel.spec();
     let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
-    let bcast = vec![false; refs.len()];
     let mut outs: Vec<Vec<R>> = spec
         .outputs
         .iter()
@@ -211,7 +230,7 @@ fn time<R: Real>(
                 flags,
                 n,
                 &refs,
-                &bcast,
+                bcast,
                 &[],
                 &mut o,
                 Default::default(),
@@ -225,8 +244,14 @@ fn time<R: Real>(
 }
 
 /// Measures the element count from which the GPU is faster (u64::MAX:
-/// never). See the module documentation.
-pub(crate) fn measure<R: Real>(engine: &Engine, kernel: Kernel, flags: u32) -> u64 {
+/// never), with the inputs `broadcast` marks as one shared element. See
+/// the module documentation.
+pub(crate) fn measure<R: Real>(
+    engine: &Engine,
+    kernel: Kernel,
+    flags: u32,
+    broadcast: &[bool],
+) -> u64 {
     let (n1, n2) = (1usize << 16, 1usize << 20);
     let spec = kernel.spec();
     let fit = |backend: Backend| -> Option<(f64, f64)> {
@@ -236,9 +261,9 @@ pub(crate) fn measure<R: Real>(engine: &Engine, kernel: Kernel, flags: u32) -> u
                 .inputs
                 .iter()
                 .enumerate()
-                .map(|(k, &e)| inputs::<R>(e, n, k as u64 + 1))
+                .map(|(k, &e)| inputs::<R>(e, if broadcast[k] { 1 } else { n }, k as u64 + 1))
                 .collect();
-            t[i] = time(engine, backend, kernel, flags, &ins, n)?.as_secs_f64();
+            t[i] = time(engine, backend, kernel, flags, &ins, broadcast, n)?.as_secs_f64();
         }
         let slope = (t[1] - t[0]) / (n2 - n1) as f64;
         Some((t[0] - slope * n1 as f64, slope))

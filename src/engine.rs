@@ -457,7 +457,7 @@ impl Engine {
         let out_lens: Vec<usize> = outputs.iter().map(|o| o.len()).collect();
         let (n, broadcast) = job_shape(kernel, inputs, tables, &out_lens)?;
         let backend = match self.backend {
-            Backend::Auto => self.choose::<R>(kernel, flags, n),
+            Backend::Auto => self.choose::<R>(kernel, flags, &broadcast, n),
             b => b,
         };
         self.execute(
@@ -544,8 +544,9 @@ impl Engine {
     /// `Auto`'s choice for `n` elements of `kernel`: the CPU below
     /// [`crate::calibrate::MIN_GPU_N`] (a submit costs more than the CPU
     /// needs for the whole job), else the GPU from the calibrated crossover
-    /// on (measured once per kernel and precision, cached on disk).
-    fn choose<R: Real>(&self, kernel: Kernel, flags: u32, n: usize) -> Backend {
+    /// on (measured once per kernel, option word, set of broadcast inputs
+    /// and precision, cached on disk).
+    fn choose<R: Real>(&self, kernel: Kernel, flags: u32, broadcast: &[bool], n: usize) -> Backend {
         #[cfg(feature = "gpu")]
         {
             if n < crate::calibrate::MIN_GPU_N {
@@ -564,14 +565,14 @@ impl Engine {
             let calibration = self
                 .calibration
                 .get_or_init(crate::calibrate::Calibration::load);
-            let threshold = match calibration.threshold(kernel, flags, R::IS_F64) {
+            let threshold = match calibration.threshold(kernel, flags, broadcast, R::IS_F64) {
                 Some(t) => t,
                 None => {
                     if self.gpu().is_none() {
                         return Backend::Cpu;
                     }
-                    let t = crate::calibrate::measure::<R>(self, kernel, flags);
-                    calibration.store(kernel, flags, R::IS_F64, t);
+                    let t = crate::calibrate::measure::<R>(self, kernel, flags, broadcast);
+                    calibration.store(kernel, flags, broadcast, R::IS_F64, t);
                     t
                 }
             };
@@ -582,7 +583,7 @@ impl Engine {
         }
         #[cfg(not(feature = "gpu"))]
         {
-            let _ = (kernel, flags, n, R::IS_F64);
+            let _ = (kernel, flags, broadcast, n, R::IS_F64);
             Backend::Cpu
         }
     }

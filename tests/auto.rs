@@ -1,5 +1,6 @@
 //! `Backend::Auto`: small jobs never start Vulkan; the first large job of a
-//! kernel calibrates the crossover once and caches it; a new engine reads
+//! kernel (per option word and set of broadcast inputs) calibrates the
+//! crossover once and caches it; a new engine reads
 //! the cache and decides without measuring again. One test function: it
 //! sets the process's cache directory.
 #![cfg(feature = "gpu")]
@@ -32,10 +33,12 @@ fn auto_calibrates_once_and_caches() {
         )
         .unwrap();
     let text = std::fs::read_to_string(&file).expect("calibration cached");
+    // Rotating by one quaternion (input 1 broadcast) has its own entry.
     let line = text
         .lines()
-        .find(|l| l.contains(" rotate f32 "))
-        .expect("rotate f32 entry");
+        .find(|l| l.contains(" rotate@2 f32 "))
+        .expect("rotate@2 f32 entry");
+    assert!(!text.contains(" rotate f32 "), "{text}");
     let threshold: u64 = line.rsplit(' ').next().unwrap().parse().unwrap();
     let want = if n as u64 >= threshold {
         Backend::Gpu
@@ -69,6 +72,22 @@ fn auto_calibrates_once_and_caches() {
             "the CPU won: Vulkan was never started"
         );
     }
+
+    // One quaternion per point is calibrated apart from one for all.
+    let qs_each = [[0.0f32, 0.0, 1.0, 0.0]].repeat(n);
+    again
+        .run(
+            Kernel::Rotate,
+            &[big.as_flattened(), qs_each.as_flattened()],
+            &mut [out.as_flattened_mut()],
+        )
+        .unwrap();
+    assert_eq!(out[5], [-5.0, -1.0, 2.0]);
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        text.contains(" rotate f32 ") && text.contains(" rotate@2 f32 "),
+        "{text}"
+    );
 
     // A kernel's cost depends on its option word: slerp is calibrated
     // apart from interpolate's default (lerp).
