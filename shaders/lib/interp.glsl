@@ -50,13 +50,29 @@ REAL sinc(REAL x) {
 // half the rotation angle between the two rotations when a.b >= 0.
 REAL arc(VEC4 a, VEC4 b) { return REAL(2) * atan2_poly(length(a - b), length(a + b)); }
 
-// Along the great circle from a to b (arc < pi) at t, no sign alignment:
-// sin((1-t)W)/sin W = (1-t) sinc((1-t)W) / sinc W, finite as W -> 0.
+// Along the great circle from a to b (arc W < pi) at t, no sign
+// alignment: a sin((1-t)W)/sin W + b sin(tW)/sin W. With m = |a - b| and
+// p = |a + b| (2 sin W/2 and 2 cos W/2 for unit a, b), sin W = 2mp/(m²+p²)
+// and cos W = (p²-m²)/(m²+p²), so one sincos of tW gives both
+// coefficients: sin((1-t)W) = sin W cos tW - cos W sin tW (its cancellation
+// costs absolute, not relative, error: an ulp or two of the result). Below
+// SINC_SERIES the sinc form, (1-t) sinc((1-t)W) / sinc W, finite as W -> 0.
 VEC4 slerp_arc(VEC4 a, VEC4 b, REAL t) {
-    REAL w = arc(a, b);
-    REAL sw = sinc(w);
-    REAL u = REAL(1) - t;
-    return a * (u * sinc(u * w) / sw) + b * (t * sinc(t * w) / sw);
+    // Exactly the ends (squad passes through its keys).
+    if (t == REAL(0)) return a;
+    if (t == REAL(1)) return b;
+    REAL m = length(a - b), p = length(a + b);
+    REAL w = REAL(2) * atan2_poly(m, p);
+    if (w < SINC_SERIES) {
+        REAL sw = sinc(w);
+        REAL u = REAL(1) - t;
+        return a * (u * sinc(u * w) / sw) + b * (t * sinc(t * w) / sw);
+    }
+    REAL d = REAL(1) / (m * m + p * p);
+    REAL sin_w = REAL(2) * m * p * d, cos_w = (p * p - m * m) * d;
+    REAL s, c;
+    sincos_poly(t * w, s, c);
+    return (a * (sin_w * c - cos_w * s) + b * s) / sin_w;
 }
 
 VEC4 align(VEC4 a, VEC4 b) { return dot(a, b) < REAL(0) ? -b : b; }

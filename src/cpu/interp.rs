@@ -59,12 +59,24 @@ crate::cpu::twin! {
         2.0 * trig::atan2_poly((a - b).length(), (a + b).length())
     }
 
-    /// Along the great circle from a to b (arc < π) at t; no sign alignment.
+    /// Along the great circle from a to b (arc W < π) at t; no sign
+    /// alignment: one sincos of tW, with sin W and cos W from |a ∓ b|
+    /// (see slerp_arc in interp.glsl); the sinc form below SINC_SERIES;
+    /// exactly a at t = 0 and b at t = 1.
     pub fn slerp_arc(a: V4, b: V4, t: R) -> V4 {
-        let w = arc(a, b);
-        let sw = sinc(w);
-        let u = 1.0 - t;
-        a * (u * sinc(u * w) / sw) + b * (t * sinc(t * w) / sw)
+        if t == 0.0 { return a; }
+        if t == 1.0 { return b; }
+        let (m, p) = ((a - b).length(), (a + b).length());
+        let w = 2.0 * trig::atan2_poly(m, p);
+        if w < SINC_SERIES {
+            let sw = sinc(w);
+            let u = 1.0 - t;
+            return a * (u * sinc(u * w) / sw) + b * (t * sinc(t * w) / sw);
+        }
+        let d = 1.0 / (m * m + p * p);
+        let (sin_w, cos_w) = (2.0 * m * p * d, (p * p - m * m) * d);
+        let (s, c) = trig::sincos_poly(t * w);
+        (a * (sin_w * c - cos_w * s) + b * s) / sin_w
     }
 
     /// b flipped into a's hemisphere.
