@@ -227,7 +227,7 @@ fn interpolate_errors_follow_the_contract() {
             &d.p("o.npy"),
         ],
         3,
-        "t.npy: 5 values",
+        "t.npy: 5 elements",
     );
     fails(
         &[

@@ -1,5 +1,6 @@
 //! The streaming CLI: with the chunk lowered to a few elements
-//! (`ORIENT_STREAM_CHUNK`), every element-wise command gives byte-identical
+//! (`ORIENT_STREAM_CHUNK`), every element-wise command (rotate, convert,
+//! compose, interpolate, power, ...) gives byte-identical
 //! output to the whole-file run, across C and Fortran order, both byte
 //! orders, broadcast operands, `--scalar-first`, `--unwrap`, `--status`
 //! and stdout; a strict failure in a later chunk leaves nothing behind.
@@ -99,7 +100,57 @@ fn chunked_runs_equal_whole_runs() {
         })
         .collect();
     save_raw(&d.p("turn.npy"), &[n, 4], &turning, false, false);
+    // Interpolation parameters, some outside [0, 1] (clamped, bit 512).
+    let ts: Vec<f64> = (0..n).map(|i| i as f64 / 8.0 - 0.2).collect();
+    save_raw(&d.p("tt.npy"), &[n], &ts, true, false);
     for backend in backends() {
+        for (tag, args) in [
+            (
+                "slerp",
+                vec![
+                    "interpolate",
+                    "-a",
+                    "{q0}",
+                    "-b",
+                    "{q3}",
+                    "--t",
+                    "{tt}",
+                    "--status",
+                    "{st}",
+                ],
+            ),
+            (
+                "euler-lerp",
+                vec![
+                    "interpolate",
+                    "-a",
+                    "{q1}",
+                    "-b",
+                    "{q2}",
+                    "--t",
+                    "0.3",
+                    "--method",
+                    "euler-lerp:ZXZ",
+                    "--scalar-first",
+                ],
+            ),
+            (
+                "power",
+                vec!["power", "-i", "{q2}", "--t", "{tt}", "--lenient"],
+            ),
+        ] {
+            let files: Vec<String> = args
+                .iter()
+                .map(|a| match *a {
+                    "{q0}" | "{q1}" | "{q2}" | "{q3}" => d.p(&format!("q{}.npy", &a[2..3])),
+                    "{tt}" => d.p("tt.npy"),
+                    a => a.to_string(),
+                })
+                .collect();
+            let mut full: Vec<&str> = files.iter().map(|s| s.as_str()).collect();
+            full.extend(["-o", "{out}", "--backend", backend]);
+            same_in_chunks(&d, &format!("{tag}-{backend}"), &full);
+        }
         for k in 0..4 {
             let (p, q) = (d.p(&format!("p{k}.npy")), d.p(&format!("q{k}.npy")));
             same_in_chunks(

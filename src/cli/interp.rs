@@ -2,12 +2,13 @@
 //! following the contract in `io` (outputs are not canonicalized).
 
 use super::io::{self, Common, Kind, Operand, Output};
-use super::ops::{outputs, required, COMMON_HELP};
+use super::ops::{outputs, required, run_spare, COMMON_HELP};
+use super::stream::{self, Plan};
 use super::{Args, Failure};
 use orient::interp::{Method, Ortho, SampleMethod, Tracks};
 use orient::npy::{self, shape_text, Data, Element};
-use orient::status::{self, Status};
-use orient::{Engine, Error, Real};
+use orient::status;
+use orient::{Engine, Error, Kernel, Real};
 
 pub const INTERPOLATE_HELP: &str = "\
 orient interpolate: rotations between A and B at t in [0, 1] (outside: clamped, bit 512)
@@ -52,72 +53,56 @@ Times outside a track clamp to its end keys (bit 512).
 example: orient sample --times kt.npy --keys kq.npy --at s.npy -o poses.npy --matrix
 ";
 
-/// `--t`: a number, or an (N,) / (1,) array; (values, len, bare, is f64 file).
-struct Param {
-    values: Vec<f64>,
-    bare: bool,
-    f64_file: bool,
-    name: String,
+/// `--t`: a number, or an (N,) / () array, streamed with the other operands.
+fn t_operand(text: &str, common: &Common) -> Result<Operand, Failure> {
+    if text.trim().parse::<f64>().is_ok() {
+        return Operand::literal("--t", text, Kind::Angle, common);
+    }
+    Operand::open(text, Kind::Angle, "--t", common)
 }
 
-fn param(text: &str) -> Result<Param, Failure> {
-    if let Ok(v) = text.trim().parse::<f64>() {
-        return Ok(Param {
-            values: vec![v],
-            bare: true,
-            f64_file: false,
-            name: "--t".into(),
-        });
-    }
-    let a = npy::read_path(text).map_err(|e| Failure::invalid(e.to_string()))?;
-    if matches!(a.data, Data::U32(_)) {
-        return Err(Failure::invalid(format!(
-            "{text}: dtype uint32 is not a float array"
-        )));
-    }
-    if a.shape.len() != 1 {
-        return Err(Failure::invalid(format!(
-            "{text}: shape {:?} does not fit --t: expected (N,) or (1,), or a number",
-            a.shape
-        )));
-    }
-    Ok(Param {
-        f64_file: a.data.dtype() == npy::Dtype::F64,
-        values: a.data.to_f64(),
-        bare: false,
-        name: text.into(),
-    })
-}
-
-/// Broadcasts `t` against the operands' (n, bare).
-fn with_param(n: usize, bare: bool, t: &Param, other: &str) -> Result<(usize, bool), Failure> {
-    let len = t.values.len();
-    match (n, len) {
-        (_, 1) => Ok((n, bare && t.bare)),
-        (1, _) => Ok((len, false)),
-        _ if len == n => Ok((n, false)),
-        _ => Err(Failure::invalid(format!(
-            "{}: {len} values do not match {other}'s {n} (lengths must be equal, or 1 to broadcast)",
-            t.name
-        ))),
-    }
-}
-
-fn write_quats<R: Real + Element>(
-    mut out: Vec<R>,
-    status: Status,
-    n: usize,
-    bare: bool,
-    ops: &[&Operand],
+/// Streams `kernel` with option word `flags` over `ops` (broadcast against
+/// each other) to quaternions at `dest`, a chunk at a time (see
+/// [`stream::run`]): a file of any length runs in a few chunks' memory.
+fn stream_quats(
+    engine: &Engine,
     common: &Common,
-    dest: (&Output, &Option<Output>),
+    ops: &[&Operand],
+    (kernel, flags): (Kernel, u32),
+    dest: &Output,
+    status_dest: &Option<Output>,
 ) -> Result<(), Failure> {
-    io::check_status(&status, ops, common)?;
-    if common.scalar_first {
-        io::to_scalar_first(&mut out);
+    let (n, bare) = io::broadcast(ops)?;
+    let plan = Plan {
+        engine,
+        common,
+        ops,
+        n,
+        bare,
+        out_kind: Kind::Quat,
+        dest,
+        status_dest,
+    };
+    fn streamed<R: Real + Element + Send>(
+        plan: &Plan<'_>,
+        kernel: Kernel,
+        flags: u32,
+    ) -> Result<(), Failure> {
+        stream::run::<R, _>(plan, |chunk, m, spare| {
+            let mut status = std::mem::take(&mut spare.status);
+            status.clear();
+            status.resize(m, 0);
+            let values: Vec<_> = chunk.iter().map(|o| o.values_ref::<R>()).collect();
+            let refs: Vec<&[R]> = values.iter().map(|v| v.as_ref()).collect();
+            let out = run_spare(plan.engine, spare, kernel, flags, &refs, m, &mut status)?;
+            Ok((out, status))
+        })
     }
-    io::write_status(&status.bits, n, bare, dest.1)?;
-    dest.0.write(&io::out_shape(n, bare, &[4]), &out)
+    if io::use_f64(common, ops) {
+        streamed::<f64>(&plan, kernel, flags)
+    } else {
+        streamed::<f32>(&plan, kernel, flags)
+    }
 }
 
 pub fn interpolate(mut args: Args) -> Result<(), Failure> {
@@ -155,39 +140,18 @@ pub fn interpolate(mut args: Args) -> Result<(), Failure> {
     }
     let (dest, status_dest) = outputs(&mut args, &common, &inputs)?;
     args.finish()?;
-    let a = Operand::load(&a_path, Kind::Quat, "--rep quat", &common)?;
-    let b = Operand::load(&b_path, Kind::Quat, "--rep quat", &common)?;
-    let t = param(&t_text)?;
-    let ops = [&a, &b];
-    let (n, bare) = io::broadcast(&ops)?;
-    let (n, bare) = with_param(n, bare, &t, &a.name)?;
+    let a = Operand::open(&a_path, Kind::Quat, "--rep quat", &common)?;
+    let b = Operand::open(&b_path, Kind::Quat, "--rep quat", &common)?;
+    let t = t_operand(&t_text, &common)?;
     let engine = common.engine()?;
-    fn job<R: Real + Element>(
-        engine: &Engine,
-        a: &Operand,
-        b: &Operand,
-        t: &Param,
-        method: Method,
-        n: usize,
-    ) -> Result<(Vec<R>, Status), Failure> {
-        let (av, bv) = (a.values::<R>(), b.values::<R>());
-        let tv: Vec<R> = t.values.iter().map(|&x| R::from_f64(x)).collect();
-        let mut out = vec![R::default(); n * 4];
-        let info = engine.run_with(
-            orient::Kernel::Interpolate,
-            method.flags(),
-            &[&av, &bv, &tv],
-            &mut [&mut out],
-        )?;
-        Ok((out, info.status))
-    }
-    if io::use_f64(&common, &ops) || (common.dtype.is_none() && t.f64_file) {
-        let (out, st) = job::<f64>(&engine, &a, &b, &t, method, n)?;
-        write_quats(out, st, n, bare, &ops, &common, (&dest, &status_dest))
-    } else {
-        let (out, st) = job::<f32>(&engine, &a, &b, &t, method, n)?;
-        write_quats(out, st, n, bare, &ops, &common, (&dest, &status_dest))
-    }
+    stream_quats(
+        &engine,
+        &common,
+        &[&a, &b, &t],
+        (Kernel::Interpolate, method.flags()),
+        &dest,
+        &status_dest,
+    )
 }
 
 pub fn power(mut args: Args) -> Result<(), Failure> {
@@ -200,29 +164,17 @@ pub fn power(mut args: Args) -> Result<(), Failure> {
     }
     let (dest, status_dest) = outputs(&mut args, &common, &inputs)?;
     args.finish()?;
-    let q = Operand::load(&q_path, Kind::Quat, "--rep quat", &common)?;
-    let t = param(&t_text)?;
-    let (n, bare) = with_param(q.len, q.bare, &t, &q.name)?;
+    let q = Operand::open(&q_path, Kind::Quat, "--rep quat", &common)?;
+    let t = t_operand(&t_text, &common)?;
     let engine = common.engine()?;
-    fn job<R: Real + Element>(
-        engine: &Engine,
-        q: &Operand,
-        t: &Param,
-        n: usize,
-    ) -> Result<(Vec<R>, Status), Failure> {
-        let qv = q.values::<R>();
-        let tv: Vec<R> = t.values.iter().map(|&x| R::from_f64(x)).collect();
-        let mut out = vec![R::default(); n * 4];
-        let info = engine.run(orient::Kernel::Power, &[&qv, &tv], &mut [&mut out])?;
-        Ok((out, info.status))
-    }
-    if io::use_f64(&common, &[&q]) || (common.dtype.is_none() && t.f64_file) {
-        let (out, st) = job::<f64>(&engine, &q, &t, n)?;
-        write_quats(out, st, n, bare, &[&q], &common, (&dest, &status_dest))
-    } else {
-        let (out, st) = job::<f32>(&engine, &q, &t, n)?;
-        write_quats(out, st, n, bare, &[&q], &common, (&dest, &status_dest))
-    }
+    stream_quats(
+        &engine,
+        &common,
+        &[&q, &t],
+        (Kernel::Power, 0),
+        &dest,
+        &status_dest,
+    )
 }
 
 fn load_float(path: &str) -> Result<npy::Array, Failure> {

@@ -46,6 +46,7 @@ fn run<R: Real>(
         engine,
         &mut stream::Spare::default(),
         kernel,
+        0,
         inputs,
         n_out,
         status,
@@ -54,10 +55,11 @@ fn run<R: Real>(
 
 /// [`run`] into the buffers of `spare` (an earlier chunk's), which the
 /// engine's status words go back to.
-fn run_spare<R: Real>(
+pub(super) fn run_spare<R: Real>(
     engine: &Engine,
     spare: &mut stream::Spare<R>,
     kernel: Kernel,
+    flags: u32,
     inputs: &[&[R]],
     n_out: usize,
     status: &mut [u32],
@@ -68,7 +70,7 @@ fn run_spare<R: Real>(
     out.truncate(n_out * width);
     out.resize(n_out * width, R::default());
     let reuse = std::mem::take(&mut spare.engine);
-    let info = engine.run_reusing(kernel, 0, inputs, &[], &mut [&mut out], reuse)?;
+    let info = engine.run_reusing(kernel, flags, inputs, &[], &mut [&mut out], reuse)?;
     io::merge(status, &info.status);
     spare.engine = info.status;
     Ok(out)
@@ -365,6 +367,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
                         engine,
                         spare,
                         Kernel::RigidMatrix,
+                        0,
                         &[&p, &m, &t],
                         n,
                         &mut status,
@@ -375,6 +378,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
                         engine,
                         spare,
                         Kernel::RigidQuat,
+                        0,
                         &[&p, &q, &t],
                         n,
                         &mut status,
@@ -388,6 +392,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
                     engine,
                     spare,
                     Kernel::RigidMatrix,
+                    0,
                     &[&p, &r, &t],
                     n,
                     &mut status,
@@ -395,7 +400,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
             }
             (_, None) => {
                 let q = to_quat::<R>(engine, rot, common, &mut status)?;
-                run_spare(engine, spare, Kernel::Rotate, &[&p, &q], n, &mut status)?
+                run_spare(engine, spare, Kernel::Rotate, 0, &[&p, &q], n, &mut status)?
             }
             (_, Some(t)) => {
                 let q = to_quat::<R>(engine, rot, common, &mut status)?;
@@ -403,6 +408,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
                     engine,
                     spare,
                     Kernel::RigidQuat,
+                    0,
                     &[&p, &q, &t.values::<R>()],
                     n,
                     &mut status,
