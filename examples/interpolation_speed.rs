@@ -81,7 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             axis_angle([0.0, 0.0, 1.0], 70.0 * deg).map(|x| -x),
         ),
     ];
-    let xyz_seq = EulerSeq::parse("xyz").ok_or("sequence")?;
+    let xyz_seq: EulerSeq = "xyz".parse()?;
     let methods: [(&str, Method, &str); 8] = [
         ("slerp", Method::Slerp, "#1f77b4"),
         ("slerp-long", Method::SlerpLong, "#17becf"),

@@ -55,46 +55,9 @@ pub enum Ortho {
     Cross,
 }
 
-/// An Euler sequence: three axes as written, lowercase extrinsic
-/// (`"xyz"`: about the fixed x, then y, then z) or uppercase intrinsic
-/// (`"ZYX"`), as scipy spells them; 24 in all.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct EulerSeq(u32);
-
-impl EulerSeq {
-    /// Parses a sequence such as `xyz`, `ZXZ`; `None` for anything else
-    /// (mixed case, an axis repeated twice in a row, not three letters).
-    pub fn parse(s: &str) -> Option<EulerSeq> {
-        let b = s.as_bytes();
-        if b.len() != 3 {
-            return None;
-        }
-        let intrinsic = b[0].is_ascii_uppercase();
-        let mut code = 0u32;
-        for (n, &c) in b.iter().enumerate() {
-            if c.is_ascii_uppercase() != intrinsic {
-                return None;
-            }
-            let axis = match c.to_ascii_lowercase() {
-                b'x' => 0,
-                b'y' => 1,
-                b'z' => 2,
-                _ => return None,
-            };
-            code |= axis << (2 * n);
-        }
-        if code & 3 == (code >> 2) & 3 || (code >> 2) & 3 == (code >> 4) & 3 {
-            return None;
-        }
-        Some(EulerSeq(code | u32::from(intrinsic) << 6))
-    }
-
-    /// The sequence's code as the kernels read it (`i | j << 2 | k << 4 |
-    /// intrinsic << 6`).
-    pub fn code(self) -> u32 {
-        self.0
-    }
-}
+/// The Euler sequence of [`Method::EulerLerp`]: the one type every
+/// representation uses ([`crate::rep::EulerSeq`]; `"xyz".parse()`).
+pub use crate::rep::EulerSeq;
 
 /// An interpolation method of [`Engine::interpolate`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -128,7 +91,7 @@ impl Method {
             "slerp-long" => Method::SlerpLong,
             "matrix-lerp" => Method::MatrixLerp(ortho),
             "axis-angle" => Method::AxisAngle,
-            _ => Method::EulerLerp(EulerSeq::parse(s.strip_prefix("euler-lerp:")?)?),
+            _ => Method::EulerLerp(s.strip_prefix("euler-lerp:")?.parse().ok()?),
         })
     }
 
@@ -140,7 +103,7 @@ impl Method {
             Method::Slerp => code::SLERP,
             Method::SlerpLong => code::SLERP_LONG,
             Method::MatrixLerp(Ortho::Svd) => code::MATRIX_LERP,
-            Method::MatrixLerp(Ortho::Cross) => code::MATRIX_LERP | code::ORTHO_CROSS,
+            Method::MatrixLerp(Ortho::Cross) => code::MATRIX_LERP | code::LERP_ORTHO_CROSS,
             Method::EulerLerp(seq) => code::EULER_LERP | seq.code() << 8,
             Method::AxisAngle => code::AXIS_ANGLE,
         }

@@ -21,8 +21,8 @@ fn methods() -> Vec<Method> {
         Method::SlerpLong,
         Method::MatrixLerp(Ortho::Svd),
         Method::MatrixLerp(Ortho::Cross),
-        Method::EulerLerp(EulerSeq::parse("xyz").unwrap()),
-        Method::EulerLerp(EulerSeq::parse("ZXZ").unwrap()),
+        Method::EulerLerp("xyz".parse().unwrap()),
+        Method::EulerLerp("ZXZ".parse().unwrap()),
         Method::AxisAngle,
     ]
 }
@@ -235,19 +235,9 @@ fn fallbacks_set_bit_128() {
 
 #[test]
 fn euler_conversions_round_trip_in_all_24_sequences() {
-    use orient::cpu::interp::f64::{euler_to_quat, quat_to_euler};
-    let mut seqs = Vec::new();
-    for a in ["x", "y", "z"] {
-        for b in ["x", "y", "z"] {
-            for c in ["x", "y", "z"] {
-                let s = format!("{a}{b}{c}");
-                if let Some(q) = EulerSeq::parse(&s) {
-                    seqs.push(q);
-                    seqs.push(EulerSeq::parse(&s.to_uppercase()).unwrap());
-                }
-            }
-        }
-    }
+    // The conversions euler-lerp uses: the convert kernels' (rep.glsl).
+    use orient::cpu::rep::f64::{euler_to_quat, quat_to_euler};
+    let seqs: Vec<EulerSeq> = EulerSeq::all().collect();
     assert_eq!(seqs.len(), 24);
     let mut quats: Vec<[f64; 4]> = (0..200)
         .map(|i| {
@@ -259,25 +249,22 @@ fn euler_conversions_round_trip_in_all_24_sequences() {
         })
         .collect();
     for seq in &seqs {
-        let code = seq.code();
-        let (i, j) = (code & 3, (code >> 2) & 3);
         // Gimbal-locked rotations of this sequence: middle angle 0, ±π/2 or π.
-        let proper = (code & 3) == (code >> 4) & 3;
-        for mid in if proper {
+        for mid in if seq.proper() {
             [0.0, std::f64::consts::PI]
         } else {
             [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2]
         } {
-            let q = euler_to_quat(glam::DVec3::new(0.3, mid, -0.4), code);
+            let q = euler_to_quat(seq.code(), glam::DVec3::new(0.3, mid, -0.4));
             quats.push(q.to_array());
         }
-        let _ = (i, j);
     }
     for seq in &seqs {
         for q in &quats {
             let qv = glam::DVec4::from_array(*q);
-            let (e, gimbal) = quat_to_euler(qv, seq.code());
-            let back = euler_to_quat(e, seq.code());
+            let (e, st) = quat_to_euler(seq.code(), qv);
+            let gimbal = st & orient::status::GIMBAL_LOCK != 0;
+            let back = euler_to_quat(seq.code(), e);
             let d = dot(back.to_array(), *q).abs();
             assert!(
                 d > 1.0 - 1e-12,
@@ -320,21 +307,7 @@ fn gpu_vs_reference<R: Real>(tol: f64) {
 #[cfg(feature = "gpu")]
 /// The 24 Euler sequences, as euler-lerp methods.
 fn every_euler_lerp() -> Vec<Method> {
-    let mut v = Vec::new();
-    for a in ["x", "y", "z"] {
-        for b in ["x", "y", "z"] {
-            for c in ["x", "y", "z"] {
-                let s = format!("{a}{b}{c}");
-                if let Some(seq) = EulerSeq::parse(&s) {
-                    v.push(Method::EulerLerp(seq));
-                    v.push(Method::EulerLerp(
-                        EulerSeq::parse(&s.to_uppercase()).unwrap(),
-                    ));
-                }
-            }
-        }
-    }
-    v
+    EulerSeq::all().map(Method::EulerLerp).collect()
 }
 
 #[cfg(feature = "gpu")]

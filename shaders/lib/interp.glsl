@@ -1,15 +1,15 @@
 // Interpolation of rotations: slerp (stable arc, series near 0), nlerp,
 // the long arc, matrix lerp (polar factor or cross-product frame), Euler
-// lerp (euler_interp.glsl), the axis-angle method, powers and squad's
+// lerp (the Euler conversions of rep.glsl), the axis-angle method, powers and squad's
 // control points. Twin: src/cpu/interp.rs (same operations, same
 // thresholds). Flags: bits 0-3 method, bit 4 cross orthonormalization,
-// bits 8-14 Euler sequence.
+// bits 8-12 Euler sequence (rep.glsl's encoding).
 #ifndef ORIENT_INTERP_GLSL
 #define ORIENT_INTERP_GLSL
 #include "quat.glsl"
 #include "matrix.glsl"
 #include "trig.glsl"
-#include "euler_interp.glsl"
+#include "rep.glsl"
 
 const uint M_LERP = 0u;
 const uint M_NLERP = 1u;
@@ -19,7 +19,7 @@ const uint M_MATRIX_LERP = 4u;
 const uint M_EULER_LERP = 5u;
 const uint M_AXIS_ANGLE = 6u;
 const uint M_SQUAD = 7u;
-const uint ORTHO_CROSS = 16u;
+const uint LERP_ORTHO_CROSS = 16u;
 
 // Status bits 256 and 512 (src/status.rs).
 const uint ST_KEY_ORDER = 256u;
@@ -112,7 +112,7 @@ VEC4 matrix_lerp(VEC4 a, VEC4 b, REAL t, uint flags, inout uint st) {
     // The same orthonormalizations as `convert` (matrix.glsl); a lerped
     // matrix that is (nearly) singular is the degenerate case.
     bool ok;
-    if ((flags & ORTHO_CROSS) != 0u) {
+    if ((flags & LERP_ORTHO_CROSS) != 0u) {
         ok = cross_rows(m0, m1, m2) == 0u;
     } else {
         ok = dot(m0, cross(m1, m2)) >= SINGULAR_TOL;
@@ -170,12 +170,12 @@ VEC4 axis_angle(VEC4 a, VEC4 b, REAL t, inout uint st) {
     return VEC4(n * s, c);
 }
 
-VEC4 euler_lerp(VEC4 a, VEC4 b, REAL t, uint code, inout uint st) {
-    bool ga, gb;
-    VEC3 ea = quat_to_euler(a, code, ga);
-    VEC3 eb = quat_to_euler(b, code, gb);
-    if (ga || gb) st |= ST_GIMBAL_LOCK;
-    return euler_to_quat(ea * (REAL(1) - t) + eb * t, code);
+VEC4 euler_lerp(VEC4 a, VEC4 b, REAL t, uint seq, inout uint st) {
+    uint sa, sb;
+    VEC3 ea = quat_to_euler(seq, a, sa);
+    VEC3 eb = quat_to_euler(seq, b, sb);
+    st |= sa | sb;
+    return euler_to_quat(seq, ea * (REAL(1) - t) + eb * t);
 }
 
 // One interpolation of unit a, b at t in [0, 1].
@@ -191,7 +191,7 @@ VEC4 interpolate_unit(VEC4 a, VEC4 b, REAL t, uint flags, inout uint st) {
     if (m == M_SLERP_LONG) return slerp_long(a, b, t, st);
     VEC4 q;
     if (m == M_MATRIX_LERP) q = matrix_lerp(a, b, t, flags, st);
-    else if (m == M_EULER_LERP) q = euler_lerp(a, b, t, (flags >> 8) & 127u, st);
+    else if (m == M_EULER_LERP) q = euler_lerp(a, b, t, (flags >> 8) & 31u, st);
     else q = axis_angle(a, b, t, st);
     // Signs continuous in t: into the hemisphere of the aligned lerp.
     VEC4 h = a * (REAL(1) - t) + align(a, b) * t;

@@ -1,11 +1,12 @@
-//! Twins of `shaders/lib/interp.glsl`, `shaders/lib/euler_interp.glsl`,
-//! `shaders/lib/sample.glsl` and the kernels `interpolate`, `power`,
+//! Twins of `shaders/lib/interp.glsl`, `shaders/lib/sample.glsl` and the
+//! kernels `interpolate`, `power`,
 //! `sample` and `sample_matrix`, written once for both precisions. The
 //! kernel modules (`cpu::interpolate`, ...) re-export the element functions.
 //!
 //! Flags (the shader's `pc.flags`), as [`crate::interp`] builds them: bits
 //! 0-3 the method, bit 4 `cross` orthonormalization (else the polar factor),
-//! bits 8-14 an Euler sequence (`i | j << 2 | k << 4 | intrinsic << 6`).
+//! bits 8-12 an Euler sequence ([`crate::rep::EulerSeq::code`]; the Euler
+//! conversions are [`crate::cpu::rep`]'s, as the shader uses rep.glsl's).
 
 crate::cpu::twin! {
     use crate::status::*;
@@ -19,8 +20,6 @@ crate::cpu::twin! {
     pub const ARC_TOL: R = if F64 { 1e-7 } else { 1e-3 };
     /// |n₁ × n₂| below which two axes count as parallel or antiparallel.
     pub const AXIS_TOL: R = if F64 { 1e-7 } else { 1e-3 };
-    /// Middle Euler angle within this of 0 or π: gimbal lock.
-    pub const GIMBAL_TOL: R = if F64 { 1e-7 } else { 1e-4 };
 
     /// Method codes (flags bits 0-3).
     pub const LERP: u32 = 0;
@@ -39,11 +38,10 @@ crate::cpu::twin! {
     /// Shoemake's squad (sampling only).
     pub const SQUAD: u32 = 7;
     /// Flags bit: orthonormalize by cross products (else the polar factor).
-    pub const ORTHO_CROSS: u32 = 16;
+    pub const LERP_ORTHO_CROSS: u32 = 16;
 
     fn v4(q: Q) -> V4 { V4::new(q.x, q.y, q.z, q.w) }
     fn q4(v: V4) -> Q { Q::from_xyzw(v.x, v.y, v.z, v.w) }
-    fn comp(q: V4, i: u32) -> R { match i { 0 => q.x, 1 => q.y, 2 => q.z, _ => q.w } }
 
     /// sin(x)/x, with its series near 0.
     pub fn sinc(x: R) -> R {
@@ -131,7 +129,7 @@ crate::cpu::twin! {
         let m = [ra[0] * u + rb[0] * t, ra[1] * u + rb[1] * t, ra[2] * u + rb[2] * t];
         // The same orthonormalizations as `convert` (common.rs).
         let mut f = m;
-        let ok = if flags & ORTHO_CROSS != 0 {
+        let ok = if flags & LERP_ORTHO_CROSS != 0 {
             cross_rows(&mut f) == 0
         } else {
             let det = f[0].dot(f[1].cross(f[2]));
@@ -146,64 +144,6 @@ crate::cpu::twin! {
         }
         let flat = [f[0].x, f[0].y, f[0].z, f[1].x, f[1].y, f[1].z, f[2].x, f[2].y, f[2].z];
         (V4::from(shepperd(&flat)), 0)
-    }
-
-    /// The rotation about axis 0, 1 or 2 by `angle`.
-    pub fn axis_quat(axis: u32, angle: R) -> V4 {
-        let (s, c) = trig::sincos_poly(angle * 0.5);
-        V4::new(if axis == 0 { s } else { 0.0 }, if axis == 1 { s } else { 0.0 }, if axis == 2 { s } else { 0.0 }, c)
-    }
-
-    fn wrap(a: R) -> R {
-        if a < -PI { a + 2.0 * PI } else if a > PI { a - 2.0 * PI } else { a }
-    }
-
-    /// Euler angles of q in the sequence `code` (scipy's conventions and the
-    /// Bernardes-Viollet method, as scipy computes them), and whether the
-    /// middle angle is at gimbal lock (then the third angle is 0).
-    pub fn quat_to_euler(q: V4, code: u32) -> (V3, bool) {
-        let intrinsic = (code >> 6) & 1 == 1;
-        let (mut i, j, mut k) = (code & 3, (code >> 2) & 3, (code >> 4) & 3);
-        if intrinsic { core::mem::swap(&mut i, &mut k); }
-        let symmetric = i == k;
-        if symmetric { k = 3 - i - j; }
-        let (ii, jj, kk) = (i as i32, j as i32, k as i32);
-        let sign = ((ii - jj) * (jj - kk) * (kk - ii) / 2) as R;
-        let (a, b, c, d) = if symmetric {
-            (q.w, comp(q, i), comp(q, j), comp(q, k) * sign)
-        } else {
-            (q.w - comp(q, j), comp(q, i) + comp(q, k) * sign, comp(q, j) + q.w, comp(q, k) * sign - comp(q, i))
-        };
-        let mid = 2.0 * trig::atan2_poly((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
-        let half_sum = trig::atan2_poly(b, a);
-        let half_diff = trig::atan2_poly(d, c);
-        let at0 = mid.abs() <= GIMBAL_TOL;
-        let at_pi = (mid - PI).abs() <= GIMBAL_TOL;
-        let (mut first, mut third);
-        if !(at0 || at_pi) {
-            first = half_sum - half_diff;
-            third = half_sum + half_diff;
-        } else {
-            let whole = if at0 { 2.0 * half_sum } else if intrinsic { 2.0 * half_diff } else { -2.0 * half_diff };
-            if intrinsic { first = 0.0; third = whole; } else { first = whole; third = 0.0; }
-        }
-        let mut mid = mid;
-        if !symmetric {
-            third *= sign;
-            mid -= PI / 2.0;
-        }
-        first = wrap(first);
-        third = wrap(third);
-        let e = if intrinsic { V3::new(third, mid, first) } else { V3::new(first, mid, third) };
-        (e, at0 || at_pi)
-    }
-
-    /// The quaternion of Euler angles `e` in the sequence `code`: extrinsic
-    /// q_k(e₂) q_j(e₁) q_i(e₀), intrinsic q_i(e₀) q_j(e₁) q_k(e₂).
-    pub fn euler_to_quat(e: V3, code: u32) -> V4 {
-        let (i, j, k) = (code & 3, (code >> 2) & 3, (code >> 4) & 3);
-        let (qi, qj, qk) = (q4(axis_quat(i, e.x)), q4(axis_quat(j, e.y)), q4(axis_quat(k, e.z)));
-        if (code >> 6) & 1 == 1 { v4(qi * qj * qk) } else { v4(qk * qj * qi) }
     }
 
     fn unit_perpendicular(n: V3) -> V3 {
@@ -250,13 +190,13 @@ crate::cpu::twin! {
         (V4::new(n.x * s, n.y * s, n.z * s, c), st)
     }
 
-    /// Lerp of raw Euler angles in the sequence `code`; bit 64 when an end
-    /// is at gimbal lock.
-    pub fn euler_lerp(a: V4, b: V4, t: R, code: u32) -> (V4, u32) {
-        let (ea, ga) = quat_to_euler(a, code);
-        let (eb, gb) = quat_to_euler(b, code);
-        let q = euler_to_quat(ea * (1.0 - t) + eb * t, code);
-        (q, if ga || gb { GIMBAL_LOCK } else { 0 })
+    /// Lerp of raw Euler angles in the sequence `seq`
+    /// ([`crate::rep::EulerSeq::code`]); bit 64 when an end is at gimbal
+    /// lock.
+    pub fn euler_lerp(a: V4, b: V4, t: R, seq: u32) -> (V4, u32) {
+        let (ea, sa) = rep::quat_to_euler(seq, a);
+        let (eb, sb) = rep::quat_to_euler(seq, b);
+        (rep::euler_to_quat(seq, ea * (1.0 - t) + eb * t), sa | sb)
     }
 
     /// One interpolation; a, b unit; t in [0, 1].
@@ -270,7 +210,7 @@ crate::cpu::twin! {
             SLERP => return (slerp(a, b, t), 0),
             SLERP_LONG => return slerp_long(a, b, t),
             MATRIX_LERP => matrix_lerp(a, b, t, flags),
-            EULER_LERP => euler_lerp(a, b, t, (flags >> 8) & 127),
+            EULER_LERP => euler_lerp(a, b, t, (flags >> 8) & 31),
             _ => axis_angle(a, b, t),
         };
         // Signs continuous in t: into the hemisphere of the aligned lerp.

@@ -43,6 +43,8 @@ macro_rules! twin {
             use crate::cpu::common::f32::*;
             #[allow(unused_imports)]
             use crate::cpu::trig::f32 as trig;
+            #[allow(unused_imports)]
+            use crate::cpu::rep::f32 as rep;
             #[allow(dead_code)]
             type R = f32;
             $($body)*
@@ -55,6 +57,8 @@ macro_rules! twin {
             use crate::cpu::common::f64::*;
             #[allow(unused_imports)]
             use crate::cpu::trig::f64 as trig;
+            #[allow(unused_imports)]
+            use crate::cpu::rep::f64 as rep;
             #[allow(dead_code)]
             type R = f64;
             $($body)*
