@@ -597,6 +597,7 @@ fn info_and_demo() {
 
 /// `orient bench --json`: one result per op, size and backend, with
 /// bytes/s and the fraction of the ceiling measured in the same run
+/// (before and after the runs, the higher of the two)
 /// consistent with elements/s and the documented bytes per element; the
 /// `sample` op runs on real tracks (its status would fail the run
 /// otherwise); the plot is an SVG written through a temporary file.
@@ -627,8 +628,15 @@ fn bench_json_and_plot() {
         let end = rest.find([',', '}']).unwrap();
         rest[..end].parse().unwrap()
     };
-    let triad = num(&text[text.find("\"ceiling\"").unwrap()..], "triad_gbs");
+    let ceiling = &text[text.find("\"ceiling\"").unwrap()..];
+    let triad = num(ceiling, "triad_gbs");
     assert!(triad > 0.1 && num(&text, "copy_gbs") > 0.1, "{text}");
+    // Measured before and after the runs; fractions are of the higher.
+    let (before, after) = (
+        num(ceiling, "triad_before_gbs"),
+        num(ceiling, "triad_after_gbs"),
+    );
+    assert_eq!(triad, before.max(after), "{ceiling}");
     let mut backends = vec!["cpu", "reference", "auto"];
     if cfg!(feature = "gpu") {
         backends.extend(["gpu-kernel", "gpu-slice", "gpu-e2e"]);

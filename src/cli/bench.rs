@@ -1,4 +1,5 @@
-//! `orient bench`: in one run, the machine's memory-bandwidth ceiling, then
+//! `orient bench`: in one run, the machine's memory-bandwidth ceiling
+//! (measured before and after the runs; fractions are of the higher), then
 //! every op at every size on every backend (elements/s, GB/s, fraction of
 //! the triad ceiling, medians after warm-up), call latency for small N,
 //! and pipeline-creation and first-dispatch times. `--json` prints one
@@ -32,6 +33,23 @@ pub struct Ceiling {
     pub triad_gbs: f64,
     pub threads: usize,
     pub bytes: usize,
+    /// Triad measured before and after the runs, when this ceiling is the
+    /// higher of two measurements ([`Ceiling::higher`]).
+    pub triad_before_after: Option<(f64, f64)>,
+}
+
+impl Ceiling {
+    /// The higher of a ceiling measured before the runs and one after: a
+    /// shared machine's bandwidth drifts over minutes, and a fraction of
+    /// the higher one never flatters the kernels.
+    pub fn higher(before: Ceiling, after: Ceiling) -> Ceiling {
+        Ceiling {
+            copy_gbs: before.copy_gbs.max(after.copy_gbs),
+            triad_gbs: before.triad_gbs.max(after.triad_gbs),
+            triad_before_after: Some((before.triad_gbs, after.triad_gbs)),
+            ..before
+        }
+    }
 }
 
 /// Streams arrays far larger than any cache, with all threads: copy
@@ -81,6 +99,7 @@ pub fn ceiling() -> Ceiling {
         triad_gbs: 3.0 * bytes as f64 / median(triad).as_secs_f64() / 1e9,
         threads,
         bytes,
+        triad_before_after: None,
     }
 }
 
@@ -452,7 +471,7 @@ fn bench<R: Real>(
         }
     };
     progress("measuring the memory ceiling (copy, triad; all threads)");
-    let ceil = ceiling();
+    let before = ceiling();
     let reference = Engine::new(Backend::Reference)?;
     let cpu = Engine::new(Backend::Cpu)?;
     let t = Instant::now();
@@ -489,7 +508,7 @@ fn bench<R: Real>(
                     backend,
                     elems_per_s: eps,
                     gbs,
-                    fraction_of_triad: gbs / ceil.triad_gbs,
+                    fraction_of_triad: 0.0, // once the ceiling is known
                 });
             };
             if let Some(g) = &gpu {
@@ -509,6 +528,11 @@ fn bench<R: Real>(
                 push(backend, wall);
             }
         }
+    }
+    progress("measuring the memory ceiling again");
+    let ceil = Ceiling::higher(before, ceiling());
+    for p in &mut points {
+        p.fraction_of_triad = p.gbs / ceil.triad_gbs;
     }
     // Latency of one call for small N (rotate, or the first op).
     let lat_op = ops
@@ -624,6 +648,14 @@ fn print_table(r: &Report<'_>) {
         ceil.copy_gbs,
         ceil.triad_gbs
     );
+    if let Some((before, after)) = ceil.triad_before_after {
+        println!(
+            "  (the higher of before and after the runs: triad {before:.1} then {after:.1} GB/s)"
+        );
+        if before.max(after) > 1.25 * before.min(after) {
+            println!("  note: the memory bandwidth changed during the run (a shared machine); compare ratios within one run");
+        }
+    }
     println!(
         "{:<16} {:>10} {:<11} {:>11} {:>8} {:>8}",
         "op", "n", "backend", "Melem/s", "GB/s", "triad"
@@ -708,13 +740,15 @@ fn print_json(r: &Report<'_>) {
         })
         .collect();
     println!(
-        "{{\"device\":{},\"driver\":{},\"dtype\":{},\"ceiling\":{{\"copy_gbs\":{},\"triad_gbs\":{},\"threads\":{}}},\
+        "{{\"device\":{},\"driver\":{},\"dtype\":{},\"ceiling\":{{\"copy_gbs\":{},\"triad_gbs\":{},\"triad_before_gbs\":{},\"triad_after_gbs\":{},\"threads\":{}}},\
          \"results\":[{}],\"latency\":[{}],\"compile\":{{\"engine_creation_s\":{},\"kernels\":{{{}}}}}}}",
         json::string(device),
         json::string(driver),
         json::string(dtype),
         json::number(ceil.copy_gbs),
         json::number(ceil.triad_gbs),
+        json::number(ceil.triad_before_after.map_or(ceil.triad_gbs, |t| t.0)),
+        json::number(ceil.triad_before_after.map_or(ceil.triad_gbs, |t| t.1)),
         ceil.threads,
         results.join(","),
         lat.join(","),
