@@ -461,3 +461,58 @@ fn deterministic_across_threads_and_runs() {
         }
     }
 }
+
+/// Invalid elements deep inside a chunk (past the status tally's blocks of
+/// 256 words) are counted and located exactly, whole and chunked.
+#[test]
+fn invalid_elements_past_the_first_tally_block() {
+    let d = Dir::new("tally");
+    let n = 1000;
+    let mut pts = seeded(n * 3, 5);
+    for i in [700usize, 901] {
+        pts[3 * i + 1] = f64::NAN;
+    }
+    save_raw(&d.p("p.npy"), &[n, 3], &pts, false, false);
+    for chunk in [None, Some(300), Some(701)] {
+        let o = run_in(
+            chunk,
+            &[
+                "rotate",
+                "-i",
+                &d.p("p.npy"),
+                "--quat",
+                "0,0,0,1",
+                "-o",
+                &d.p("o.npy"),
+                "--force",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(3), "{chunk:?}");
+        let err = stderr(&o);
+        // ... and names the operand that holds it.
+        assert!(
+            err.contains("first at index 700 in ") && err.contains("p.npy"),
+            "{chunk:?}: {err}"
+        );
+        let o = run_in(
+            chunk,
+            &[
+                "rotate",
+                "-i",
+                &d.p("p.npy"),
+                "--quat",
+                "0,0,0,1",
+                "-o",
+                &d.p("o.npy"),
+                "--force",
+                "--lenient",
+            ],
+        );
+        let err = stderr(&o);
+        assert!(o.status.success(), "{chunk:?}: {err}");
+        assert!(
+            err.contains("2 invalid element(s)") && err.contains("first at index 700"),
+            "{err}"
+        );
+    }
+}

@@ -37,7 +37,7 @@ example: orient power -i q.npy --t 0.5 -o half.npy
 ";
 
 pub const SAMPLE_HELP: &str = "\
-orient sample: sample keyframe tracks at times (binary search per sample on the device)
+orient sample: sample keyframe tracks at times (each sample finds its segment on the device)
 
 usage: orient sample --times KT.npy --keys KQ.npy --at S.npy -o OUT.npy
                      [--method slerp|nlerp|squad] [--matrix] [options]

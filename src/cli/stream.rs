@@ -183,7 +183,21 @@ struct Tally {
 
 impl Tally {
     fn add(&mut self, bits: &[u32], start: usize, ops: &[Operand]) {
-        for (i, &b) in bits.iter().enumerate() {
+        // Valid data is almost all zeros: blocks whose OR is 0 are skipped
+        // (a reduction the compiler vectorizes; the word-by-word loop
+        // cost 7 % of a 10 M-point rotate).
+        const BLOCK: usize = 256;
+        for (blk, words) in bits.chunks(BLOCK).enumerate() {
+            if words.iter().fold(0, |a, &b| a | b) != 0 {
+                self.add_block(words, start, blk * BLOCK, ops);
+            }
+        }
+    }
+
+    /// Words `local..` of the chunk that starts at element `start`.
+    fn add_block(&mut self, bits: &[u32], start: usize, local: usize, ops: &[Operand]) {
+        for (j, &b) in bits.iter().enumerate() {
+            let i = local + j;
             if b == 0 {
                 continue;
             }
