@@ -5,16 +5,32 @@
 //! exits with 130, so an interrupt leaves either the old state or the whole
 //! new output, never a piece of one.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Temporary files to delete on interrupt, and whether an output has been
+/// renamed into place (the job is then finishing, not to be undone).
+struct Pending {
+    files: Vec<PathBuf>,
+    committed: bool,
+}
 
-/// Installs the handler (once, at start-up).
+static PENDING: Mutex<Pending> = Mutex::new(Pending {
+    files: Vec::new(),
+    committed: false,
+});
+
+/// Installs the handler (once, at start-up). An interrupt after the last
+/// output was renamed into place (nothing pending) lets the process finish
+/// with its own exit code: the output is whole, and saying otherwise
+/// would be wrong.
 pub fn install() {
     let _ = ctrlc::set_handler(|| {
         if let Ok(pending) = PENDING.lock() {
-            for p in pending.iter() {
+            if pending.committed && pending.files.is_empty() {
+                return;
+            }
+            for p in pending.files.iter() {
                 let _ = std::fs::remove_file(p);
             }
         }
@@ -24,15 +40,29 @@ pub fn install() {
 }
 
 /// Registers a temporary file to delete on interrupt.
-pub fn register(path: &std::path::Path) {
+pub fn register(path: &Path) {
     if let Ok(mut p) = PENDING.lock() {
-        p.push(path.to_path_buf());
+        p.files.push(path.to_path_buf());
     }
 }
 
-/// Unregisters a temporary file (renamed or removed).
-pub fn unregister(path: &std::path::Path) {
+/// Unregisters a temporary file (removed, or copied to stdout).
+pub fn unregister(path: &Path) {
     if let Ok(mut p) = PENDING.lock() {
-        p.retain(|q| q != path);
+        p.files.retain(|q| q != path);
     }
+}
+
+/// Renames the temporary `tmp` over `target` and unregisters it, as one
+/// step for the handler: an interrupt sees either the temporary pending
+/// (removed, target untouched) or the output in place, never the output
+/// renamed but reported as not written.
+pub fn commit(tmp: &Path, target: &Path) -> std::io::Result<()> {
+    let mut p = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+    let r = std::fs::rename(tmp, target);
+    p.files.retain(|q| q != tmp);
+    if r.is_ok() {
+        p.committed = true;
+    }
+    r
 }

@@ -575,7 +575,7 @@ impl Output {
             fill(&mut w)?;
             let f = w.into_inner().map_err(|e| e.into_error())?;
             f.sync_all()?;
-            std::fs::rename(&tmp, &target)
+            super::interrupt::commit(&tmp, &target)
         })();
         if result.is_err() {
             let _ = std::fs::remove_file(&tmp);

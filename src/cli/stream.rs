@@ -103,7 +103,7 @@ impl Sink {
             match &self.target {
                 Some(t) => {
                     f.sync_all()?;
-                    std::fs::rename(&self.tmp, t)
+                    super::interrupt::commit(&self.tmp, t)
                 }
                 None => {
                     f.rewind()?;
