@@ -358,19 +358,10 @@ impl Engine {
     pub fn chunk_elements<R: Real>(&self, kernel: Kernel) -> Option<usize> {
         #[cfg(feature = "gpu")]
         {
-            let spec = kernel.spec();
-            let size = std::mem::size_of::<R>() as u64;
-            let bytes: Vec<u64> = spec
-                .inputs
-                .iter()
-                .chain(spec.outputs)
-                .map(|e| e.width() as u64 * size)
-                .chain([4])
-                .collect();
             self.gpu
                 .get()
                 .and_then(|g| g.as_ref())
-                .map(|g| g.chunk_elements(&bytes, kernel, R::IS_F64) as usize)
+                .map(|g| g.chunk_elements(kernel, R::IS_F64) as usize)
         }
         #[cfg(not(feature = "gpu"))]
         {

@@ -293,40 +293,19 @@ pub fn parse(bytes: &[u8], name: &str) -> Result<Array, NpyError> {
     let (start, end) = header_span(bytes, total, name)?;
     let l = layout(&bytes[start..end], end, total, name)?;
     let count = l.count();
-    let big = l.big_endian;
     let raw = &bytes[end..end + count * l.dtype.size()];
     let order = |n| c_order_index(&l.shape, l.fortran, n);
-    // The common case, little-endian C order on a little-endian host: one
-    // copy of the bytes (alignment-safe).
-    let plain = !big && cfg!(target_endian = "little") && (!l.fortran || l.shape.len() < 2);
+    // The common case, the host's byte order and C order: one copy of the
+    // bytes (alignment-safe).
+    let swap = l.big_endian != cfg!(target_endian = "big");
+    let plain = !swap && (!l.fortran || l.shape.len() < 2);
     let data = match l.dtype {
         Dtype::F32 if plain => Data::F32(copy_plain(raw)),
         Dtype::F64 if plain => Data::F64(copy_plain(raw)),
         Dtype::U32 if plain => Data::U32(copy_plain(raw)),
-        Dtype::F32 => Data::F32(decode(raw, count, order, |b| {
-            let a = [b[0], b[1], b[2], b[3]];
-            if big {
-                f32::from_be_bytes(a)
-            } else {
-                f32::from_le_bytes(a)
-            }
-        })),
-        Dtype::F64 => Data::F64(decode(raw, count, order, |b| {
-            let a = [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]];
-            if big {
-                f64::from_be_bytes(a)
-            } else {
-                f64::from_le_bytes(a)
-            }
-        })),
-        Dtype::U32 => Data::U32(decode(raw, count, order, |b| {
-            let a = [b[0], b[1], b[2], b[3]];
-            if big {
-                u32::from_be_bytes(a)
-            } else {
-                u32::from_le_bytes(a)
-            }
-        })),
+        Dtype::F32 => Data::F32(decode(raw, count, order, swap)),
+        Dtype::F64 => Data::F64(decode(raw, count, order, swap)),
+        Dtype::U32 => Data::U32(decode(raw, count, order, swap)),
     };
     Ok(Array {
         shape: l.shape,
@@ -420,42 +399,41 @@ impl NpyFile {
                 ),
             });
         }
-        match (self.layout.dtype, reuse) {
-            (Dtype::F32, r) => {
-                let into = match r {
+        Ok(match self.layout.dtype {
+            Dtype::F32 => Data::F32(self.read_typed(
+                start,
+                count,
+                match reuse {
                     Some(Data::F32(v)) => v,
                     _ => Vec::new(),
-                };
-                self.read_typed(start, count, into, f32::from_le_bytes, f32::from_be_bytes)
-                    .map(Data::F32)
-            }
-            (Dtype::F64, r) => {
-                let into = match r {
+                },
+            )?),
+            Dtype::F64 => Data::F64(self.read_typed(
+                start,
+                count,
+                match reuse {
                     Some(Data::F64(v)) => v,
                     _ => Vec::new(),
-                };
-                self.read_typed(start, count, into, f64::from_le_bytes, f64::from_be_bytes)
-                    .map(Data::F64)
-            }
-            (Dtype::U32, r) => {
-                let into = match r {
+                },
+            )?),
+            Dtype::U32 => Data::U32(self.read_typed(
+                start,
+                count,
+                match reuse {
                     Some(Data::U32(v)) => v,
                     _ => Vec::new(),
-                };
-                self.read_typed(start, count, into, u32::from_le_bytes, u32::from_be_bytes)
-                    .map(Data::U32)
-            }
-        }
+                },
+            )?),
+        })
     }
 
-    fn read_typed<T: bytemuck::Pod + Default, const N: usize>(
+    fn read_typed<T: bytemuck::Pod + Default>(
         &self,
         start: usize,
         count: usize,
         mut out: Vec<T>,
-        le: fn([u8; N]) -> T,
-        be: fn([u8; N]) -> T,
     ) -> Result<Vec<T>, NpyError> {
+        let size = std::mem::size_of::<T>();
         let io = |error| NpyError::Io {
             source_name: self.name.clone(),
             error,
@@ -465,20 +443,15 @@ impl NpyFile {
         // Only a file in the other byte order needs its values swapped.
         let swap = l.big_endian != cfg!(target_endian = "big");
         let fix = |v: &mut [T]| {
-            if !swap {
-                return;
-            }
-            for x in v.iter_mut() {
-                let mut b = [0u8; N];
-                b.copy_from_slice(bytemuck::bytes_of(x));
-                *x = if l.big_endian { be(b) } else { le(b) };
+            if swap {
+                v.iter_mut().for_each(|x| *x = swapped(*x));
             }
         };
         // Every value is overwritten: keep the old ones, only add.
         out.truncate(count * w);
         out.resize(count * w, T::default());
         if !l.fortran || l.shape.len() < 2 {
-            let off = l.data_offset + (start * w * N) as u64;
+            let off = l.data_offset + (start * w * size) as u64;
             read_at(&self.file, bytemuck::cast_slice_mut(&mut out), off).map_err(io)?;
             fix(&mut out);
             return Ok(out);
@@ -489,7 +462,7 @@ impl NpyFile {
         let trailing = &l.shape[1..];
         let mut column = vec![T::default(); count];
         for p in 0..w {
-            let off = l.data_offset + ((p * rows + start) * N) as u64;
+            let off = l.data_offset + ((p * rows + start) * size) as u64;
             read_at(&self.file, bytemuck::cast_slice_mut(&mut column), off).map_err(io)?;
             fix(&mut column);
             // C-order position of column p within a row.
@@ -536,19 +509,27 @@ fn copy_plain<T: bytemuck::Pod>(raw: &[u8]) -> Vec<T> {
 
 /// Decodes `count` elements; `order(c)` gives the file position of the
 /// element at C-order index `c`.
-fn decode<T: Copy + Default>(
+fn decode<T: bytemuck::Pod>(
     raw: &[u8],
     count: usize,
     order: impl Fn(usize) -> usize,
-    f: impl Fn(&[u8]) -> T,
+    swap: bool,
 ) -> Vec<T> {
-    let size = raw.len() / count.max(1);
+    let size = std::mem::size_of::<T>();
     let mut out = Vec::with_capacity(count);
     for c in 0..count {
         let p = order(c) * size;
-        out.push(f(&raw[p..p + size]));
+        let mut x = T::zeroed();
+        bytemuck::bytes_of_mut(&mut x).copy_from_slice(&raw[p..p + size]);
+        out.push(if swap { swapped(x) } else { x });
     }
     out
+}
+
+/// `x` with its bytes reversed: a value of the other byte order.
+fn swapped<T: bytemuck::Pod>(mut x: T) -> T {
+    bytemuck::bytes_of_mut(&mut x).reverse();
+    x
 }
 
 /// File position of C-order element `c` (identity unless Fortran order).

@@ -659,9 +659,9 @@ impl Gpu {
         self.device.instance.take_messages()
     }
 
-    /// Elements per chunk for a kernel with these per-element byte sizes.
-    pub(crate) fn chunk_elements(&self, elem_bytes: &[u64], kernel: Kernel, f64: bool) -> u64 {
-        self.chunk_elements_beside(elem_bytes, kernel, f64, 0)
+    /// Elements per chunk of `kernel` with no input broadcast and no tables.
+    pub(crate) fn chunk_elements(&self, kernel: Kernel, f64: bool) -> u64 {
+        self.chunk_elements_beside(&elem_bytes(kernel.spec(), &[], f64), kernel, f64, 0)
     }
 
     /// [`Gpu::chunk_elements`] when `reserved` bytes of the budget are
@@ -956,25 +956,9 @@ impl Gpu {
             .map(|e| e.width() as u64)
             .chain([1])
             .collect();
-        let elem_bytes: Vec<u64> = widths
-            .iter()
-            .enumerate()
-            .map(|(k, w)| {
-                let s = if k == widths.len() - 1 { 4 } else { size };
-                if k < inputs.len() && inputs[k].broadcast {
-                    0
-                } else {
-                    w * s
-                }
-            })
-            .collect();
-        let mut state = self
-            .state
-            .lock()
-            .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
-        let per_group =
-            self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup * kernel.elems_per_invocation();
-        let reserved = self.table_bytes(spec, n, tables, &elem_bytes, per_group)?;
+        let broadcast: Vec<bool> = inputs.iter().map(|a| a.broadcast).collect();
+        let (mut state, elem_bytes, reserved) =
+            self.begin_job(kernel, R::IS_F64, n, &broadcast, tables)?;
         let chunk = self
             .chunk_elements_beside(&elem_bytes, kernel, R::IS_F64, reserved)
             .min(n as u64) as usize;
@@ -1044,6 +1028,29 @@ impl Gpu {
             kernel_time: timed.then_some(total),
             chunks,
         })
+    }
+
+    /// The start of a job of `n` elements, shared by [`Gpu::run`] and
+    /// [`Gpu::run_mapped`]: locks the job state, creates the pipeline if
+    /// needed and checks the tables. Returns the state, each per-element
+    /// binding's bytes ([`elem_bytes`]) and the tables' bytes.
+    fn begin_job(
+        &self,
+        kernel: Kernel,
+        f64: bool,
+        n: usize,
+        broadcast: &[bool],
+        tables: &[&[u8]],
+    ) -> Result<(std::sync::MutexGuard<'_, State>, Vec<u64>, u64)> {
+        let elem_bytes = elem_bytes(kernel.spec(), broadcast, f64);
+        let mut state = self
+            .state
+            .lock()
+            .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
+        let per_group =
+            self.pipeline(&mut state, kernel, f64)?.workgroup * kernel.elems_per_invocation();
+        let reserved = self.table_bytes(kernel.spec(), n, tables, &elem_bytes, per_group)?;
+        Ok((state, elem_bytes, reserved))
     }
 
     /// Checks `tables` (bound whole in every chunk) against the limits:
@@ -1343,20 +1350,9 @@ impl Gpu {
         let size = std::mem::size_of::<R>() as u64;
         let in_w: Vec<u64> = spec.inputs.iter().map(|e| e.width() as u64).collect();
         let out_w: Vec<u64> = spec.outputs.iter().map(|e| e.width() as u64).collect();
-        let elem_bytes: Vec<u64> = in_w
-            .iter()
-            .zip(inputs)
-            .map(|(w, a)| if a.broadcast { 0 } else { w * size })
-            .chain(out_w.iter().map(|w| w * size))
-            .chain([4])
-            .collect();
-        let mut state = self
-            .state
-            .lock()
-            .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
-        let per_group =
-            self.pipeline(&mut state, kernel, R::IS_F64)?.workgroup * kernel.elems_per_invocation();
-        let reserved = self.table_bytes(spec, n, tables, &elem_bytes, per_group)?;
+        let broadcast: Vec<bool> = inputs.iter().map(|a| a.broadcast).collect();
+        let (mut state, elem_bytes, reserved) =
+            self.begin_job(kernel, R::IS_F64, n, &broadcast, tables)?;
         // Whole multiples of the offset alignment A (a power of two at most
         // 256): every chunk's byte offset, start * width * size, is then a
         // multiple of A.
@@ -1431,6 +1427,26 @@ impl Gpu {
             chunks,
         })
     }
+}
+
+/// Bytes per element of each per-element binding of a chunk, in the
+/// kernel's order (inputs, outputs, then the 4-byte status word): 0 for an
+/// input `broadcast` marks (missing entries: not broadcast).
+fn elem_bytes(spec: &KernelSpec, broadcast: &[bool], f64: bool) -> Vec<u64> {
+    let size = if f64 { 8 } else { 4 };
+    spec.inputs
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            if broadcast.get(k) == Some(&true) {
+                0
+            } else {
+                e.width() as u64 * size
+            }
+        })
+        .chain(spec.outputs.iter().map(|e| e.width() as u64 * size))
+        .chain([4])
+        .collect()
 }
 
 /// Bit k set for each broadcast input k (the shader's `pc.bcast`).
