@@ -119,11 +119,7 @@ fn gpu_buffers_in_chunks_at_offsets() {
             let run = same_as_reference::<f32>(&engine, kernel, &each, n);
             assert_eq!(run.chunks, n.div_ceil(chunk), "{kernel:?} n={n}");
             // Everything but the first input broadcast.
-            let mut one = each.clone();
-            for (k, v) in one.iter_mut().enumerate().skip(1) {
-                let w = kernel.spec().inputs[k].width();
-                v.drain(..v.len() - w);
-            }
+            let one = broadcast_after_first(kernel, &each);
             same_as_reference::<f32>(&engine, kernel, &one, n);
         }
     }

@@ -473,41 +473,21 @@ fn invalid_elements_past_the_first_tally_block() {
         pts[3 * i + 1] = f64::NAN;
     }
     save_raw(&d.p("p.npy"), &[n, 3], &pts, false, false);
+    let (p, o_path) = (d.p("p.npy"), d.p("o.npy"));
+    let strict = [
+        "rotate", "-i", &p, "--quat", "0,0,0,1", "-o", &o_path, "--force",
+    ];
+    let lenient = [&strict[..], &["--lenient"]].concat();
     for chunk in [None, Some(300), Some(701)] {
-        let o = run_in(
-            chunk,
-            &[
-                "rotate",
-                "-i",
-                &d.p("p.npy"),
-                "--quat",
-                "0,0,0,1",
-                "-o",
-                &d.p("o.npy"),
-                "--force",
-            ],
-        );
+        let o = run_in(chunk, &strict);
         assert_eq!(o.status.code(), Some(3), "{chunk:?}");
         let err = stderr(&o);
-        // ... and names the operand that holds it.
+        // The index, and the operand that holds it.
         assert!(
             err.contains("first at index 700 in ") && err.contains("p.npy"),
             "{chunk:?}: {err}"
         );
-        let o = run_in(
-            chunk,
-            &[
-                "rotate",
-                "-i",
-                &d.p("p.npy"),
-                "--quat",
-                "0,0,0,1",
-                "-o",
-                &d.p("o.npy"),
-                "--force",
-                "--lenient",
-            ],
-        );
+        let o = run_in(chunk, &lenient);
         let err = stderr(&o);
         assert!(o.status.success(), "{chunk:?}: {err}");
         assert!(

@@ -116,13 +116,7 @@ fn packed_sizes<R: orient::Real>() {
         for n in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 31, 32, 33, 8191, 8192, 8193] {
             let each = kernel_inputs::<R>(kernel, n, 40 + n as u64);
             diff_kernel::<R>(&engine, kernel, &each, n);
-            let mut one = each.clone();
-            for (k, v) in one.iter_mut().enumerate().skip(1) {
-                let w = kernel.spec().inputs[k].width();
-                // A valid rotation (and translation) from the random tail.
-                v.drain(..v.len() - w);
-            }
-            diff_kernel::<R>(&engine, kernel, &one, n);
+            diff_kernel::<R>(&engine, kernel, &broadcast_after_first(kernel, &each), n);
         }
     }
 }

@@ -33,9 +33,11 @@ pub struct Ceiling {
     pub triad_gbs: f64,
     pub threads: usize,
     pub bytes: usize,
-    /// Triad measured before and after the runs, when this ceiling is the
-    /// higher of two measurements ([`Ceiling::higher`]).
-    pub triad_before_after: Option<(f64, f64)>,
+    /// Triad measured before the runs ([`Ceiling::higher`]; `triad_gbs`
+    /// for a single measurement).
+    pub triad_before_gbs: f64,
+    /// Triad measured after the runs (likewise).
+    pub triad_after_gbs: f64,
 }
 
 impl Ceiling {
@@ -46,7 +48,8 @@ impl Ceiling {
         Ceiling {
             copy_gbs: before.copy_gbs.max(after.copy_gbs),
             triad_gbs: before.triad_gbs.max(after.triad_gbs),
-            triad_before_after: Some((before.triad_gbs, after.triad_gbs)),
+            triad_before_gbs: before.triad_gbs,
+            triad_after_gbs: after.triad_gbs,
             ..before
         }
     }
@@ -94,12 +97,14 @@ pub fn ceiling() -> Ceiling {
     }
     std::hint::black_box(&a);
     let bytes = len * 8;
+    let triad_gbs = 3.0 * bytes as f64 / median(triad).as_secs_f64() / 1e9;
     Ceiling {
         copy_gbs: 2.0 * bytes as f64 / median(copy).as_secs_f64() / 1e9,
-        triad_gbs: 3.0 * bytes as f64 / median(triad).as_secs_f64() / 1e9,
+        triad_gbs,
         threads,
         bytes,
-        triad_before_after: None,
+        triad_before_gbs: triad_gbs,
+        triad_after_gbs: triad_gbs,
     }
 }
 
@@ -648,13 +653,10 @@ fn print_table(r: &Report<'_>) {
         ceil.copy_gbs,
         ceil.triad_gbs
     );
-    if let Some((before, after)) = ceil.triad_before_after {
-        println!(
-            "  (the higher of before and after the runs: triad {before:.1} then {after:.1} GB/s)"
-        );
-        if before.max(after) > 1.25 * before.min(after) {
-            println!("  note: the memory bandwidth changed during the run (a shared machine); compare ratios within one run");
-        }
+    let (before, after) = (ceil.triad_before_gbs, ceil.triad_after_gbs);
+    println!("  (the higher of before and after the runs: triad {before:.1} then {after:.1} GB/s)");
+    if before.max(after) > 1.25 * before.min(after) {
+        println!("  note: the memory bandwidth changed during the run (a shared machine); compare ratios within one run");
     }
     println!(
         "{:<16} {:>10} {:<11} {:>11} {:>8} {:>8}",
@@ -747,8 +749,8 @@ fn print_json(r: &Report<'_>) {
         json::string(dtype),
         json::number(ceil.copy_gbs),
         json::number(ceil.triad_gbs),
-        json::number(ceil.triad_before_after.map_or(ceil.triad_gbs, |t| t.0)),
-        json::number(ceil.triad_before_after.map_or(ceil.triad_gbs, |t| t.1)),
+        json::number(ceil.triad_before_gbs),
+        json::number(ceil.triad_after_gbs),
         ceil.threads,
         results.join(","),
         lat.join(","),

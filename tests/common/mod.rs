@@ -154,6 +154,18 @@ pub fn kernel_inputs<R: Real>(kernel: Kernel, n: usize, seed: u64) -> Vec<Vec<R>
         .collect()
 }
 
+/// `each` (inputs of `kernel`, one element per point) with every input but
+/// the first cut to its last element: a valid rotation (and translation)
+/// from the random tail, broadcast to every point.
+pub fn broadcast_after_first<R: Real>(kernel: Kernel, each: &[Vec<R>]) -> Vec<Vec<R>> {
+    let mut one = each.to_vec();
+    for (k, v) in one.iter_mut().enumerate().skip(1) {
+        let w = kernel.spec().inputs[k].width();
+        v.drain(..v.len() - w);
+    }
+    one
+}
+
 /// The tolerance of each kernel, relative to max(1, largest |component|)
 /// of the reference element.
 pub fn tolerance<R: Real>(kernel: Kernel) -> f64 {
