@@ -147,10 +147,7 @@ fn entry_name(kernel: Kernel, flags: u32, broadcast: &[bool]) -> String {
     if flags != 0 {
         name += &format!(":{flags}");
     }
-    let mask = broadcast
-        .iter()
-        .enumerate()
-        .fold(0u32, |m, (k, &b)| if b { m | 1 << k } else { m });
+    let mask = crate::vk::bcast_mask(broadcast.iter().copied());
     if mask != 0 {
         name += &format!("@{mask}");
     }

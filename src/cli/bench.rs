@@ -216,19 +216,16 @@ impl<R: Real> Tracks<R> {
     fn new(n: usize, rng: &mut super::rng::Rng) -> Result<(Self, Vec<R>), Failure> {
         let tracks = n.div_ceil(Self::SAMPLES).max(1);
         let big = || Failure::usage("sample: at most 2^32 samples");
-        let mut keys = Vec::with_capacity(tracks * Self::KEYS * 4);
-        let mut prev = [0.0f64; 4];
-        for k in 0..tracks * Self::KEYS {
-            let mut q = rng.quat();
-            if k % Self::KEYS > 0 && (0..4).map(|c| q[c] * prev[c]).sum::<f64>() < 0.0 {
-                q = q.map(|c| -c);
-            }
-            prev = q;
-            keys.extend(q.map(R::from_f64));
-        }
-        let times = (0..tracks * Self::KEYS)
+        let raw: Vec<[R; 4]> = (0..tracks * Self::KEYS)
+            .map(|_| rng.quat().map(R::from_f64))
+            .collect();
+        let times: Vec<R> = (0..tracks * Self::KEYS)
             .map(|k| R::from_f64((k % Self::KEYS) as f64))
             .collect();
+        // Sign-aligned along each track, as the library's tracks are.
+        let keys = orient::interp::Tracks::equal(&times, &raw, tracks)?
+            .keys()
+            .to_vec();
         let key_offsets = (0..=tracks)
             .map(|t| u32::try_from(t * Self::KEYS).map_err(|_| big()))
             .collect::<Result<_, _>>()?;

@@ -89,9 +89,7 @@ fn stream_quats(
         flags: u32,
     ) -> Result<(), Failure> {
         stream::run::<R, _>(plan, |chunk, m, spare| {
-            let mut status = std::mem::take(&mut spare.status);
-            status.clear();
-            status.resize(m, 0);
+            let mut status = spare.zeroed_status(m);
             let values: Vec<_> = chunk.iter().map(|o| o.values_ref::<R>()).collect();
             let refs: Vec<&[R]> = values.iter().map(|v| v.as_ref()).collect();
             let out = run_spare(plan.engine, spare, kernel, flags, &refs, m, &mut status)?;

@@ -354,9 +354,7 @@ pub fn rotate(mut args: Args) -> Result<(), Failure> {
         common: &Common,
         spare: &mut stream::Spare<R>,
     ) -> Result<(Vec<R>, Vec<u32>), Failure> {
-        let mut status = std::mem::take(&mut spare.status);
-        status.clear();
-        status.resize(n, 0);
+        let mut status = spare.zeroed_status(n);
         let p = points.values_ref::<R>();
         let as_given = common.orthonormalize == Orthonormalize::None;
         let out = match (rot.kind, trans) {

@@ -265,6 +265,16 @@ pub struct Spare<R> {
     pub engine: orient::Status,
 }
 
+impl<R> Spare<R> {
+    /// The status buffer, as `n` zero words (a chunk's starting status).
+    pub fn zeroed_status(&mut self, n: usize) -> Vec<u32> {
+        let mut status = std::mem::take(&mut self.status);
+        status.clear();
+        status.resize(n, 0);
+        status
+    }
+}
+
 /// An element-wise job: `n` output elements (of `out_kind`) from `ops`
 /// (each `n` or 1 long), without a leading axis when `bare`.
 pub struct Plan<'a> {

@@ -1449,8 +1449,9 @@ fn elem_bytes(spec: &KernelSpec, broadcast: &[bool], f64: bool) -> Vec<u64> {
         .collect()
 }
 
-/// Bit k set for each broadcast input k (the shader's `pc.bcast`).
-fn bcast_mask(broadcast: impl IntoIterator<Item = bool>) -> u32 {
+/// Bit k set for each broadcast input k (the shader's `pc.bcast`; also
+/// the calibration's key for a set of broadcast inputs).
+pub(crate) fn bcast_mask(broadcast: impl IntoIterator<Item = bool>) -> u32 {
     broadcast
         .into_iter()
         .enumerate()
