@@ -446,3 +446,139 @@ fn huge_quaternion_components_normalize() {
         );
     }
 }
+
+/// `interpolate` by slerp on the CPU backend (its lane loop, see
+/// `orient::cpu::fast`) against the reference twin: identical status bits,
+/// values within the GPU tolerance, the ends exact, the same bits at every
+/// thread count. Inputs: the hard quaternions and t values (0, 1, outside
+/// [0, 1], NaN) of `kernel_inputs`, pairs at the slerp hazards (equal,
+/// antipodal, a hair apart, a · b = 0 exactly, near 180°), a, b or t
+/// broadcast, sizes around the block of 8.
+fn slerp_fast_path<R: orient::Real>() {
+    let slerp = orient::interp::Method::Slerp.flags();
+    let run = |engine: &Engine, ins: &[Vec<R>], n: usize| {
+        let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
+        let mut o = vec![R::default(); 4 * n];
+        let info = engine
+            .run_with(Kernel::Interpolate, slerp, &refs, &mut [&mut o])
+            .unwrap();
+        (o, info.status.bits)
+    };
+    let tol = tolerance::<R>(Kernel::Interpolate);
+    let cast = |q: [f64; 4]| q.map(R::from_f64).to_vec();
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let hazards: Vec<([f64; 4], [f64; 4])> = vec![
+        ([0.0, 0.0, s, s], [0.0, 0.0, s, s]),
+        ([0.0, 0.0, s, s], [0.0, 0.0, -s, -s]),
+        ([0.0, 0.0, s, s], [0.0, 1e-7, s, s]),
+        ([0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0]),
+        ([0.0, 0.0, s, s], [0.0, 0.0, s, -s]),
+        ([0.5, 0.5, 0.5, 0.5], [-0.5, 0.5, -0.5, 0.5 + 1e-6]),
+        ([0.0, 0.0, 0.0, 2.0], [0.0, 3.0, 0.0, 0.0]),
+    ];
+    // Pairs with a · b within rounding of 0 whose sign depends on the
+    // order of the sum: the lane loop must leave them to the twin, or it
+    // could take the other hemisphere.
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    // R's arithmetic, emulated: each product and sum rounded to R.
+    let r = |x: f64| R::from_f64(x).to_f64();
+    let mut ties = Vec::new();
+    while ties.len() < 16 {
+        let a: [f64; 4] = std::array::from_fn(|_| next());
+        let b: [f64; 4] = std::array::from_fn(|_| next());
+        // b minus its component along a: a · b is then rounding noise.
+        let k = (0..4).map(|i| a[i] * b[i]).sum::<f64>() / (0..4).map(|i| a[i] * a[i]).sum::<f64>();
+        let b: [f64; 4] = std::array::from_fn(|i| b[i] - k * a[i]);
+        let unit = |q: [f64; 4]| {
+            let l = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            q.map(|x| r(x / l))
+        };
+        let (a, b) = (unit(a), unit(b));
+        let p: [f64; 4] = std::array::from_fn(|i| r(a[i] * b[i]));
+        let orders = [
+            r(r(p[0] + p[1]) + r(p[2] + p[3])),
+            r(r(p[0] + p[2]) + r(p[1] + p[3])),
+            r(r(r(p[0] + p[1]) + p[2]) + p[3]),
+        ];
+        if orders.iter().any(|&d| d < 0.0) && orders.iter().any(|&d| d >= 0.0) {
+            ties.push((a, b));
+        }
+    }
+    let hazards: Vec<([f64; 4], [f64; 4])> = hazards.into_iter().chain(ties).collect();
+    for n in [0usize, 1, 7, 8, 9, 17, 4097] {
+        let mut each = kernel_inputs::<R>(Kernel::Interpolate, n, 7 + n as u64);
+        // The hazards at every t, after the hard cases.
+        let ts = [0.0, 1e-7, 0.25, 0.5, 1.0 - 1e-7, 1.0, -0.5, 1.5];
+        let mut i = n.min(200);
+        'fill: for (a, b) in &hazards {
+            for &t in &ts {
+                if i >= n {
+                    break 'fill;
+                }
+                each[0].splice(4 * i..4 * i + 4, cast(*a));
+                each[1].splice(4 * i..4 * i + 4, cast(*b));
+                each[2][i] = R::from_f64(t);
+                i += 1;
+            }
+        }
+        let mut cases = vec![each.clone()];
+        if n > 0 {
+            for k in 0..3 {
+                // Input k broadcast: its element from the random tail.
+                let mut one = each.clone();
+                let w = if k == 2 { 1 } else { 4 };
+                let keep = one[k].len() - w;
+                one[k].drain(..keep);
+                cases.push(one);
+            }
+        }
+        for ins in &cases {
+            let (want, want_st) = run(&reference(), ins, n);
+            let runs: Vec<_> = [1, 2, 3].iter().map(|&t| run(&cpu(t), ins, n)).collect();
+            let (got, got_st) = &runs[0];
+            assert_eq!(got_st, &want_st, "{} n={n}: status", R::NAME);
+            for i in 0..n {
+                let (g, w) = (&got[4 * i..4 * i + 4], &want[4 * i..4 * i + 4]);
+                let ok = g.iter().zip(w).all(|(x, y)| {
+                    let (x, y) = (x.to_f64(), y.to_f64());
+                    (x.is_nan() && y.is_nan()) || (x - y).abs() <= tol
+                });
+                assert!(ok, "{} n={n} element {i}: {g:?} vs {w:?}", R::NAME);
+                let t = if ins[2].len() == 1 {
+                    ins[2][0]
+                } else {
+                    ins[2][i]
+                }
+                .to_f64();
+                // (A non-unit input is normalized with |q|² summed in another order.)
+                let unit = want_st[i] & (status::INVALID | status::NON_UNIT) == 0;
+                if unit && (t <= 0.0 || t >= 1.0) {
+                    assert_eq!(g, w, "{} n={n} element {i}: exact end at t={t}", R::NAME);
+                }
+            }
+            for r in &runs[1..] {
+                assert!(
+                    r.1 == runs[0].1
+                        && r.0
+                            .iter()
+                            .zip(&runs[0].0)
+                            .all(|(x, y)| { x.to_f64().to_bits() == y.to_f64().to_bits() }),
+                    "{} n={n}: threads change the result",
+                    R::NAME
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn cpu_slerp_fast_path_agrees_with_reference() {
+    slerp_fast_path::<f32>();
+    slerp_fast_path::<f64>();
+}

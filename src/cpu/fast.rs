@@ -13,13 +13,18 @@
 //!   it) broadcast it.
 //! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
 //!   per point, left to right as the twin.
+//! - `interpolate` by shortest-arc slerp: the twin's `slerp_arc` per lane
+//!   (one polynomial atan2 and sincos, selects instead of branches), ends
+//!   exact, t outside [0, 1] clamped and flagged as the twin does.
 //!
 //! Status bits are the twins' exactly: a lane the block cannot decide
 //! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
 //! within a hair of the non-unit threshold) is recomputed by the kernel's
-//! twin. Outputs agree with the twins to the GPU tolerances (the
-//! quaternion formula rounds differently from glam's), and for
-//! `rigid_matrix` bit for bit; tests hold them to that (tests/reference.rs).
+//! twin (for slerp also a hemisphere test within rounding of a · b = 0,
+//! a non-finite t and an arc below the sinc threshold). Outputs agree with
+//! the twins to the GPU tolerances (the quaternion formula and the sums of
+//! |q|² and a · b round differently from glam's), and for `rigid_matrix`
+//! bit for bit; tests hold them to that (tests/reference.rs).
 
 use crate::kernel::{BlockFn, Kernel};
 
@@ -29,7 +34,7 @@ pub const LANES: usize = 8;
 crate::cpu::twin! {
     use crate::cpu::Arg;
     use crate::kernel::KernelSpec;
-    use crate::status::{INVALID, NONFINITE, NON_UNIT};
+    use crate::status::{INVALID, NONFINITE, NON_UNIT, OUT_OF_RANGE};
     use super::LANES;
     use crate::status::ZERO_NORM2;
 
@@ -218,8 +223,9 @@ crate::cpu::twin! {
     }
 
     /// Redoes element `i` (of the job; `local` in this range) with the twin.
-    fn redo(kernel: crate::Kernel, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], i: usize, local: usize) {
+    fn redo(kernel: crate::Kernel, flags: u32, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], i: usize, local: usize) {
         let spec = kernel.spec();
+        let w_out = spec.outputs[0].width();
         let args: Vec<&[R]> = ins
             .iter()
             .zip(spec.inputs)
@@ -229,8 +235,8 @@ crate::cpu::twin! {
                 &a.data[j * w..(j + 1) * w]
             })
             .collect();
-        let o = &mut out[3 * local..3 * local + 3];
-        let st = <R as crate::Real>::twin(kernel)(0, &args, &mut [&mut *o]);
+        let o = &mut out[w_out * local..w_out * (local + 1)];
+        let st = <R as crate::Real>::twin(kernel)(flags, &args, &mut [&mut *o]);
         if st & INVALID != 0 {
             o.fill(R::NAN);
         }
@@ -286,7 +292,7 @@ crate::cpu::twin! {
             if any {
                 for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
                     let local = lanes.start + j;
-                    redo(kernel, ins, out, status, first + local, local);
+                    redo(kernel, 0, ins, out, status, first + local, local);
                 }
             }
         }
@@ -294,7 +300,7 @@ crate::cpu::twin! {
             let r = 3 * i..3 * i + 3;
             let t = t_each.map_or(&t_one[..3], |e| &e[r.clone()]);
             if quat_lanes::<1, ADD, SHARED>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
-                redo(kernel, ins, out, status, first + i, i);
+                redo(kernel, 0, ins, out, status, first + i, i);
             }
         }
     }
@@ -337,6 +343,149 @@ crate::cpu::twin! {
         }
     }
 
+    /// `N` shortest-arc slerps: the interpolate twin's `slerp`, per lane,
+    /// without its rare branches. `a` and `b` are 4 raw scalars per
+    /// element, `t` one, each a single shared element when its flag says
+    /// so. A t outside [0, 1] is clamped onto an end and flagged
+    /// OUT_OF_RANGE, and the ends are exact (a, and b in a's hemisphere),
+    /// as in the twin. A lane is left to the twin (returned `true`) when
+    /// quat_check would be [`undecided`] on a or b, when a · b is so near 0
+    /// that the order of its sum could pick the other hemisphere, when t is
+    /// not finite, or when the arc is below the twin's sinc threshold
+    /// (identical or antipodal ends) at a t between the ends.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn slerp_lanes<const N: usize>(
+        a: &[R],
+        a_one: bool,
+        b: &[R],
+        b_one: bool,
+        t: &[R],
+        t_one: bool,
+        o: &mut [R],
+        st: &mut [u32],
+    ) -> (bool, [bool; N]) {
+        let lanes4 = |s: &[R], one: bool| if one { std::array::from_fn(|c| [s[c]; N]) } else { gather::<N, 4>(s) };
+        let (ra, rb) = (lanes4(a, a_one), lanes4(b, b_one));
+        let t: [R; N] = if t_one { [t[0]; N] } else { std::array::from_fn(|j| t[j]) };
+        let sinc_series: R = if <R as crate::Real>::IS_F64 {
+            crate::cpu::interp::f64::SINC_SERIES as R
+        } else {
+            crate::cpu::interp::f32::SINC_SERIES as R
+        };
+        let o = &mut o[..4 * N];
+        let st = &mut st[..N];
+        let mut r = [[0.0; N]; 4];
+        let mut ends = [[0.0; N]; 4];
+        let mut at_end = [false; N];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let (ua, na2) = normalize([ra[0][j], ra[1][j], ra[2][j], ra[3][j]]);
+            let (ub, nb2) = normalize([rb[0][j], rb[1][j], rb[2][j], rb[3][j]]);
+            // b into a's hemisphere, then the twin's slerp_arc.
+            let d = (ua[0] * ub[0] + ua[1] * ub[1]) + (ua[2] * ub[2] + ua[3] * ub[3]);
+            let ub = if d < 0.0 { ub.map(|c| -c) } else { ub };
+            let (mut m2, mut p2) = (0.0, 0.0);
+            for c in 0..4 {
+                let (dm, dp) = (ua[c] - ub[c], ua[c] + ub[c]);
+                m2 += dm * dm;
+                p2 += dp * dp;
+            }
+            let (m, p) = (m2.sqrt(), p2.sqrt());
+            let w = 2.0 * trig::atan2_poly(m, p);
+            let dd = 1.0 / (m * m + p * p);
+            let (sin_w, cos_w) = (2.0 * m * p * dd, (p * p - m * m) * dd);
+            // The twin clamps a t outside [0, 1] (flagging it) onto an end.
+            let tc = t[j].clamp(0.0, 1.0);
+            let (s, c) = trig::sincos_poly(tc * w);
+            let fa = sin_w * c - cos_w * s;
+            let mut n2 = 0.0;
+            for k in 0..4 {
+                r[k][j] = (ua[k] * fa + ub[k] * s) / sin_w;
+                n2 += r[k][j] * r[k][j];
+            }
+            let len = n2.sqrt();
+            for row in r.iter_mut() {
+                row[j] /= len;
+            }
+            for k in 0..4 {
+                ends[k][j] = if tc == 0.0 { ua[k] } else { ub[k] };
+            }
+            at_end[j] = tc == 0.0 || tc == 1.0;
+            let non_unit = (na2 - 1.0).abs() > UNIT_TOL_R || (nb2 - 1.0).abs() > UNIT_TOL_R;
+            let out_of_range = t[j] < 0.0 || t[j] > 1.0;
+            st[j] = if non_unit { NON_UNIT } else { 0 } | if out_of_range { OUT_OF_RANGE } else { 0 };
+            let inside = tc > 0.0 && tc < 1.0;
+            // Near d = 0 the order of the sum could flip the hemisphere.
+            let hemisphere_tie = d.abs() < 64.0 * R::EPSILON;
+            redo[j] = undecided(na2)
+                || undecided(nb2)
+                || hemisphere_tie
+                || !t[j].is_finite()
+                || (inside && (w < sinc_series || w.is_nan()));
+            any |= redo[j];
+        }
+        for j in 0..N {
+            // Exactly a at t = 0 and b at t = 1, as the twin.
+            for k in 0..4 {
+                o[4 * j + k] = if at_end[j] { ends[k][j] } else { r[k][j] };
+            }
+        }
+        (any, redo)
+    }
+
+    /// Element range `lo..hi` of this call's range of argument `arg` (its
+    /// one element when broadcast), `w` scalars per element.
+    #[inline(always)]
+    fn span<'a>(arg: Arg<'a, R>, w: usize, first: usize, lo: usize, hi: usize) -> &'a [R] {
+        if arg.broadcast { &arg.data[..w] } else { &arg.data[(first + lo) * w..(first + hi) * w] }
+    }
+
+    /// [`slerp_lanes`] on the `N` elements from `lo`, then the twin on the
+    /// lanes they leave.
+    #[inline(always)]
+    fn slerp_block<const N: usize>(flags: u32, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize, lo: usize) {
+        let (a, b, t) = (ins[0], ins[1], ins[2]);
+        let hi = lo + N;
+        let (any, lane) = slerp_lanes::<N>(
+            span(a, 4, first, lo, hi), a.broadcast,
+            span(b, 4, first, lo, hi), b.broadcast,
+            span(t, 1, first, lo, hi), t.broadcast,
+            &mut out[4 * lo..4 * hi], &mut status[lo..hi],
+        );
+        if any {
+            for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
+                redo(crate::Kernel::Interpolate, flags, ins, out, status, first + lo + j, lo + j);
+            }
+        }
+    }
+
+    /// `interpolate` by shortest-arc slerp over `status`'s range: blocks
+    /// of [`LANES`], then the tail one lane at a time (the very same
+    /// arithmetic, so a result does not depend on where a range starts).
+    #[inline(always)]
+    fn slerp_all(flags: u32, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize) {
+        let n = status.len();
+        let blocks = n / LANES;
+        for blk in 0..blocks {
+            slerp_block::<LANES>(flags, ins, out, status, first, blk * LANES);
+        }
+        for i in blocks * LANES..n {
+            slerp_block::<1>(flags, ins, out, status, first, i);
+        }
+    }
+
+    /// Block function of `interpolate`: shortest-arc slerp through
+    /// `slerp_all`, every other method through the twin loop.
+    pub fn interpolate(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        if flags == crate::cpu::interp::f32::SLERP {
+            slerp_all(flags, ins, outs[0], st, first)
+        } else {
+            crate::cpu::run_range::<R, _, 3, 1>(flags, <R as crate::Real>::twin(crate::Kernel::Interpolate), spec, ins, outs, st, first)
+        }
+    }
+
     /// Block function of `rotate`.
     pub fn rotate(_f: u32, s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
         points(crate::Kernel::Rotate, s, ins, outs, st, first)
@@ -359,6 +508,7 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::Rotate => Some(f32::rotate),
         Kernel::RigidQuat => Some(f32::rigid_quat),
         Kernel::RigidMatrix => Some(f32::rigid_matrix),
+        Kernel::Interpolate => Some(f32::interpolate),
         _ => None,
     }
 }
@@ -369,6 +519,7 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::Rotate => Some(f64::rotate),
         Kernel::RigidQuat => Some(f64::rigid_quat),
         Kernel::RigidMatrix => Some(f64::rigid_matrix),
+        Kernel::Interpolate => Some(f64::interpolate),
         _ => None,
     }
 }

@@ -15,7 +15,7 @@ crate::cpu::twin! {
     const PI: R = core::f64::consts::PI as R;
     const F64: bool = <R as crate::Real>::IS_F64;
     /// Below this |x|, sinc uses 1 - x²/6 + x⁴/120 (next term < 2e-22 / 1.3e-14).
-    const SINC_SERIES: R = if F64 { 1e-3 } else { 2e-2 };
+    pub const SINC_SERIES: R = if F64 { 1e-3 } else { 2e-2 };
     /// Arc (half rotation angle) below which the long arc is undefined.
     pub const ARC_TOL: R = if F64 { 1e-7 } else { 1e-3 };
     /// |n₁ × n₂| below which two axes count as parallel or antiparallel.
