@@ -13,8 +13,10 @@
 //! `$HOME/.cache/orient`, file `calibration-v2.txt`, one line per kernel,
 //! option word (a convert or interpolate kernel's cost depends on it),
 //! set of broadcast inputs (rotating by one quaternion costs less than by
-//! one per point) and precision, keyed by the orient version and the device-selecting
-//! environment (`ORIENT_DEVICE`, `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`).
+//! one per point) and precision, keyed by the orient version, a hash of
+//! the shaders and CPU loops it was built from (so a changed build
+//! recalibrates) and the device-selecting environment (`ORIENT_DEVICE`,
+//! `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`).
 //! Delete the file to recalibrate.
 
 use std::collections::HashMap;
@@ -63,8 +65,9 @@ impl Calibration {
         let key = format!(
             "{:016x}",
             fnv(&format!(
-                "{}|{}|{}|{}",
+                "{}|{}|{}|{}|{}",
                 env!("CARGO_PKG_VERSION"),
+                env!("ORIENT_CODE_HASH"),
                 var("ORIENT_DEVICE"),
                 var("VK_DRIVER_FILES"),
                 var("VK_ICD_FILENAMES")

@@ -11,7 +11,11 @@
 //! one shared rotation (and translation), the broadcast case.
 //!
 //! `sample` is keyframe sampling by slerp: tracks of 32 keys, 1600 samples
-//! per track at random times (see `Tracks`).
+//! per track at random times (see `Tracks`). Inputs are seeded random
+//! rotations and scalars in [-1, 1], except interpolate's t (`slerp` and
+//! `interpolate`), which is in [0, 1]: outside it the kernel clamps onto
+//! an end and flags the element, a path that would stand for half the
+//! elements otherwise.
 //!
 //! Bytes per element of an op: every input and output element it reads or
 //! writes plus the 4-byte status word (broadcast inputs and the tables of
@@ -271,7 +275,13 @@ impl<R: Real> Job<R> {
                 .map(|(k, &e)| {
                     inputs::<R>(e, if op.broadcast(k) { 1 } else { n }, &mut rng, reference)
                 })
-                .collect::<Result<_, _>>()?;
+                .collect::<Result<Vec<Vec<R>>, _>>()?;
+            let mut ins = ins;
+            if kernel == Kernel::Interpolate {
+                for t in ins[2].iter_mut() {
+                    *t = R::from_f64((t.to_f64() + 1.0) / 2.0);
+                }
+            }
             (ins, None)
         } else {
             let (tracks, at) = Tracks::new(n, &mut rng)?;
