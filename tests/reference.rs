@@ -168,8 +168,14 @@ fn polynomial_atan2_accuracy() {
     assert_eq!(orient::cpu::trig::f64::atan2_poly(0.0, 0.0), 0.0);
 }
 
-/// The point kernels with a fast CPU path (see `orient::cpu::fast`).
-const FAST: [Kernel; 3] = [Kernel::Rotate, Kernel::RigidQuat, Kernel::RigidMatrix];
+/// The kernels with a fast CPU path for their default option word (see
+/// `orient::cpu::fast`; `interpolate`'s is for slerp only).
+const FAST: [Kernel; 4] = [
+    Kernel::Rotate,
+    Kernel::RigidQuat,
+    Kernel::RigidMatrix,
+    Kernel::Power,
+];
 
 #[test]
 fn cpu_backend_equals_reference() {
@@ -581,4 +587,86 @@ fn slerp_fast_path<R: orient::Real>() {
 fn cpu_slerp_fast_path_agrees_with_reference() {
     slerp_fast_path::<f32>();
     slerp_fast_path::<f64>();
+}
+
+/// `power` on the CPU backend (its lane loop) against the reference twin:
+/// identical status bits, the same bits for unit quaternions (the lane
+/// loop does the twin's arithmetic in the twin's order), within the GPU
+/// tolerance otherwise, the same bits at every thread count; q or t
+/// broadcast, sizes around the block of 8, the hard quaternions and t
+/// values of `kernel_inputs` (NaN, infinite, negative, large).
+fn power_fast_path<R: orient::Real>() {
+    let run = |engine: &Engine, ins: &[Vec<R>], n: usize| {
+        let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
+        let mut o = vec![R::default(); 4 * n];
+        let info = engine.run(Kernel::Power, &refs, &mut [&mut o]).unwrap();
+        (o, info.status.bits)
+    };
+    let tol = tolerance::<R>(Kernel::Power);
+    for n in [0usize, 1, 7, 8, 9, 17, 4097] {
+        let mut each = kernel_inputs::<R>(Kernel::Power, n, 11 + n as u64);
+        let special = [
+            -3.5,
+            0.0,
+            1.0,
+            2.0,
+            17.25,
+            -0.25,
+            1e3,
+            0.5,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for (i, t) in each[1].iter_mut().enumerate().take(n.min(66)) {
+            // Large, negative and non-finite exponents, against every kind
+            // of quaternion of the hard cases.
+            *t = R::from_f64(special[i % special.len()]);
+        }
+        let mut cases = vec![each.clone()];
+        if n > 0 {
+            for (k, w) in [(0, 4), (1, 1)] {
+                let mut one = each.clone();
+                let keep = one[k].len() - w;
+                one[k].drain(..keep);
+                cases.push(one);
+            }
+        }
+        for ins in &cases {
+            let (want, want_st) = run(&reference(), ins, n);
+            let runs: Vec<_> = [1, 2, 3].iter().map(|&t| run(&cpu(t), ins, n)).collect();
+            let (got, got_st) = &runs[0];
+            assert_eq!(got_st, &want_st, "{} n={n}: status", R::NAME);
+            for i in 0..n {
+                let (g, w) = (&got[4 * i..4 * i + 4], &want[4 * i..4 * i + 4]);
+                let unit = want_st[i] & (status::INVALID | status::NON_UNIT) == 0;
+                let ok = g.iter().zip(w).all(|(x, y)| {
+                    let (x, y) = (x.to_f64(), y.to_f64());
+                    if unit {
+                        x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())
+                    } else {
+                        (x.is_nan() && y.is_nan()) || (x - y).abs() <= tol * y.abs().max(1.0)
+                    }
+                });
+                assert!(ok, "{} n={n} element {i}: {g:?} vs {w:?}", R::NAME);
+            }
+            for r in &runs[1..] {
+                assert!(
+                    r.1 == runs[0].1
+                        && r.0
+                            .iter()
+                            .zip(&runs[0].0)
+                            .all(|(x, y)| { x.to_f64().to_bits() == y.to_f64().to_bits() }),
+                    "{} n={n}: threads change the result",
+                    R::NAME
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn cpu_power_fast_path_agrees_with_reference() {
+    power_fast_path::<f32>();
+    power_fast_path::<f64>();
 }

@@ -16,6 +16,8 @@
 //! - `interpolate` by shortest-arc slerp: the twin's `slerp_arc` per lane
 //!   (one polynomial atan2 and sincos, selects instead of branches), ends
 //!   exact, t outside [0, 1] clamped and flagged as the twin does.
+//! - `power`: the twin's q^t per lane, in the twin's order of operations
+//!   (bit for bit the twin's for unit quaternions).
 //!
 //! Status bits are the twins' exactly: a lane the block cannot decide
 //! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
@@ -343,6 +345,93 @@ crate::cpu::twin! {
         }
     }
 
+    /// [`gather`], or `N` copies of one shared element.
+    #[inline(always)]
+    fn lanes<const N: usize, const K: usize>(s: &[R], one: bool) -> [[R; N]; K] {
+        if one { std::array::from_fn(|k| [s[k]; N]) } else { gather::<N, K>(s) }
+    }
+
+    /// The interpolation twin's sinc, in this precision.
+    #[inline(always)]
+    #[allow(clippy::unnecessary_cast)] // in each instantiation one cast is to R itself
+    fn sinc(x: R) -> R {
+        if <R as crate::Real>::IS_F64 {
+            crate::cpu::interp::f64::sinc(x as f64) as R
+        } else {
+            crate::cpu::interp::f32::sinc(x as f32) as R
+        }
+    }
+
+    /// `N` powers q^t, the power twin per lane (q on its w ≥ 0 branch, the
+    /// angle scaled by t). `q` is 4 raw scalars per element and `t` one,
+    /// each a single shared element when its flag says so. A lane is left
+    /// to the twin (returned `true`) when quat_check would be [`undecided`]
+    /// on q or when t is not finite; every other lane's status is NON_UNIT
+    /// or 0, as the twin's.
+    #[inline(always)]
+    fn power_lanes<const N: usize>(q: &[R], q_one: bool, t: &[R], t_one: bool, o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let rq = lanes::<N, 4>(q, q_one);
+        let [t] = lanes::<N, 1>(t, t_one);
+        let o = &mut o[..4 * N];
+        let st = &mut st[..N];
+        let mut r = [[0.0; N]; 4];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let (u, n2) = normalize([rq[0][j], rq[1][j], rq[2][j], rq[3][j]]);
+            let c = if u[3] < 0.0 { u.map(|x| -x) } else { u };
+            // |v| summed as glam's Vec3 length.
+            let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            let h = trig::atan2_poly(len, c[3]);
+            let f = t[j] * sinc(t[j] * h) / sinc(h);
+            let (_, ch) = trig::sincos_poly(t[j] * h);
+            for k in 0..3 {
+                r[k][j] = c[k] * f;
+            }
+            r[3][j] = ch;
+            st[j] = if (n2 - 1.0).abs() > UNIT_TOL_R { NON_UNIT } else { 0 };
+            redo[j] = undecided(n2) || !t[j].is_finite();
+            any |= redo[j];
+        }
+        for j in 0..N {
+            for k in 0..4 {
+                o[4 * j + k] = r[k][j];
+            }
+        }
+        (any, redo)
+    }
+
+    /// [`power_lanes`] on the `N` elements from `lo`, then the twin on the
+    /// lanes they leave.
+    #[inline(always)]
+    fn power_block<const N: usize>(ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize, lo: usize) {
+        let (q, t) = (ins[0], ins[1]);
+        let hi = lo + N;
+        let (any, lane) = power_lanes::<N>(
+            span(q, 4, first, lo, hi), q.broadcast,
+            span(t, 1, first, lo, hi), t.broadcast,
+            &mut out[4 * lo..4 * hi], &mut status[lo..hi],
+        );
+        if any {
+            for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
+                redo(crate::Kernel::Power, 0, ins, out, status, first + lo + j, lo + j);
+            }
+        }
+    }
+
+    /// Block function of `power`: blocks of [`LANES`], then the tail one
+    /// lane at a time (the very same arithmetic).
+    pub fn power(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        let n = st.len();
+        let blocks = n / LANES;
+        for blk in 0..blocks {
+            power_block::<LANES>(ins, outs[0], st, first, blk * LANES);
+        }
+        for i in blocks * LANES..n {
+            power_block::<1>(ins, outs[0], st, first, i);
+        }
+    }
+
     /// `N` shortest-arc slerps: the interpolate twin's `slerp`, per lane,
     /// without its rare branches. `a` and `b` are 4 raw scalars per
     /// element, `t` one, each a single shared element when its flag says
@@ -365,9 +454,8 @@ crate::cpu::twin! {
         o: &mut [R],
         st: &mut [u32],
     ) -> (bool, [bool; N]) {
-        let lanes4 = |s: &[R], one: bool| if one { std::array::from_fn(|c| [s[c]; N]) } else { gather::<N, 4>(s) };
-        let (ra, rb) = (lanes4(a, a_one), lanes4(b, b_one));
-        let t: [R; N] = if t_one { [t[0]; N] } else { std::array::from_fn(|j| t[j]) };
+        let (ra, rb) = (lanes::<N, 4>(a, a_one), lanes::<N, 4>(b, b_one));
+        let [t] = lanes::<N, 1>(t, t_one);
         let sinc_series: R = if <R as crate::Real>::IS_F64 {
             crate::cpu::interp::f64::SINC_SERIES as R
         } else {
@@ -509,6 +597,7 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::RigidQuat => Some(f32::rigid_quat),
         Kernel::RigidMatrix => Some(f32::rigid_matrix),
         Kernel::Interpolate => Some(f32::interpolate),
+        Kernel::Power => Some(f32::power),
         _ => None,
     }
 }
@@ -520,6 +609,7 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::RigidQuat => Some(f64::rigid_quat),
         Kernel::RigidMatrix => Some(f64::rigid_matrix),
         Kernel::Interpolate => Some(f64::interpolate),
+        Kernel::Power => Some(f64::power),
         _ => None,
     }
 }

@@ -43,13 +43,14 @@ crate::cpu::twin! {
     fn v4(q: Q) -> V4 { V4::new(q.x, q.y, q.z, q.w) }
     fn q4(v: V4) -> Q { Q::from_xyzw(v.x, v.y, v.z, v.w) }
 
-    /// sin(x)/x, with its series near 0.
+    /// sin(x)/x, with its series near 0. Both are computed and one is
+    /// selected, so a loop over lanes (`cpu::fast`) vectorizes it.
+    #[inline(always)]
     pub fn sinc(x: R) -> R {
         let x2 = x * x;
-        if x.abs() < SINC_SERIES {
-            return 1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0));
-        }
-        trig::sincos_poly(x).0 / x
+        let series = 1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0));
+        let full = trig::sincos_poly(x).0 / x;
+        if x.abs() < SINC_SERIES { series } else { full }
     }
 
     /// The angle between unit 4-vectors, 2 atan2(|a − b|, |a + b|), in [0, π].
