@@ -453,6 +453,43 @@ fn huge_quaternion_components_normalize() {
     }
 }
 
+/// `kernel` with `flags` on the CPU backend at 1, 2 and 3 threads and on
+/// the reference: asserts that the thread counts give the same bits and
+/// that the status bits are the reference's; returns the CPU's output, the
+/// reference's and its status.
+fn cpu_against_reference<R: orient::Real>(
+    kernel: Kernel,
+    flags: u32,
+    ins: &[Vec<R>],
+    n: usize,
+) -> (Vec<R>, Vec<R>, Vec<u32>) {
+    let run = |engine: &Engine| {
+        let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
+        let mut o = vec![R::default(); kernel.spec().outputs[0].width() * n];
+        let info = engine
+            .run_with(kernel, flags, &refs, &mut [&mut o])
+            .unwrap();
+        (o, info.status.bits)
+    };
+    let (want, want_st) = run(&reference());
+    let runs: Vec<_> = [1, 2, 3].iter().map(|&t| run(&cpu(t))).collect();
+    let name = kernel.spec().name;
+    for r in &runs[1..] {
+        assert!(
+            r.1 == runs[0].1
+                && r.0
+                    .iter()
+                    .zip(&runs[0].0)
+                    .all(|(x, y)| x.to_f64().to_bits() == y.to_f64().to_bits()),
+            "{name} {} n={n}: threads change the result",
+            R::NAME
+        );
+    }
+    let (got, got_st) = runs.into_iter().next().expect("three runs");
+    assert_eq!(got_st, want_st, "{name} {} n={n}: status", R::NAME);
+    (got, want, want_st)
+}
+
 /// `interpolate` by slerp on the CPU backend (its lane loop, see
 /// `orient::cpu::fast`) against the reference twin: identical status bits,
 /// values within the GPU tolerance, the ends exact, the same bits at every
@@ -462,14 +499,6 @@ fn huge_quaternion_components_normalize() {
 /// broadcast, sizes around the block of 8.
 fn slerp_fast_path<R: orient::Real>() {
     let slerp = orient::interp::Method::Slerp.flags();
-    let run = |engine: &Engine, ins: &[Vec<R>], n: usize| {
-        let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
-        let mut o = vec![R::default(); 4 * n];
-        let info = engine
-            .run_with(Kernel::Interpolate, slerp, &refs, &mut [&mut o])
-            .unwrap();
-        (o, info.status.bits)
-    };
     let tol = tolerance::<R>(Kernel::Interpolate);
     let cast = |q: [f64; 4]| q.map(R::from_f64).to_vec();
     let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -545,10 +574,7 @@ fn slerp_fast_path<R: orient::Real>() {
             }
         }
         for ins in &cases {
-            let (want, want_st) = run(&reference(), ins, n);
-            let runs: Vec<_> = [1, 2, 3].iter().map(|&t| run(&cpu(t), ins, n)).collect();
-            let (got, got_st) = &runs[0];
-            assert_eq!(got_st, &want_st, "{} n={n}: status", R::NAME);
+            let (got, want, want_st) = cpu_against_reference(Kernel::Interpolate, slerp, ins, n);
             for i in 0..n {
                 let (g, w) = (&got[4 * i..4 * i + 4], &want[4 * i..4 * i + 4]);
                 let ok = g.iter().zip(w).all(|(x, y)| {
@@ -568,17 +594,6 @@ fn slerp_fast_path<R: orient::Real>() {
                     assert_eq!(g, w, "{} n={n} element {i}: exact end at t={t}", R::NAME);
                 }
             }
-            for r in &runs[1..] {
-                assert!(
-                    r.1 == runs[0].1
-                        && r.0
-                            .iter()
-                            .zip(&runs[0].0)
-                            .all(|(x, y)| { x.to_f64().to_bits() == y.to_f64().to_bits() }),
-                    "{} n={n}: threads change the result",
-                    R::NAME
-                );
-            }
         }
     }
 }
@@ -596,12 +611,6 @@ fn cpu_slerp_fast_path_agrees_with_reference() {
 /// broadcast, sizes around the block of 8, the hard quaternions and t
 /// values of `kernel_inputs` (NaN, infinite, negative, large).
 fn power_fast_path<R: orient::Real>() {
-    let run = |engine: &Engine, ins: &[Vec<R>], n: usize| {
-        let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
-        let mut o = vec![R::default(); 4 * n];
-        let info = engine.run(Kernel::Power, &refs, &mut [&mut o]).unwrap();
-        (o, info.status.bits)
-    };
     let tol = tolerance::<R>(Kernel::Power);
     for n in [0usize, 1, 7, 8, 9, 17, 4097] {
         let mut each = kernel_inputs::<R>(Kernel::Power, n, 11 + n as u64);
@@ -633,10 +642,7 @@ fn power_fast_path<R: orient::Real>() {
             }
         }
         for ins in &cases {
-            let (want, want_st) = run(&reference(), ins, n);
-            let runs: Vec<_> = [1, 2, 3].iter().map(|&t| run(&cpu(t), ins, n)).collect();
-            let (got, got_st) = &runs[0];
-            assert_eq!(got_st, &want_st, "{} n={n}: status", R::NAME);
+            let (got, want, want_st) = cpu_against_reference(Kernel::Power, 0, ins, n);
             for i in 0..n {
                 let (g, w) = (&got[4 * i..4 * i + 4], &want[4 * i..4 * i + 4]);
                 let unit = want_st[i] & (status::INVALID | status::NON_UNIT) == 0;
@@ -649,17 +655,6 @@ fn power_fast_path<R: orient::Real>() {
                     }
                 });
                 assert!(ok, "{} n={n} element {i}: {g:?} vs {w:?}", R::NAME);
-            }
-            for r in &runs[1..] {
-                assert!(
-                    r.1 == runs[0].1
-                        && r.0
-                            .iter()
-                            .zip(&runs[0].0)
-                            .all(|(x, y)| { x.to_f64().to_bits() == y.to_f64().to_bits() }),
-                    "{} n={n}: threads change the result",
-                    R::NAME
-                );
             }
         }
     }
