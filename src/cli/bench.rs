@@ -268,15 +268,14 @@ impl<R: Real> Job<R> {
         // The kernels with tables are the keyframe-sampling ones, which
         // take sample times and these tracks.
         let (ins, tables) = if spec.tables.is_empty() {
-            let ins = spec
+            let mut ins: Vec<Vec<R>> = spec
                 .inputs
                 .iter()
                 .enumerate()
                 .map(|(k, &e)| {
                     inputs::<R>(e, if op.broadcast(k) { 1 } else { n }, &mut rng, reference)
                 })
-                .collect::<Result<Vec<Vec<R>>, _>>()?;
-            let mut ins = ins;
+                .collect::<Result<_, _>>()?;
             if kernel == Kernel::Interpolate {
                 for t in ins[2].iter_mut() {
                     *t = R::from_f64((t.to_f64() + 1.0) / 2.0);

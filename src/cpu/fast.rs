@@ -351,27 +351,16 @@ crate::cpu::twin! {
         if one { std::array::from_fn(|k| [s[k]; N]) } else { gather::<N, K>(s) }
     }
 
-    /// The interpolation twin's sinc, in this precision.
-    #[inline(always)]
-    #[allow(clippy::unnecessary_cast)] // in each instantiation one cast is to R itself
-    fn sinc(x: R) -> R {
-        if <R as crate::Real>::IS_F64 {
-            crate::cpu::interp::f64::sinc(x as f64) as R
-        } else {
-            crate::cpu::interp::f32::sinc(x as f32) as R
-        }
-    }
-
     /// `N` powers q^t, the power twin per lane (q on its w ≥ 0 branch, the
-    /// angle scaled by t). `q` is 4 raw scalars per element and `t` one,
-    /// each a single shared element when its flag says so. A lane is left
+    /// angle scaled by t). `ins` is q (4 raw scalars per element) and t
+    /// (one), each with whether it is one shared element (see [`block`]). A lane is left
     /// to the twin (returned `true`) when quat_check would be [`undecided`]
     /// on q or when t is not finite; every other lane's status is NON_UNIT
     /// or 0, as the twin's.
     #[inline(always)]
-    fn power_lanes<const N: usize>(q: &[R], q_one: bool, t: &[R], t_one: bool, o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let rq = lanes::<N, 4>(q, q_one);
-        let [t] = lanes::<N, 1>(t, t_one);
+    fn power_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let rq = lanes::<N, 4>(ins[0].0, ins[0].1);
+        let [t] = lanes::<N, 1>(ins[1].0, ins[1].1);
         let o = &mut o[..4 * N];
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 4];
@@ -383,7 +372,7 @@ crate::cpu::twin! {
             // |v| summed as glam's Vec3 length.
             let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
             let h = trig::atan2_poly(len, c[3]);
-            let f = t[j] * sinc(t[j] * h) / sinc(h);
+            let f = t[j] * interp::sinc(t[j] * h) / interp::sinc(h);
             let (_, ch) = trig::sincos_poly(t[j] * h);
             for k in 0..3 {
                 r[k][j] = c[k] * f;
@@ -401,41 +390,15 @@ crate::cpu::twin! {
         (any, redo)
     }
 
-    /// [`power_lanes`] on the `N` elements from `lo`, then the twin on the
-    /// lanes they leave.
-    #[inline(always)]
-    fn power_block<const N: usize>(ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize, lo: usize) {
-        let (q, t) = (ins[0], ins[1]);
-        let hi = lo + N;
-        let (any, lane) = power_lanes::<N>(
-            span(q, 4, first, lo, hi), q.broadcast,
-            span(t, 1, first, lo, hi), t.broadcast,
-            &mut out[4 * lo..4 * hi], &mut status[lo..hi],
-        );
-        if any {
-            for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
-                redo(crate::Kernel::Power, 0, ins, out, status, first + lo + j, lo + j);
-            }
-        }
-    }
-
-    /// Block function of `power`: blocks of [`LANES`], then the tail one
-    /// lane at a time (the very same arithmetic).
+    /// Block function of `power`: `power_lanes` over the range.
     pub fn power(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        let n = st.len();
-        let blocks = n / LANES;
-        for blk in 0..blocks {
-            power_block::<LANES>(ins, outs[0], st, first, blk * LANES);
-        }
-        for i in blocks * LANES..n {
-            power_block::<1>(ins, outs[0], st, first, i);
-        }
+        all(crate::Kernel::Power, 0, power_lanes::<LANES>, power_lanes::<1>, ins, outs[0], st, first)
     }
 
     /// `N` shortest-arc slerps: the interpolate twin's `slerp`, per lane,
-    /// without its rare branches. `a` and `b` are 4 raw scalars per
-    /// element, `t` one, each a single shared element when its flag says
-    /// so. A t outside [0, 1] is clamped onto an end and flagged
+    /// without its rare branches. `ins` is a and b (4 raw scalars per
+    /// element) and t (one), each with whether it is one shared element
+    /// (see [`block`]). A t outside [0, 1] is clamped onto an end and flagged
     /// OUT_OF_RANGE, and the ends are exact (a, and b in a's hemisphere),
     /// as in the twin. A lane is left to the twin (returned `true`) when
     /// quat_check would be [`undecided`] on a or b, when a · b is so near 0
@@ -443,24 +406,9 @@ crate::cpu::twin! {
     /// not finite, or when the arc is below the twin's sinc threshold
     /// (identical or antipodal ends) at a t between the ends.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn slerp_lanes<const N: usize>(
-        a: &[R],
-        a_one: bool,
-        b: &[R],
-        b_one: bool,
-        t: &[R],
-        t_one: bool,
-        o: &mut [R],
-        st: &mut [u32],
-    ) -> (bool, [bool; N]) {
-        let (ra, rb) = (lanes::<N, 4>(a, a_one), lanes::<N, 4>(b, b_one));
-        let [t] = lanes::<N, 1>(t, t_one);
-        let sinc_series: R = if <R as crate::Real>::IS_F64 {
-            crate::cpu::interp::f64::SINC_SERIES as R
-        } else {
-            crate::cpu::interp::f32::SINC_SERIES as R
-        };
+    fn slerp_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let (ra, rb) = (lanes::<N, 4>(ins[0].0, ins[0].1), lanes::<N, 4>(ins[1].0, ins[1].1));
+        let [t] = lanes::<N, 1>(ins[2].0, ins[2].1);
         let o = &mut o[..4 * N];
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 4];
@@ -511,7 +459,7 @@ crate::cpu::twin! {
                 || undecided(nb2)
                 || hemisphere_tie
                 || !t[j].is_finite()
-                || (inside && (w < sinc_series || w.is_nan()));
+                || (inside && (w < interp::SINC_SERIES || w.is_nan()));
             any |= redo[j];
         }
         for j in 0..N {
@@ -530,45 +478,66 @@ crate::cpu::twin! {
         if arg.broadcast { &arg.data[..w] } else { &arg.data[(first + lo) * w..(first + hi) * w] }
     }
 
-    /// [`slerp_lanes`] on the `N` elements from `lo`, then the twin on the
-    /// lanes they leave.
+    /// A lane loop on the `N` elements from `lo` (each input's scalars for
+    /// them, or its one shared element), then `kernel`'s twin on the lanes
+    /// it leaves.
     #[inline(always)]
-    fn slerp_block<const N: usize>(flags: u32, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize, lo: usize) {
-        let (a, b, t) = (ins[0], ins[1], ins[2]);
+    #[allow(clippy::too_many_arguments)]
+    fn block<const N: usize>(
+        kernel: crate::Kernel,
+        flags: u32,
+        lanes: impl FnOnce(&[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; N]),
+        ins: &[Arg<'_, R>],
+        out: &mut [R],
+        status: &mut [u32],
+        first: usize,
+        lo: usize,
+    ) {
+        let spec = kernel.spec();
         let hi = lo + N;
-        let (any, lane) = slerp_lanes::<N>(
-            span(a, 4, first, lo, hi), a.broadcast,
-            span(b, 4, first, lo, hi), b.broadcast,
-            span(t, 1, first, lo, hi), t.broadcast,
-            &mut out[4 * lo..4 * hi], &mut status[lo..hi],
-        );
+        let mut args = [(&[][..], false); crate::kernel::MAX_IO];
+        for (k, (a, e)) in ins.iter().zip(spec.inputs).enumerate() {
+            args[k] = (span(*a, e.width(), first, lo, hi), a.broadcast);
+        }
+        let w = spec.outputs[0].width();
+        let (any, lane) = lanes(&args[..ins.len()], &mut out[w * lo..w * hi], &mut status[lo..hi]);
         if any {
             for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
-                redo(crate::Kernel::Interpolate, flags, ins, out, status, first + lo + j, lo + j);
+                redo(kernel, flags, ins, out, status, first + lo + j, lo + j);
             }
         }
     }
 
-    /// `interpolate` by shortest-arc slerp over `status`'s range: blocks
-    /// of [`LANES`], then the tail one lane at a time (the very same
-    /// arithmetic, so a result does not depend on where a range starts).
+    /// A lane loop over `status`'s range: [`block`]s of [`LANES`] (`wide`),
+    /// then the tail one lane at a time (`one`, the very same arithmetic, so
+    /// a result does not depend on where a range starts).
     #[inline(always)]
-    fn slerp_all(flags: u32, ins: &[Arg<'_, R>], out: &mut [R], status: &mut [u32], first: usize) {
+    #[allow(clippy::too_many_arguments)]
+    fn all(
+        kernel: crate::Kernel,
+        flags: u32,
+        wide: impl Fn(&[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; LANES]),
+        one: impl Fn(&[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; 1]),
+        ins: &[Arg<'_, R>],
+        out: &mut [R],
+        status: &mut [u32],
+        first: usize,
+    ) {
         let n = status.len();
         let blocks = n / LANES;
-        for blk in 0..blocks {
-            slerp_block::<LANES>(flags, ins, out, status, first, blk * LANES);
+        for b in 0..blocks {
+            block::<LANES>(kernel, flags, &wide, ins, out, status, first, b * LANES);
         }
         for i in blocks * LANES..n {
-            slerp_block::<1>(flags, ins, out, status, first, i);
+            block::<1>(kernel, flags, &one, ins, out, status, first, i);
         }
     }
 
     /// Block function of `interpolate`: shortest-arc slerp through
-    /// `slerp_all`, every other method through the twin loop.
+    /// `slerp_lanes`, every other method through the twin loop.
     pub fn interpolate(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        if flags == crate::cpu::interp::f32::SLERP {
-            slerp_all(flags, ins, outs[0], st, first)
+        if flags == interp::SLERP {
+            all(crate::Kernel::Interpolate, flags, slerp_lanes::<LANES>, slerp_lanes::<1>, ins, outs[0], st, first)
         } else {
             crate::cpu::run_range::<R, _, 3, 1>(flags, <R as crate::Real>::twin(crate::Kernel::Interpolate), spec, ins, outs, st, first)
         }

@@ -13,7 +13,9 @@ use crate::status::INVALID;
 
 /// Instantiates a twin body for both precisions, as `f32` and `f64` modules.
 /// Inside the body `R`, `V3`, `V4`, `Q` and `M3` name the precision's scalar
-/// and glam types, and the helpers of [`common`] are in scope.
+/// and glam types, the helpers of [`common`] are in scope, and `trig`,
+/// `rep` and `interp` name those modules' instantiations in the same
+/// precision.
 macro_rules! twin {
     // The helper modules themselves: only the glam types.
     (@base $($body:tt)*) => {
@@ -45,6 +47,8 @@ macro_rules! twin {
             use crate::cpu::trig::f32 as trig;
             #[allow(unused_imports)]
             use crate::cpu::rep::f32 as rep;
+            #[allow(unused_imports)]
+            use crate::cpu::interp::f32 as interp;
             #[allow(dead_code)]
             type R = f32;
             $($body)*
@@ -59,6 +63,8 @@ macro_rules! twin {
             use crate::cpu::trig::f64 as trig;
             #[allow(unused_imports)]
             use crate::cpu::rep::f64 as rep;
+            #[allow(unused_imports)]
+            use crate::cpu::interp::f64 as interp;
             #[allow(dead_code)]
             type R = f64;
             $($body)*
