@@ -310,7 +310,13 @@ fn fast_paths_with_broadcast<R: orient::Real>() {
     let cpu = cpu(2);
     let n = 9001;
     let cast = |v: &[f64]| v.iter().map(|&x| R::from_f64(x)).collect::<Vec<R>>();
-    let pts = kernel_inputs::<R>(Kernel::Rotate, n, 5).swap_remove(0);
+    let mut pts = kernel_inputs::<R>(Kernel::Rotate, n, 5).swap_remove(0);
+    // Negative zeros (a result of -0 must stay -0, bit for bit) and an
+    // infinite coordinate, in the first block and in the tail.
+    for i in [1, n - 2] {
+        pts[3 * i..3 * i + 3].copy_from_slice(&cast(&[-0.0, -0.0, -0.0]));
+        pts[3 * i + 3..3 * i + 6].copy_from_slice(&cast(&[f64::INFINITY, 1.0, -1.0]));
+    }
     let each_t = kernel_inputs::<R>(Kernel::Rotate, n, 6).swap_remove(0);
     let mut cases: Vec<(Kernel, Vec<R>)> = hard_quats()
         .iter()
@@ -323,7 +329,12 @@ fn fast_paths_with_broadcast<R: orient::Real>() {
             .map(|m| (Kernel::RigidMatrix, cast(m))),
     );
     for (kernel, rot) in &cases {
-        for t in [None, Some(cast(&[1.0, -2.0, 0.5])), Some(each_t.clone())] {
+        for t in [
+            None,
+            Some(cast(&[1.0, -2.0, 0.5])),
+            Some(cast(&[-0.0; 3])),
+            Some(each_t.clone()),
+        ] {
             let ins: Vec<Vec<R>> = match (&t, kernel) {
                 (None, Kernel::Rotate) => vec![pts.clone(), rot.clone()],
                 (None, _) => continue,

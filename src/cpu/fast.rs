@@ -40,8 +40,10 @@ crate::cpu::twin! {
     use super::LANES;
     use crate::status::ZERO_NORM2;
 
-    /// 0 for a finite `x`, NaN for an infinite or NaN one: summed over an
-    /// element's scalars, one comparison tells whether all are finite.
+    /// +0 for a finite `x`, NaN for an infinite or NaN one: summed over an
+    /// element's scalars, one comparison tells whether all are finite, and
+    /// subtracting the sum leaves a result as it is (even -0) or makes it
+    /// NaN, without a select that would keep the stores from vectorizing.
     #[inline(always)]
     #[allow(clippy::eq_op)]
     fn probe(x: R) -> R {
@@ -57,7 +59,8 @@ crate::cpu::twin! {
     }
 
     /// `N` points (3 scalars each) by the row-major matrix `m`, plus their
-    /// translations `ts`: a non-finite point or translation sets
+    /// translations `ts` (3 scalars for a shared one, else 3 per point):
+    /// a non-finite point or translation sets
     /// NONFINITE and gives NaN; every status also carries `st_base` (the
     /// rotation's own bits, never invalid here).
     #[inline(always)]
@@ -70,40 +73,31 @@ crate::cpu::twin! {
         st_base: u32,
     ) {
         let [x, y, z] = gather::<N, 3>(p);
-        let t = gather::<N, 3>(ts);
+        let t = lanes::<N, 3>(ts, ts.len() == 3);
         let o = &mut o[..3 * N];
         let st = &mut st[..N];
-        let mut r = [[0.0; N]; 3];
-        let mut pr = [0.0; N];
         for j in 0..N {
-            // Left to right, as glam's Mat3 * Vec3: bit for bit the twin's.
+            let pr = probe(x[j]) + probe(y[j]) + probe(z[j]) + (probe(t[0][j]) + probe(t[1][j]) + probe(t[2][j]));
+            let bad = pr != 0.0;
             for c in 0..3 {
-                r[c][j] = m[3 * c] * x[j] + m[3 * c + 1] * y[j] + m[3 * c + 2] * z[j];
+                // Left to right, as glam's Mat3 * Vec3: bit for bit the
+                // twin's; `- pr` leaves it as it is, or makes it NaN.
+                let r = m[3 * c] * x[j] + m[3 * c + 1] * y[j] + m[3 * c + 2] * z[j];
+                o[3 * j + c] = (r + t[c][j]) - pr;
             }
-            pr[j] = probe(x[j]) + probe(y[j]) + probe(z[j]);
-            pr[j] += probe(t[0][j]) + probe(t[1][j]) + probe(t[2][j]);
-            for c in 0..3 {
-                r[c][j] += t[c][j];
-            }
-        }
-        for j in 0..N {
-            // Scalar masks (not bool arrays), so the lanes stay in vectors.
-            let bad = pr[j] != 0.0;
-            for c in 0..3 {
-                o[3 * j + c] = if bad { R::NAN } else { r[c][j] };
-            }
-            st[j] = st_base | if bad { NONFINITE } else { 0 };
+            st[j] = st_base | (u32::from(bad) * NONFINITE);
         }
     }
 
-    /// The translations of elements `first..first + n`: a block of LANES
-    /// copies of a shared one (zeros without any), and the range's own
-    /// scalars when there is one per element.
-    fn translations<'a>(trans: Option<Arg<'a, R>>, first: usize, n: usize) -> ([R; 3 * LANES], Option<&'a [R]>) {
+    /// The translations of elements `first..first + n`: a shared one
+    /// (zeros without any), or the range's own scalars when there is one
+    /// per element; the lane functions tell the two apart by length (in a
+    /// block of one both hold 3 scalars, and mean the same).
+    fn translations<'a>(trans: Option<Arg<'a, R>>, first: usize, n: usize) -> ([R; 3], Option<&'a [R]>) {
         match trans {
-            Some(t) if t.broadcast => (std::array::from_fn(|k| t.data[k % 3]), None),
-            Some(t) => ([0.0; 3 * LANES], Some(&t.data[first * 3..(first + n) * 3])),
-            None => ([0.0; 3 * LANES], None),
+            Some(t) if t.broadcast => ([t.data[0], t.data[1], t.data[2]], None),
+            Some(t) => ([0.0; 3], Some(&t.data[first * 3..(first + n) * 3])),
+            None => ([0.0; 3], None),
         }
     }
 
@@ -130,7 +124,7 @@ crate::cpu::twin! {
         }
         for i in blocks * LANES..n {
             let r = 3 * i..3 * i + 3;
-            let t = each.map_or(&one[..3], |e| &e[r.clone()]);
+            let t = each.map_or(&one[..], |e| &e[r.clone()]);
             affine::<1>(m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
         }
     }
@@ -150,12 +144,33 @@ crate::cpu::twin! {
     /// give the same bits.
     #[inline(always)]
     fn normalize(q: [R; 4]) -> ([R; 4], R) {
-        let n2 = (q[0] * q[0] + q[1] * q[1]) + (q[2] * q[2] + q[3] * q[3]);
-        let s = if (n2 - 1.0).abs() > UNIT_TOL_R { n2.sqrt() } else { 1.0 };
-        (q.map(|c| c / s), n2)
+        let n2 = norm2(q);
+        (scale(q, n2), n2)
     }
 
-    /// `N` points by quaternions plus their translations when `ADD`. With
+    /// |q|² as [`normalize`] sums it.
+    #[inline(always)]
+    fn norm2(q: [R; 4]) -> R {
+        (q[0] * q[0] + q[1] * q[1]) + (q[2] * q[2] + q[3] * q[3])
+    }
+
+    /// Whether quat_check flags |q|² `n2` NON_UNIT, and [`scale`]
+    /// divides by |q| (false for NaN, which the twin redoes).
+    #[inline(always)]
+    fn non_unit(n2: R) -> bool {
+        (n2 - 1.0).abs() > UNIT_TOL_R
+    }
+
+    /// q divided by |q| when it is [`non_unit`], else q itself (divided
+    /// by 1).
+    #[inline(always)]
+    fn scale(q: [R; 4], n2: R) -> [R; 4] {
+        let s = if non_unit(n2) { n2.sqrt() } else { 1.0 };
+        q.map(|c| c / s)
+    }
+
+    /// `N` points by quaternions plus their translations `ts` when `ADD`
+    /// (3 scalars for a shared one, else 3 per point). With
     /// `SHARED`, `qs` is one quaternion already through [`normalize`] with
     /// |q|² `shared_n2`; else 4 raw scalars (x y z w) per point. Returns
     /// whether any lane must be redone by the twin (see [`undecided`]),
@@ -173,49 +188,49 @@ crate::cpu::twin! {
         let (q, n2): ([[R; N]; 4], [R; N]) = if SHARED {
             (std::array::from_fn(|c| [qs[c]; N]), [shared_n2; N])
         } else {
-            let raw = gather::<N, 4>(qs);
-            let mut q = [[0.0; N]; 4];
-            let mut n2 = [0.0; N];
-            for j in 0..N {
-                let (u, m) = normalize([raw[0][j], raw[1][j], raw[2][j], raw[3][j]]);
-                for c in 0..4 {
-                    q[c][j] = u[c];
+            let mut q = gather::<N, 4>(qs);
+            let n2: [R; N] = std::array::from_fn(|j| norm2([q[0][j], q[1][j], q[2][j], q[3][j]]));
+            // Unit quaternions (the usual case) skip the divisions by 1,
+            // which would leave them as they are.
+            if n2.iter().fold(false, |any, &m| any | non_unit(m)) {
+                for j in 0..N {
+                    let u = scale([q[0][j], q[1][j], q[2][j], q[3][j]], n2[j]);
+                    for c in 0..4 {
+                        q[c][j] = u[c];
+                    }
                 }
-                n2[j] = m;
             }
             (q, n2)
         };
         let [bx, by, bz, w] = q;
-        let t = if ADD { gather::<N, 3>(ts) } else { [[0.0; N]; 3] };
+        let t = if ADD { lanes::<N, 3>(ts, ts.len() == 3) } else { [[0.0; N]; 3] };
         let o = &mut o[..3 * N];
         let st = &mut st[..N];
-        let mut r = [[0.0; N]; 3];
-        let mut pr = [0.0; N];
+        let mut redo = [false; N];
+        let mut any = false;
         for j in 0..N {
             // t = 2 b × v, then v + w t + b × t (as quat_rotate in quat.glsl).
             let tx = 2.0 * (by[j] * z[j] - bz[j] * y[j]);
             let ty = 2.0 * (bz[j] * x[j] - bx[j] * z[j]);
             let tz = 2.0 * (bx[j] * y[j] - by[j] * x[j]);
-            r[0][j] = x[j] + w[j] * tx + (by[j] * tz - bz[j] * ty);
-            r[1][j] = y[j] + w[j] * ty + (bz[j] * tx - bx[j] * tz);
-            r[2][j] = z[j] + w[j] * tz + (bx[j] * ty - by[j] * tx);
-            pr[j] = probe(x[j]) + probe(y[j]) + probe(z[j]);
+            let mut r = [
+                x[j] + w[j] * tx + (by[j] * tz - bz[j] * ty),
+                y[j] + w[j] * ty + (bz[j] * tx - bx[j] * tz),
+                z[j] + w[j] * tz + (bx[j] * ty - by[j] * tx),
+            ];
+            let mut pr = probe(x[j]) + probe(y[j]) + probe(z[j]);
             if ADD {
-                pr[j] += probe(t[0][j]) + probe(t[1][j]) + probe(t[2][j]);
+                pr += probe(t[0][j]) + probe(t[1][j]) + probe(t[2][j]);
                 for c in 0..3 {
-                    r[c][j] += t[c][j];
+                    r[c] += t[c][j];
                 }
             }
-        }
-        let mut redo = [false; N];
-        let mut any = false;
-        for j in 0..N {
-            let bad = pr[j] != 0.0;
+            // `- pr` leaves a result as it is (pr is +0) or makes it NaN:
+            // no select, so the stores stay vector stores.
             for c in 0..3 {
-                o[3 * j + c] = if bad { R::NAN } else { r[c][j] };
+                o[3 * j + c] = r[c] - pr;
             }
-            let non_unit = (n2[j] - 1.0).abs() > UNIT_TOL_R;
-            st[j] = if bad { NONFINITE } else { 0 } | if non_unit { NON_UNIT } else { 0 };
+            st[j] = (u32::from(pr != 0.0) * NONFINITE) | (u32::from(non_unit(n2[j])) * NON_UNIT);
             if !SHARED {
                 redo[j] = undecided(n2[j]);
                 any |= redo[j];
@@ -300,7 +315,7 @@ crate::cpu::twin! {
         }
         for i in blocks * LANES..n {
             let r = 3 * i..3 * i + 3;
-            let t = t_each.map_or(&t_one[..3], |e| &e[r.clone()]);
+            let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
             if quat_lanes::<1, ADD, SHARED>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
                 redo(kernel, 0, ins, out, status, first + i, i);
             }
@@ -378,7 +393,7 @@ crate::cpu::twin! {
                 r[k][j] = c[k] * f;
             }
             r[3][j] = ch;
-            st[j] = if (n2 - 1.0).abs() > UNIT_TOL_R { NON_UNIT } else { 0 };
+            st[j] = if non_unit(n2) { NON_UNIT } else { 0 };
             redo[j] = undecided(n2) || !t[j].is_finite();
             any |= redo[j];
         }
@@ -449,7 +464,7 @@ crate::cpu::twin! {
                 ends[k][j] = if tc == 0.0 { ua[k] } else { ub[k] };
             }
             at_end[j] = tc == 0.0 || tc == 1.0;
-            let non_unit = (na2 - 1.0).abs() > UNIT_TOL_R || (nb2 - 1.0).abs() > UNIT_TOL_R;
+            let non_unit = non_unit(na2) || non_unit(nb2);
             let out_of_range = t[j] < 0.0 || t[j] > 1.0;
             st[j] = if non_unit { NON_UNIT } else { 0 } | if out_of_range { OUT_OF_RANGE } else { 0 };
             let inside = tc > 0.0 && tc < 1.0;
