@@ -1,7 +1,9 @@
 //! `orient bench`: in one run, the machine's memory-bandwidth ceiling
 //! (measured before and after the runs; fractions are of the higher), then
 //! every op at every size on every backend (elements/s, GB/s, fraction of
-//! the triad ceiling, medians after warm-up), call latency for small N,
+//! the triad ceiling, medians after warm-up, the backends of one op and
+//! size taking turns so that a drifting machine slows them alike), call
+//! latency for small N,
 //! and pipeline-creation and first-dispatch times. `--json` prints one
 //! object; `--plot FILE.svg` draws GB/s against N per backend with the
 //! ceiling as a line.
@@ -199,6 +201,25 @@ struct Job<R: Real> {
     tables: Option<Tracks<R>>,
     outs: Vec<Vec<R>>,
     status: orient::Status,
+    /// The inputs and outputs again in buffers the GPU engine allocated
+    /// (`gpu-e2e`), once [`Job::alloc_buffers`] made them.
+    bufs: Option<Buffers<R>>,
+}
+
+/// A job's inputs (filled once) and outputs in `Engine::alloc` buffers,
+/// with their own reused status words.
+struct Buffers<R: Real> {
+    ins: Vec<orient::HostBuffer<R>>,
+    outs: Vec<orient::HostBuffer<R>>,
+    status: orient::Status,
+}
+
+/// How one bench backend calls the engine: on the job's slices, or on its
+/// [`Buffers`].
+#[derive(Clone, Copy)]
+enum Via<'e> {
+    Slices(&'e Engine),
+    Buffers(&'e Engine),
 }
 
 /// The tables of the keyframe-sampling kernels for `n` samples: tracks of
@@ -298,6 +319,7 @@ impl<R: Real> Job<R> {
             tables,
             outs,
             status: orient::Status::default(),
+            bufs: None,
         })
     }
 
@@ -312,22 +334,9 @@ impl<R: Real> Job<R> {
         Ok(info)
     }
 
-    /// Median wall time and (GPU) kernel time of [`Job::run`].
-    fn time(
-        &mut self,
-        engine: &Engine,
-        reps: usize,
-    ) -> Result<(Duration, Option<Duration>), Failure> {
-        time_calls(reps, || self.run(engine))
-    }
-
-    /// The same on buffers `engine` allocated (`Engine::alloc`), filled
-    /// once: the `gpu-e2e` backend, the whole call with nothing to copy.
-    fn time_buffers(
-        &mut self,
-        engine: &Engine,
-        reps: usize,
-    ) -> Result<(Duration, Option<Duration>), Failure> {
+    /// Copies the job into buffers `engine` allocated, for
+    /// [`Via::Buffers`].
+    fn alloc_buffers(&mut self, engine: &Engine) -> Result<(), Failure> {
         let mut ins = Vec::new();
         for v in &self.ins {
             let mut b = engine.alloc::<R>(v.len())?;
@@ -338,52 +347,107 @@ impl<R: Real> Job<R> {
         for v in &self.outs {
             outs.push(engine.alloc::<R>(v.len())?);
         }
-        let mut status = orient::Status::default();
-        let (kernel, flags) = (self.kernel, self.flags);
+        self.bufs = Some(Buffers {
+            ins,
+            outs,
+            status: orient::Status::default(),
+        });
+        Ok(())
+    }
+
+    /// One call: [`Job::run`], or `Engine::run_buffers` on the
+    /// [`Buffers`] (the `gpu-e2e` backend, the whole call with nothing to
+    /// copy).
+    fn call(&mut self, via: Via<'_>) -> Result<orient::RunInfo, Failure> {
+        let engine = match via {
+            Via::Slices(e) => return self.run(e),
+            Via::Buffers(e) => e,
+        };
         let tables = Tracks::all(self.tables.as_ref());
-        time_calls(reps, || {
-            let in_refs: Vec<&orient::HostBuffer<R>> = ins.iter().collect();
-            let mut out_refs: Vec<&mut orient::HostBuffer<R>> = outs.iter_mut().collect();
-            let reuse = std::mem::take(&mut status);
-            let mut info =
-                engine.run_buffers(kernel, flags, &in_refs, &tables, &mut out_refs, reuse)?;
-            status = std::mem::take(&mut info.status);
-            Ok(info)
-        })
+        let bufs = self
+            .bufs
+            .as_mut()
+            .ok_or_else(|| Failure::runtime("bench: buffers not allocated".to_string()))?;
+        let in_refs: Vec<&orient::HostBuffer<R>> = bufs.ins.iter().collect();
+        let mut out_refs: Vec<&mut orient::HostBuffer<R>> = bufs.outs.iter_mut().collect();
+        let reuse = std::mem::take(&mut bufs.status);
+        let mut info = engine.run_buffers(
+            self.kernel,
+            self.flags,
+            &in_refs,
+            &tables,
+            &mut out_refs,
+            reuse,
+        )?;
+        bufs.status = std::mem::take(&mut info.status);
+        Ok(info)
     }
 }
 
-/// Median wall time and (GPU) kernel time of `call` after one warm-up
-/// call: `reps` calls and at least 0.3 s of them (at most 1000), but no
-/// more than ~1.5 s once 3 calls are done. The warm-up's status must show
-/// no invalid element: a benchmark of the error path would mislead.
-fn time_calls(
-    reps: usize,
-    mut call: impl FnMut() -> Result<orient::RunInfo, Failure>,
-) -> Result<(Duration, Option<Duration>), Failure> {
-    call()?
-        .status
-        .check()
-        .map_err(|e| Failure::runtime(format!("bench inputs: {e}")))?;
-    let mut walls = Vec::new();
-    let mut kernels = Vec::new();
-    let start = Instant::now();
-    loop {
-        // Small jobs: calls for at least 0.3 s (a median of many); large
-        // ones: `reps` calls, cut short after 1.5 s (but at least 3).
-        let spent = start.elapsed();
-        let enough = walls.len() >= reps.max(3) && spent >= Duration::from_millis(300);
-        let long = walls.len() >= 3 && spent >= Duration::from_millis(1500);
-        if enough || long || walls.len() >= 1000 {
-            break;
-        }
-        let t = Instant::now();
-        let info = call()?;
-        walls.push(t.elapsed());
-        kernels.extend(info.kernel_time);
+/// The calls one backend made so far, in [`time_interleaved`].
+#[derive(Default)]
+struct Calls {
+    walls: Vec<Duration>,
+    kernels: Vec<Duration>,
+    spent: Duration,
+}
+
+impl Calls {
+    /// Enough for a median: `reps` calls and at least 0.3 s of them (a
+    /// median of many for small jobs), or 3 once 1.5 s are spent, or
+    /// 1000.
+    fn enough(&self, reps: usize) -> bool {
+        let n = self.walls.len();
+        (n >= reps.max(3) && self.spent >= Duration::from_millis(300))
+            || (n >= 3 && self.spent >= Duration::from_millis(1500))
+            || n >= 1000
     }
-    let k = (!kernels.is_empty()).then(|| median(kernels));
-    Ok((median(walls), k))
+}
+
+/// Median wall time and (GPU) kernel time of each of `vias` on `job`,
+/// after one warm-up call each (whose status must show no invalid
+/// element: a benchmark of the error path would mislead). The backends
+/// take turns, about 25 ms of calls each, until every one has enough
+/// ([`Calls::enough`]): a machine whose speed drifts then slows every
+/// backend alike, and their ratios stay true.
+fn time_interleaved<R: Real>(
+    job: &mut Job<R>,
+    vias: &[Via<'_>],
+    reps: usize,
+) -> Result<Vec<(Duration, Option<Duration>)>, Failure> {
+    for &via in vias {
+        job.call(via)?
+            .status
+            .check()
+            .map_err(|e| Failure::runtime(format!("bench inputs: {e}")))?;
+    }
+    let mut calls: Vec<Calls> = vias.iter().map(|_| Calls::default()).collect();
+    while !calls.iter().all(|c| c.enough(reps)) {
+        for (&via, c) in vias.iter().zip(&mut calls) {
+            if c.walls.len() >= 1000 {
+                continue;
+            }
+            let turn = Instant::now();
+            loop {
+                let t = Instant::now();
+                let info = job.call(via)?;
+                let wall = t.elapsed();
+                c.walls.push(wall);
+                c.spent += wall;
+                c.kernels.extend(info.kernel_time);
+                if turn.elapsed() >= Duration::from_millis(25) || c.walls.len() >= 1000 {
+                    break;
+                }
+            }
+        }
+    }
+    Ok(calls
+        .into_iter()
+        .map(|c| {
+            let k = (!c.kernels.is_empty()).then(|| median(c.kernels));
+            (median(c.walls), k)
+        })
+        .collect())
 }
 
 /// Bytes an op reads and writes per element (see the module doc).
@@ -510,6 +574,21 @@ fn bench<R: Real>(
         let name = op.name();
         for &n in ns {
             let mut job = Job::<R>::new(op, n, &reference)?;
+            let mut vias = Vec::new();
+            let mut names = Vec::new();
+            if let Some(g) = &gpu {
+                job.alloc_buffers(g)?;
+                vias.extend([Via::Slices(g), Via::Buffers(g)]);
+                names.extend(["gpu-slice", "gpu-e2e"]);
+            }
+            vias.extend([
+                Via::Slices(&cpu),
+                Via::Slices(&reference),
+                Via::Slices(&auto),
+            ]);
+            names.extend(["cpu", "reference", "auto"]);
+            progress(&format!("{name} n={n}: {}, taking turns", names.join(", ")));
+            let times = time_interleaved(&mut job, &vias, reps)?;
             let mut push = |backend: &'static str, t: Duration| {
                 let eps = n as f64 / t.as_secs_f64().max(1e-12);
                 let gbs = eps * bpe / 1e9;
@@ -522,20 +601,11 @@ fn bench<R: Real>(
                     fraction_of_triad: 0.0, // once the ceiling is known
                 });
             };
-            if let Some(g) = &gpu {
-                progress(&format!("{name} n={n} gpu"));
-                let (wall, k) = job.time(g, reps)?;
-                if let Some(k) = k {
+            for (&backend, (wall, kernel)) in names.iter().zip(times) {
+                // The slice calls' timestamps: the GPU's own time.
+                if let ("gpu-slice", Some(k)) = (backend, kernel) {
                     push("gpu-kernel", k);
                 }
-                push("gpu-slice", wall);
-                progress(&format!("{name} n={n} gpu-e2e"));
-                let (wall, _) = job.time_buffers(g, reps)?;
-                push("gpu-e2e", wall);
-            }
-            for (backend, e) in [("cpu", &cpu), ("reference", &reference), ("auto", &auto)] {
-                progress(&format!("{name} n={n} {backend}"));
-                let (wall, _) = job.time(e, reps)?;
                 push(backend, wall);
             }
         }
@@ -679,6 +749,9 @@ fn print_table(r: &Report<'_>) {
             100.0 * p.fraction_of_triad
         );
     }
+    for line in summary(points) {
+        println!("{line}");
+    }
     println!("latency of one call (median of 51):");
     for (n, b, t) in latency {
         println!("  n={n:<5} {b:<10} {:>9.1} µs", t.as_secs_f64() * 1e6);
@@ -698,6 +771,48 @@ fn print_table(r: &Report<'_>) {
             );
         }
     }
+}
+
+/// Two ratios per run, at their worst over the ops and sizes: `auto`'s
+/// elements/s against the better of `cpu` and `gpu-slice` (what a caller
+/// with slices could have chosen), and `gpu-e2e`'s time against the
+/// kernel's at the largest N.
+fn summary(points: &[Point]) -> Vec<String> {
+    let eps = |p: &Point, backend: &str| {
+        points
+            .iter()
+            .find(|q| q.op == p.op && q.n == p.n && q.backend == backend)
+            .map(|q| q.elems_per_s)
+    };
+    let worst = |ratio: &dyn Fn(&Point) -> Option<f64>, low: bool| {
+        points
+            .iter()
+            .filter_map(|p| ratio(p).map(|r| (r, p)))
+            .reduce(|a, b| if (b.0 < a.0) == low { b } else { a })
+    };
+    let mut lines = Vec::new();
+    let auto = |p: &Point| {
+        let best = eps(p, "cpu")?.max(eps(p, "gpu-slice").unwrap_or(0.0));
+        (p.backend == "auto").then(|| p.elems_per_s / best)
+    };
+    if let Some((r, p)) = worst(&auto, true) {
+        lines.push(format!(
+            "auto against the better of cpu and gpu-slice: worst {r:.2}x ({} n={})",
+            p.op, p.n
+        ));
+    }
+    let top = points.iter().map(|p| p.n).max().unwrap_or(0);
+    let e2e = |p: &Point| {
+        let k = eps(p, "gpu-kernel")?;
+        (p.backend == "gpu-e2e" && p.n == top).then(|| k / p.elems_per_s)
+    };
+    if let Some((r, p)) = worst(&e2e, false) {
+        lines.push(format!(
+            "gpu-e2e time against gpu-kernel at n={top}: worst {r:.2}x ({})",
+            p.op
+        ));
+    }
+    lines
 }
 
 fn print_json(r: &Report<'_>) {
