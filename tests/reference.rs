@@ -170,11 +170,13 @@ fn polynomial_atan2_accuracy() {
 
 /// The kernels with a fast CPU path for their default option word (see
 /// `orient::cpu::fast`; `interpolate`'s is for slerp only).
-const FAST: [Kernel; 4] = [
+const FAST: [Kernel; 6] = [
     Kernel::Rotate,
     Kernel::RigidQuat,
     Kernel::RigidMatrix,
     Kernel::Power,
+    Kernel::QuatToMatrix,
+    Kernel::Compose,
 ];
 
 #[test]
@@ -622,53 +624,88 @@ fn cpu_slerp_fast_path_agrees_with_reference() {
 /// broadcast, sizes around the block of 8, the hard quaternions and t
 /// values of `kernel_inputs` (NaN, infinite, negative, large).
 fn power_fast_path<R: orient::Real>() {
-    let tol = tolerance::<R>(Kernel::Power);
-    for n in [0usize, 1, 7, 8, 9, 17, 4097] {
-        let mut each = kernel_inputs::<R>(Kernel::Power, n, 11 + n as u64);
-        let special = [
-            -3.5,
-            0.0,
-            1.0,
-            2.0,
-            17.25,
-            -0.25,
-            1e3,
-            0.5,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
+    let special = [
+        -3.5,
+        0.0,
+        1.0,
+        2.0,
+        17.25,
+        -0.25,
+        1e3,
+        0.5,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    quat_fast_path::<R>(Kernel::Power, true, |each, n| {
         for (i, t) in each[1].iter_mut().enumerate().take(n.min(66)) {
             // Large, negative and non-finite exponents, against every kind
             // of quaternion of the hard cases.
             *t = R::from_f64(special[i % special.len()]);
         }
+    });
+}
+
+/// A CPU lane loop of a kernel on quaternions (and scalars) against the
+/// reference twin ([`cpu_against_reference`]), on `kernel_inputs` (then
+/// `adjust`ed) at sizes around the block of 8, and with each input in
+/// turn broadcast (when there are several): identical status bits, values within the GPU
+/// tolerance, and with `exact_unit` the same bits where the inputs are
+/// unit quaternions.
+fn quat_fast_path<R: orient::Real>(
+    kernel: Kernel,
+    exact_unit: bool,
+    adjust: impl Fn(&mut [Vec<R>], usize),
+) {
+    let tol = tolerance::<R>(kernel);
+    let spec = kernel.spec();
+    let w = spec.outputs[0].width();
+    for n in [0usize, 1, 7, 8, 9, 17, 4097] {
+        let mut each = kernel_inputs::<R>(kernel, n, 11 + n as u64);
+        adjust(&mut each, n);
         let mut cases = vec![each.clone()];
-        if n > 0 {
-            for (k, w) in [(0, 4), (1, 1)] {
+        // One input broadcast against the others' n elements.
+        if n > 0 && spec.inputs.len() > 1 {
+            for (k, e) in spec.inputs.iter().enumerate() {
                 let mut one = each.clone();
-                let keep = one[k].len() - w;
+                let keep = one[k].len() - e.width();
                 one[k].drain(..keep);
                 cases.push(one);
             }
         }
         for ins in &cases {
-            let (got, want, want_st) = cpu_against_reference(Kernel::Power, 0, ins, n);
+            let (got, want, want_st) = cpu_against_reference(kernel, 0, ins, n);
             for i in 0..n {
-                let (g, w) = (&got[4 * i..4 * i + 4], &want[4 * i..4 * i + 4]);
+                let (g, w) = (&got[w * i..w * i + w], &want[w * i..w * i + w]);
                 let unit = want_st[i] & (status::INVALID | status::NON_UNIT) == 0;
                 let ok = g.iter().zip(w).all(|(x, y)| {
                     let (x, y) = (x.to_f64(), y.to_f64());
-                    if unit {
+                    if exact_unit && unit {
                         x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())
                     } else {
                         (x.is_nan() && y.is_nan()) || (x - y).abs() <= tol * y.abs().max(1.0)
                     }
                 });
-                assert!(ok, "{} n={n} element {i}: {g:?} vs {w:?}", R::NAME);
+                assert!(
+                    ok,
+                    "{} {} n={n} element {i}: {g:?} vs {w:?}",
+                    spec.name,
+                    R::NAME
+                );
             }
         }
     }
+}
+
+/// `quat_to_matrix` (glam's `Mat3::from_quat` per lane, bit for bit for
+/// unit quaternions) and `compose` (its products summed in pairs: within
+/// tolerance) on the CPU backend against the reference twins.
+#[test]
+fn cpu_matrix_and_compose_fast_paths_agree_with_reference() {
+    quat_fast_path::<f32>(Kernel::QuatToMatrix, true, |_, _| ());
+    quat_fast_path::<f64>(Kernel::QuatToMatrix, true, |_, _| ());
+    quat_fast_path::<f32>(Kernel::Compose, false, |_, _| ());
+    quat_fast_path::<f64>(Kernel::Compose, false, |_, _| ());
 }
 
 #[test]

@@ -18,6 +18,9 @@
 //!   exact, t outside [0, 1] clamped and flagged as the twin does.
 //! - `power`: the twin's q^t per lane, in the twin's order of operations
 //!   (bit for bit the twin's for unit quaternions).
+//! - `quat_to_matrix`: glam's `Mat3::from_quat` per lane (bit for bit the
+//!   twin's for unit quaternions); `compose`: the Hamilton product per
+//!   lane, its products summed in pairs.
 //!
 //! Status bits are the twins' exactly: a lane the block cannot decide
 //! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
@@ -169,6 +172,23 @@ crate::cpu::twin! {
         q.map(|c| c / s)
     }
 
+    /// [`normalize`] on `N` lanes of raw quaternions: the lanes and their
+    /// |q|². A block of unit quaternions (the usual case) skips the
+    /// divisions by 1, which would leave them as they are.
+    #[inline(always)]
+    fn normalize_lanes<const N: usize>(mut q: [[R; N]; 4]) -> ([[R; N]; 4], [R; N]) {
+        let n2: [R; N] = std::array::from_fn(|j| norm2([q[0][j], q[1][j], q[2][j], q[3][j]]));
+        if n2.iter().fold(false, |any, &m| any | non_unit(m)) {
+            for j in 0..N {
+                let u = scale([q[0][j], q[1][j], q[2][j], q[3][j]], n2[j]);
+                for c in 0..4 {
+                    q[c][j] = u[c];
+                }
+            }
+        }
+        (q, n2)
+    }
+
     /// `N` points by quaternions plus their translations `ts` when `ADD`
     /// (3 scalars for a shared one, else 3 per point). With
     /// `SHARED`, `qs` is one quaternion already through [`normalize`] with
@@ -188,19 +208,7 @@ crate::cpu::twin! {
         let (q, n2): ([[R; N]; 4], [R; N]) = if SHARED {
             (std::array::from_fn(|c| [qs[c]; N]), [shared_n2; N])
         } else {
-            let mut q = gather::<N, 4>(qs);
-            let n2: [R; N] = std::array::from_fn(|j| norm2([q[0][j], q[1][j], q[2][j], q[3][j]]));
-            // Unit quaternions (the usual case) skip the divisions by 1,
-            // which would leave them as they are.
-            if n2.iter().fold(false, |any, &m| any | non_unit(m)) {
-                for j in 0..N {
-                    let u = scale([q[0][j], q[1][j], q[2][j], q[3][j]], n2[j]);
-                    for c in 0..4 {
-                        q[c][j] = u[c];
-                    }
-                }
-            }
-            (q, n2)
+            normalize_lanes(gather::<N, 4>(qs))
         };
         let [bx, by, bz, w] = q;
         let t = if ADD { lanes::<N, 3>(ts, ts.len() == 3) } else { [[0.0; N]; 3] };
@@ -486,6 +494,83 @@ crate::cpu::twin! {
         (any, redo)
     }
 
+    /// `N` rotation matrices, row-major, of quaternions (4 raw scalars
+    /// each, see [`block`]): the twin's glam `Mat3::from_quat` per lane, in
+    /// its order of operations (bit for bit the twin's for unit
+    /// quaternions). Lanes quat_check would be [`undecided`] on (non-finite,
+    /// zero, overflowing, at the non-unit threshold) are left to the twin.
+    #[inline(always)]
+    fn matrix_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let ([x, y, z, w], n2) = normalize_lanes(lanes::<N, 4>(ins[0].0, ins[0].1));
+        let o = &mut o[..9 * N];
+        let st = &mut st[..N];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let (x2, y2, z2) = (x[j] + x[j], y[j] + y[j], z[j] + z[j]);
+            let (xx, xy, xz) = (x[j] * x2, x[j] * y2, x[j] * z2);
+            let (yy, yz, zz) = (y[j] * y2, y[j] * z2, z[j] * z2);
+            let (wx, wy, wz) = (w[j] * x2, w[j] * y2, w[j] * z2);
+            let rows = [
+                1.0 - (yy + zz),
+                xy - wz,
+                xz + wy,
+                xy + wz,
+                1.0 - (xx + zz),
+                yz - wx,
+                xz - wy,
+                yz + wx,
+                1.0 - (xx + yy),
+            ];
+            o[9 * j..9 * j + 9].copy_from_slice(&rows);
+            st[j] = u32::from(non_unit(n2[j])) * NON_UNIT;
+            redo[j] = undecided(n2[j]);
+            any |= redo[j];
+        }
+        (any, redo)
+    }
+
+    /// Block function of `quat_to_matrix`: `matrix_lanes` over the range.
+    pub fn quat_to_matrix(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        all(crate::Kernel::QuatToMatrix, 0, matrix_lanes::<LANES>, matrix_lanes::<1>, ins, outs[0], st, first)
+    }
+
+    /// `N` Hamilton products a b (b applied first) of normalized a and b
+    /// (4 raw scalars each, either one shared, see [`block`]), per lane.
+    /// Lanes quat_check would be
+    /// [`undecided`] on, for a or b, are left to the twin.
+    #[inline(always)]
+    fn compose_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let ([x0, y0, z0, w0], na2) = normalize_lanes(lanes::<N, 4>(ins[0].0, ins[0].1));
+        let ([x1, y1, z1, w1], nb2) = normalize_lanes(lanes::<N, 4>(ins[1].0, ins[1].1));
+        let o = &mut o[..4 * N];
+        let st = &mut st[..N];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let (x0, y0, z0, w0) = (x0[j], y0[j], z0[j], w0[j]);
+            let (x1, y1, z1, w1) = (x1[j], y1[j], z1[j], w1[j]);
+            // Summed in pairs, as glam's SSE2 `Quat * Quat` (its f32
+            // version on x86-64) does.
+            let q = [
+                (w0 * x1 + x0 * w1) + (y0 * z1 - z0 * y1),
+                (w0 * y1 - x0 * z1) + (y0 * w1 + z0 * x1),
+                (w0 * z1 + x0 * y1) + (z0 * w1 - y0 * x1),
+                (w0 * w1 - x0 * x1) - (y0 * y1 + z0 * z1),
+            ];
+            o[4 * j..4 * j + 4].copy_from_slice(&q);
+            st[j] = u32::from(non_unit(na2[j]) | non_unit(nb2[j])) * NON_UNIT;
+            redo[j] = undecided(na2[j]) | undecided(nb2[j]);
+            any |= redo[j];
+        }
+        (any, redo)
+    }
+
+    /// Block function of `compose`: `compose_lanes` over the range.
+    pub fn compose(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        all(crate::Kernel::Compose, 0, compose_lanes::<LANES>, compose_lanes::<1>, ins, outs[0], st, first)
+    }
+
     /// Element range `lo..hi` of this call's range of argument `arg` (its
     /// one element when broadcast), `w` scalars per element.
     #[inline(always)]
@@ -582,6 +667,8 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::RigidMatrix => Some(f32::rigid_matrix),
         Kernel::Interpolate => Some(f32::interpolate),
         Kernel::Power => Some(f32::power),
+        Kernel::QuatToMatrix => Some(f32::quat_to_matrix),
+        Kernel::Compose => Some(f32::compose),
         _ => None,
     }
 }
@@ -594,6 +681,8 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::RigidMatrix => Some(f64::rigid_matrix),
         Kernel::Interpolate => Some(f64::interpolate),
         Kernel::Power => Some(f64::power),
+        Kernel::QuatToMatrix => Some(f64::quat_to_matrix),
+        Kernel::Compose => Some(f64::compose),
         _ => None,
     }
 }
