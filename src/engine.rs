@@ -89,6 +89,11 @@ pub struct DeviceInfo {
     pub driver: String,
     /// Whether the device supports f64 in shaders.
     pub shader_f64: bool,
+    /// Whether compute shaders may use subgroup ballot operations
+    /// (Vulkan 1.1's subgroupSupportedOperations and Stages): the
+    /// keyframe-sampling kernels need them (see
+    /// [`Kernel::uses_subgroups`](crate::Kernel::uses_subgroups)).
+    pub subgroup_ballot: bool,
     /// Whether it has a compute-capable queue.
     pub compute_queue: bool,
     /// maxStorageBufferRange in bytes.

@@ -9,16 +9,22 @@
 //! Interface of every kernel: storage buffers at set 0, bindings 0.. (the
 //! inputs, then the outputs, then a `u32` status buffer), elements packed
 //! (a point is 3 scalars, a quaternion 4 as x,y,z,w, a matrix 9 row-major);
-//! a 16-byte push-constant block `{ count, bcast, flags, pad }` (u32 each:
-//! elements in this dispatch, a bit per broadcast input, kernel options,
-//! zero), which HLSL receives as a constant buffer at `b0, space1`;
+//! a 16-byte push-constant block `{ count, bcast, flags, first }` (u32
+//! each: elements in this dispatch, a bit per broadcast input, kernel
+//! options, and the index of the dispatch's first element in the whole job:
+//! 0 when one dispatch covers it, which the keyframe-sampling kernels use
+//! to place each sample in its track), which HLSL receives as a constant
+//! buffer at `b0, space1`;
 //! workgroups of `workgroup_size`, each invocation handling
 //! `elems_per_invocation` elements: 1, except for the packed kernels
 //! (`rotate`, `rigid_quat`: 32), which read and write their 3-vector
 //! bindings as 4-scalar words (4 points in 3 words) and their status as
 //! 4-word vectors, so each binding's range is rounded up to a whole
 //! 4-scalar word. Dispatch `count.div_ceil(workgroup_size * elems_per_invocation)`
-//! workgroups.
+//! workgroups. A kernel whose description says `"subgroups": true` (the
+//! keyframe-sampling ones) uses subgroup broadcasts: wgpu's `SUBGROUP`
+//! feature, Metal's SIMD-group functions, HLSL's wave intrinsics, Vulkan's
+//! subgroup ballot.
 //!
 //! ```
 //! use orient::export::{export, ShaderFormat};
@@ -207,7 +213,7 @@ pub fn description_json(format: ShaderFormat) -> String {
                 .map(|s| q(&s.file_name(format)))
                 .collect();
             format!(
-                "{{\"name\":{},\"set\":0,\"bindings\":[{}],\"push_constants\":{{\"size\":{},\"fields\":[\"count\",\"bcast\",\"flags\",\"pad\"],\"hlsl\":\"b0, space1\"}},\"workgroup_size\":[{},{},{}],\"elems_per_invocation\":{per},\"packed_words\":{},\"entry_point\":\"main\",\"files\":[{}]}}",
+                "{{\"name\":{},\"set\":0,\"bindings\":[{}],\"push_constants\":{{\"size\":{},\"fields\":[\"count\",\"bcast\",\"flags\",\"first\"],\"hlsl\":\"b0, space1\"}},\"workgroup_size\":[{},{},{}],\"elems_per_invocation\":{per},\"packed_words\":{},\"subgroups\":{},\"entry_point\":\"main\",\"files\":[{}]}}",
                 q(spec.name),
                 bindings.join(","),
                 r.push_constant_size,
@@ -215,6 +221,7 @@ pub fn description_json(format: ShaderFormat) -> String {
                 r.workgroup_size[1],
                 r.workgroup_size[2],
                 per > 1,
+                k.uses_subgroups(),
                 files.join(",")
             )
         })

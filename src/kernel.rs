@@ -328,6 +328,27 @@ macro_rules! kernel_table {
                 if f64 { r.spirv_f64 } else { r.spirv_f32 }
             }
 
+            /// Whether the kernel's shader uses subgroup operations (a
+            /// `GroupNonUniform*` capability in its SPIR-V): the
+            /// keyframe-sampling kernels broadcast their workgroup's track
+            /// from one lane. Such a kernel needs a device with subgroup
+            /// ballot in compute shaders (Vulkan 1.1; see
+            /// [`DeviceInfo::subgroup_ballot`](crate::DeviceInfo::subgroup_ballot)).
+            #[cfg(feature = "gpu")]
+            pub fn uses_subgroups(self) -> bool {
+                // OpCapability (17) with GroupNonUniform .. GroupNonUniformQuad (61 ..= 68).
+                let w = self.spirv(false);
+                let mut i = 5;
+                while i < w.len() {
+                    let (count, op) = ((w[i] >> 16) as usize, w[i] & 0xffff);
+                    if op == 17 && (61..=68).contains(&w[i + 1]) {
+                        return true;
+                    }
+                    i += count.max(1);
+                }
+                false
+            }
+
             /// Elements one shader invocation handles: 1, or for the packed
             /// kernels (`rotate`, `rigid_quat`) 32, their 3-vector bindings
             /// read and written as vec4 words and their status as uvec4

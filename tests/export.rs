@@ -55,9 +55,10 @@ fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
             .unwrap_or_else(|| panic!("{name} in kernels.json"));
         let rest = &json[at..];
         let field = format!(
-            "\"elems_per_invocation\":{},\"packed_words\":{}",
+            "\"elems_per_invocation\":{},\"packed_words\":{},\"subgroups\":{}",
             k.elems_per_invocation(),
-            k.elems_per_invocation() > 1
+            k.elems_per_invocation() > 1,
+            k.uses_subgroups()
         );
         assert!(
             rest[..rest.find("\"files\"").unwrap()].contains(&field),
@@ -65,6 +66,17 @@ fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
         );
     }
     assert_eq!(Kernel::Rotate.elems_per_invocation(), 32);
+    // Only the keyframe-sampling kernels broadcast within a subgroup, and
+    // they read `first` from the push constants.
+    for &k in Kernel::ALL.iter().chain(Kernel::WITH_TABLES) {
+        assert_eq!(
+            k.uses_subgroups(),
+            !k.spec().tables.is_empty(),
+            "{}",
+            k.spec().name
+        );
+    }
+    assert!(json.contains("\"fields\":[\"count\",\"bcast\",\"flags\",\"first\"]"));
 }
 
 #[test]

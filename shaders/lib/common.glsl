@@ -10,14 +10,20 @@
 #define ORIENT_COMMON_GLSL
 
 #extension GL_EXT_control_flow_attributes : enable
+// Subgroup broadcasts (sample.glsl): core Vulkan 1.1, only in the kernels
+// that use them.
+#extension GL_KHR_shader_subgroup_basic : enable
+#extension GL_KHR_shader_subgroup_ballot : enable
 
 #ifdef ORIENT_F64
 #define REAL double
+#define VEC2 dvec2
 #define VEC3 dvec3
 #define VEC4 dvec4
 #define MAT3 dmat3
 #else
 #define REAL float
+#define VEC2 vec2
 #define VEC3 vec3
 #define VEC4 vec4
 #define MAT3 mat3

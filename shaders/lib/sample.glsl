@@ -13,7 +13,11 @@
 // engine checks), so the track is the one holding the sample however good
 // the guess, and with increasing times so is the segment (measured on
 // lavapipe, 1600 random-time samples per track of 32 keys: 14 -> 21 M/s
-// against binary search alone). Times
+// against binary search alone). The workgroup's track (its offsets and end
+// times) is read by one lane of each subgroup and broadcast, and the
+// guesses turn floats into indices without a float-to-int conversion
+// (lavapipe does those one lane at a time): 1.15-1.35x together, back to
+// back. Times
 // outside a track clamp to its end keys (bit 512); a segment whose times do
 // not increase sets bit 256. Methods: slerp, nlerp, squad (Shoemake, with
 // the end keys as their own neighbours).
@@ -31,10 +35,18 @@ TABLE(4, QuatElem, keys)
 INDEX_TABLE(5, key_offsets)
 INDEX_TABLE(6, sample_offsets)
 
+// floor(x) for 0 <= x < 2^23, at most `hi`, from the bits of floor(x) + 2^23
+// (a larger x, or a rounded one in f64, gives some other index up to hi:
+// these are guesses that the callers check). lavapipe converts a float to
+// an integer one lane at a time, with saturation; this stays in vectors.
+uint guess_index(REAL x, uint hi) {
+    return min(floatBitsToUint(floor(float(x)) + 8388608.0) - 0x4B000000u, hi);
+}
+
 // The track of sample g if all `tracks` had equal sample counts (`rate`
 // tracks per sample), within 0 .. tracks - 1.
 uint track_guess(uint g, REAL rate, uint tracks) {
-    return uint(min(REAL(g) * rate, REAL(tracks - 1u)));
+    return guess_index(REAL(g) * rate, tracks - 1u);
 }
 
 VEC4 sample_one(uint g, REAL s, out uint st) {
@@ -48,12 +60,31 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
     // read through it are the same for the whole workgroup, which lavapipe
     // reads once instead of per lane.
     uint tracks = nsoff - 1u;
-    REAL rate = REAL(tracks) / REAL(max(sample_offsets[tracks], 1u));
+    // Values the same for the whole subgroup are read by one lane and
+    // broadcast: lavapipe loads per lane even at a uniform address.
+    // (subgroupElect, which naga cannot read yet, as the first active lane.)
+    bool elect = gl_SubgroupInvocationID == subgroupBroadcastFirst(gl_SubgroupInvocationID);
+    uint total = 0u;
+    if (elect) total = sample_offsets[tracks];
+    total = subgroupBroadcastFirst(total);
+    REAL rate = REAL(tracks) / REAL(max(total, 1u));
     uint wt = track_guess(pc.first + gl_WorkGroupID.x * gl_WorkGroupSize.x, rate, tracks);
+    // The workgroup's track: its sample range, its keys and their end times.
+    uvec4 wo = uvec4(0u);
+    VEC2 wtimes = VEC2(0);
+    if (elect) {
+        wo = uvec4(sample_offsets[wt], sample_offsets[wt + 1u], key_offsets[wt], key_offsets[wt + 1u]);
+        uint b1 = min(wo.w, nkeys);
+        uint b0 = min(wo.z, b1);
+        if (b1 > b0) wtimes = VEC2(key_times[b0].v[0], key_times[b1 - 1u].v[0]);
+    }
+    wo = subgroupBroadcastFirst(wo);
+    wtimes = subgroupBroadcastFirst(wtimes);
     uint lo = wt;
-    uint k1 = min(key_offsets[wt + 1u], nkeys);
-    uint k0 = min(key_offsets[wt], k1);
-    if (!(sample_offsets[wt] <= g && g < sample_offsets[wt + 1u])) {
+    uint k1 = min(wo.w, nkeys);
+    uint k0 = min(wo.z, k1);
+    REAL t0 = wtimes.x, tl = wtimes.y;
+    if (!(wo.x <= g && g < wo.y)) {
         // Otherwise this sample's own guess, checked with its neighbours,
         // then binary search in what that left.
         uint tg = track_guess(g, rate, tracks);
@@ -73,11 +104,10 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
         }
         k1 = min(key_offsets[lo + 1u], nkeys);
         k0 = min(key_offsets[lo], k1);
+        if (k1 > k0) { t0 = key_times[k0].v[0]; tl = key_times[k1 - 1u].v[0]; }
     }
     if (k1 == k0) { st = ST_KEY_ORDER; return nan4(); }
     if (nonfinite(s)) st |= ST_NONFINITE;
-    REAL t0 = key_times[k0].v[0];
-    REAL tl = key_times[k1 - 1u].v[0];
     uint j;
     REAL h;
     if (k1 - k0 == 1u) {
@@ -101,7 +131,7 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
         REAL ta = t0, tb = tl;
         REAL r = (s - t0) / (tl - t0);
         if (r >= REAL(0) && r <= REAL(1)) {
-            uint jg = k0 + min(uint(r * REAL(b - k0)), b - k0 - 1u);
+            uint jg = k0 + guess_index(r * REAL(b - k0), b - k0 - 1u);
             REAL tg = key_times[jg].v[0];
             if (tg <= s) {
                 a = jg;

@@ -91,11 +91,14 @@ void sincos_poly(REAL x, out REAL s, out REAL c) {
     pc = pc * -r2 + REAL(1.0 / 24.0);
     pc = pc * -r2 + REAL(0.5);
     REAL cr = REAL(1) - r2 * pc;
-    int q = int(k - REAL(4) * floor(k * REAL(0.25)));
-    if (q == 0) { s = sr; c = cr; }
-    else if (q == 1) { s = cr; c = -sr; }
-    else if (q == 2) { s = -sr; c = -cr; }
-    else { s = -cr; c = sr; }
+    // The quadrant k mod 4 (0, 1, 2 or 3 exactly), by comparisons and
+    // selects: lavapipe converts a float to an int one lane at a time.
+    REAL q = k - REAL(4) * floor(k * REAL(0.25));
+    bool odd = q == REAL(1) || q == REAL(3);
+    REAL a = odd ? cr : sr;
+    REAL b = odd ? sr : cr;
+    s = q >= REAL(2) ? -a : a;
+    c = (q == REAL(1) || q == REAL(2)) ? -b : b;
 }
 
 // asin and acos of x clamped to [-1, 1] (never NaN for |x| a hair above 1),

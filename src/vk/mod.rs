@@ -202,7 +202,10 @@ impl Instance {
 
     fn describe(&self, index: usize, p: vk::PhysicalDevice) -> crate::DeviceInfo {
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default()
+            .push_next(&mut driver)
+            .push_next(&mut subgroup);
         // SAFETY: `p` came from this instance; the chained struct outlives the call.
         unsafe { self.raw.get_physical_device_properties2(p, &mut props2) };
         let props = props2.properties;
@@ -242,6 +245,12 @@ impl Instance {
             .trim()
             .to_string(),
             shader_f64: features.shader_float64 == vk::TRUE,
+            subgroup_ballot: subgroup
+                .supported_operations
+                .contains(vk::SubgroupFeatureFlags::BASIC | vk::SubgroupFeatureFlags::BALLOT)
+                && subgroup
+                    .supported_stages
+                    .contains(vk::ShaderStageFlags::COMPUTE),
             compute_queue: families
                 .iter()
                 .any(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE)),
@@ -713,6 +722,13 @@ impl Gpu {
     ) -> Result<&'s Pipeline> {
         if state.pipelines.contains_key(&(kernel, f64)) {
             return Ok(&state.pipelines[&(kernel, f64)]);
+        }
+        if !self.device.info.subgroup_ballot && kernel.uses_subgroups() {
+            return Err(Error::Unsupported(format!(
+                "{}: subgroup ballot in compute shaders, which {} needs",
+                self.device.info.name,
+                kernel.spec().name
+            )));
         }
         let r = kernel.reflected();
         let d = &self.device.raw;
