@@ -170,13 +170,14 @@ fn polynomial_atan2_accuracy() {
 
 /// The kernels with a fast CPU path for their default option word (see
 /// `orient::cpu::fast`; `interpolate`'s is for slerp only).
-const FAST: [Kernel; 6] = [
+const FAST: [Kernel; 7] = [
     Kernel::Rotate,
     Kernel::RigidQuat,
     Kernel::RigidMatrix,
     Kernel::Power,
     Kernel::QuatToMatrix,
     Kernel::Compose,
+    Kernel::MatrixToQuat,
 ];
 
 #[test]
@@ -706,6 +707,46 @@ fn cpu_matrix_and_compose_fast_paths_agree_with_reference() {
     quat_fast_path::<f64>(Kernel::QuatToMatrix, true, |_, _| ());
     quat_fast_path::<f32>(Kernel::Compose, false, |_, _| ());
     quat_fast_path::<f64>(Kernel::Compose, false, |_, _| ());
+}
+
+/// `matrix_to_quat` on the CPU backend (Shepperd's pivot by selects)
+/// against the reference twin, on the hard matrices (180° turns,
+/// reflections, singular, non-finite) and on rotations scaled so that
+/// |M Mᵀ - I| falls on either side of ORTHO_TOL and the determinant on
+/// either side of SINGULAR_TOL, by a hair and by more.
+fn matrix_to_quat_fast_path<R: orient::Real>() {
+    let tol = if R::IS_F64 {
+        status::ORTHO_TOL.1
+    } else {
+        status::ORTHO_TOL.0
+    };
+    // M Mᵀ = s² I: the error is |s² - 1|; the determinant s³.
+    let mut scales = Vec::new();
+    for f in [0.5, 0.999, 0.9999, 1.0001, 1.001, 2.0] {
+        scales.push((1.0 + tol * f).sqrt());
+        scales.push((1.0 - tol * f).sqrt());
+    }
+    for f in [0.5, 0.9999, 1.0001, 2.0] {
+        scales.push((status::SINGULAR_TOL * f).cbrt());
+    }
+    quat_fast_path::<R>(Kernel::MatrixToQuat, false, |each, n| {
+        if n < 40 {
+            return;
+        }
+        // Scaled copies of the last (random) rotation, from element 20 on.
+        let last: Vec<R> = each[0][9 * (n - 1)..].to_vec();
+        for (i, &s) in scales.iter().enumerate() {
+            for (k, x) in last.iter().enumerate() {
+                each[0][9 * (20 + i) + k] = R::from_f64(x.to_f64() * s);
+            }
+        }
+    });
+}
+
+#[test]
+fn cpu_matrix_to_quat_fast_path_agrees_with_reference() {
+    matrix_to_quat_fast_path::<f32>();
+    matrix_to_quat_fast_path::<f64>();
 }
 
 #[test]

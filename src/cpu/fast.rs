@@ -20,7 +20,10 @@
 //!   (bit for bit the twin's for unit quaternions).
 //! - `quat_to_matrix`: glam's `Mat3::from_quat` per lane (bit for bit the
 //!   twin's for unit quaternions); `compose`: the Hamilton product per
-//!   lane, its products summed in pairs.
+//!   lane, its products summed in pairs; `matrix_to_quat`: Shepperd's
+//!   pivot by selects, made canonical, for matrices within a hair of a
+//!   rotation or clearly non-orthogonal (singular ones and reflections go
+//!   to the twin).
 //!
 //! Status bits are the twins' exactly: a lane the block cannot decide
 //! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
@@ -41,7 +44,7 @@ crate::cpu::twin! {
     use crate::kernel::KernelSpec;
     use crate::status::{INVALID, NONFINITE, NON_UNIT, OUT_OF_RANGE};
     use super::LANES;
-    use crate::status::ZERO_NORM2;
+    use crate::status::{NON_ORTHOGONAL, SINGULAR_TOL, ZERO_NORM2};
 
     /// +0 for a finite `x`, NaN for an infinite or NaN one: summed over an
     /// element's scalars, one comparison tells whether all are finite, and
@@ -571,6 +574,74 @@ crate::cpu::twin! {
         all(crate::Kernel::Compose, 0, compose_lanes::<LANES>, compose_lanes::<1>, ins, outs[0], st, first)
     }
 
+    /// `N` canonical quaternions of row-major matrices (9 raw scalars each,
+    /// see [`block`]): the twin's Shepperd pivot per lane by selects, in its
+    /// order of operations, then normalized and made canonical; the status
+    /// by matrix_check's arithmetic. Left to the twin: lanes that are not
+    /// finite, whose determinant is below a hair above SINGULAR_TOL
+    /// (singular matrices and reflections among them), or whose
+    /// orthogonality error is within a hair of ORTHO_TOL.
+    #[inline(always)]
+    fn matrix_quat_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let m = lanes::<N, 9>(ins[0].0, ins[0].1);
+        let o = &mut o[..4 * N];
+        let st = &mut st[..N];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let [m00, m01, m02, m10, m11, m12, m20, m21, m22]: [R; 9] = std::array::from_fn(|k| m[k][j]);
+            let rows = [[m00, m01, m02], [m10, m11, m12], [m20, m21, m22]];
+            let pr = rows.iter().flatten().fold(0.0, |a, &x| a + probe(x));
+            // matrix_check: glam's z_axis · (x_axis × y_axis) on the
+            // columns, and max |M Mᵀ - I| (entry (i, k) is row i · row k).
+            let (x, y, z) = ([m00, m10, m20], [m01, m11, m21], [m02, m12, m22]);
+            let c = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
+            let det = z[0] * c[0] + z[1] * c[1] + z[2] * c[2];
+            // (Bitwise | and &, and a select for max, below: branch-free,
+            // so the lanes stay in vectors.)
+            let mut e: R = 0.0;
+            for (i, a) in rows.iter().enumerate() {
+                for (k, b) in rows.iter().enumerate() {
+                    let d = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2] - if i == k { 1.0 } else { 0.0 }).abs();
+                    e = if d > e { d } else { e };
+                }
+            }
+            let singular = SINGULAR_TOL as R;
+            redo[j] = (pr != 0.0) | det.is_nan() | (det < singular * (1.0 + 1e-3)) | ((e - ORTHO_TOL_R).abs() <= ORTHO_TOL_R * 1e-3);
+            any |= redo[j];
+            st[j] = u32::from(e > ORTHO_TOL_R) * NON_ORTHOGONAL;
+            // Shepperd: the largest of the trace and the diagonal pivots.
+            let tr = m00 + m11 + m22;
+            let p0 = (tr >= m00) & (tr >= m11) & (tr >= m22);
+            let p1 = !p0 & (m00 >= m11) & (m00 >= m22);
+            let p2 = !p0 & !p1 & (m11 >= m22);
+            let q0 = [m21 - m12, m02 - m20, m10 - m01, 1.0 + tr];
+            let q1 = [1.0 + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12];
+            let q2 = [m01 + m10, 1.0 + m11 - m00 - m22, m12 + m21, m02 - m20];
+            let q3 = [m02 + m20, m12 + m21, 1.0 + m22 - m00 - m11, m10 - m01];
+            // The pivot's vector by bit masks (exactly one is all ones): a
+            // chain of selects would keep the compiler from vectorizing.
+            let masks = [p0, p1, p2, !(p0 | p1 | p2)].map(|p| if p { !0 } else { 0 });
+            let q: [R; 4] = std::array::from_fn(|k| {
+                let each = [q0[k], q1[k], q2[k], q3[k]];
+                R::from_bits(each.iter().zip(masks).fold(0, |acc, (x, m)| acc | (x.to_bits() & m)))
+            });
+            let len = norm2(q).sqrt();
+            let [qx, qy, qz, qw] = q.map(|c| c / len);
+            // canonical: w > 0, or at w = 0 the first nonzero of x, y, z.
+            let flip = (qw < 0.0) | ((qw == 0.0) & ((qx < 0.0) | ((qx == 0.0) & ((qy < 0.0) | ((qy == 0.0) & (qz < 0.0))))));
+            let sign = if flip { -1.0 } else { 1.0 };
+            o[4 * j..4 * j + 4].copy_from_slice(&[qx * sign, qy * sign, qz * sign, qw * sign]);
+        }
+        (any, redo)
+    }
+
+    /// Block function of `matrix_to_quat`: `matrix_quat_lanes` over the
+    /// range.
+    pub fn matrix_to_quat(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        all(crate::Kernel::MatrixToQuat, 0, matrix_quat_lanes::<LANES>, matrix_quat_lanes::<1>, ins, outs[0], st, first)
+    }
+
     /// Element range `lo..hi` of this call's range of argument `arg` (its
     /// one element when broadcast), `w` scalars per element.
     #[inline(always)]
@@ -669,6 +740,7 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::Power => Some(f32::power),
         Kernel::QuatToMatrix => Some(f32::quat_to_matrix),
         Kernel::Compose => Some(f32::compose),
+        Kernel::MatrixToQuat => Some(f32::matrix_to_quat),
         _ => None,
     }
 }
@@ -683,6 +755,7 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::Power => Some(f64::power),
         Kernel::QuatToMatrix => Some(f64::quat_to_matrix),
         Kernel::Compose => Some(f64::compose),
+        Kernel::MatrixToQuat => Some(f64::matrix_to_quat),
         _ => None,
     }
 }
