@@ -729,6 +729,9 @@ fn matrix_to_quat_fast_path<R: orient::Real>() {
     for f in [0.5, 0.9999, 1.0001, 2.0] {
         scales.push((status::SINGULAR_TOL * f).cbrt());
     }
+    // Finite entries whose products overflow (f32: the determinant is
+    // NaN), and entries that overflow R themselves.
+    scales.extend([1e20, 1e200]);
     quat_fast_path::<R>(Kernel::MatrixToQuat, false, |each, n| {
         if n < 40 {
             return;
