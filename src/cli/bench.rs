@@ -407,9 +407,10 @@ impl Calls {
 /// Median wall time and (GPU) kernel time of each of `vias` on `job`,
 /// after one warm-up call each (whose status must show no invalid
 /// element: a benchmark of the error path would mislead). The backends
-/// take turns, about 25 ms of calls each, until every one has enough
-/// ([`Calls::enough`]): a machine whose speed drifts then slows every
-/// backend alike, and their ratios stay true.
+/// take turns, about 25 ms of calls each and each round in a rotated
+/// order, until every one has enough ([`Calls::enough`]): a machine whose
+/// speed drifts then slows every backend alike, and their ratios stay
+/// true.
 fn time_interleaved<R: Real>(
     job: &mut Job<R>,
     vias: &[Via<'_>],
@@ -422,8 +423,14 @@ fn time_interleaved<R: Real>(
             .map_err(|e| Failure::runtime(format!("bench inputs: {e}")))?;
     }
     let mut calls: Vec<Calls> = vias.iter().map(|_| Calls::default()).collect();
+    let mut round = 0;
     while !calls.iter().all(|c| c.enough(reps)) {
-        for (&via, c) in vias.iter().zip(&mut calls) {
+        // Each round starts one backend later, so that none always follows
+        // the same one (the slow one-thread reference, say).
+        round += 1;
+        for k in 0..vias.len() {
+            let i = (k + round) % vias.len();
+            let (via, c) = (vias[i], &mut calls[i]);
             if c.walls.len() >= 1000 {
                 continue;
             }

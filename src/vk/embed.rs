@@ -12,7 +12,11 @@
 //! - keep the instance and device alive until the engine is dropped;
 //! - have created the device with Vulkan 1.1 or later, the queue family
 //!   given supporting compute, and `shaderFloat64` enabled if it asks for
-//!   f64 kernels (say so in [`ExternalDevice::shader_f64`]);
+//!   f64 kernels (say so in [`ExternalDevice::shader_f64`]); the
+//!   keyframe-sampling kernels also need the device to support subgroup
+//!   ballot in compute shaders, which orient reads from the physical device
+//!   ([`DeviceInfo::subgroup_ballot`](crate::DeviceInfo::subgroup_ballot))
+//!   and checks before it makes their pipelines;
 //! - not use the queue from another thread while an orient job submits to
 //!   it (queue submission needs external synchronization in Vulkan).
 //!   Recording ([`Engine::record`]) never touches the queue.
