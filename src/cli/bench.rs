@@ -395,20 +395,23 @@ struct Calls {
 impl Calls {
     /// Enough for a median: `reps` calls and at least 0.3 s of them (a
     /// median of many for small jobs), or 3 once 1.5 s are spent, or
-    /// 1000.
+    /// [`Calls::MAX`].
     fn enough(&self, reps: usize) -> bool {
         let n = self.walls.len();
         (n >= reps.max(3) && self.spent >= Duration::from_millis(300))
             || (n >= 3 && self.spent >= Duration::from_millis(1500))
-            || n >= 1000
+            || n >= Self::MAX
     }
+
+    /// The most calls one backend makes.
+    const MAX: usize = 5000;
 }
 
 /// Median wall time and (GPU) kernel time of each of `vias` on `job`,
 /// after one warm-up call each (whose status must show no invalid
 /// element: a benchmark of the error path would mislead). The backends
-/// take turns, about 25 ms of calls each and each round in a rotated
-/// order, until every one has enough ([`Calls::enough`]): a machine whose
+/// take turns, about 25 ms (at most 100 calls) each and each round in a
+/// rotated order, until every one has enough ([`Calls::enough`]): a machine whose
 /// speed drifts then slows every backend alike, and their ratios stay
 /// true.
 fn time_interleaved<R: Real>(
@@ -431,10 +434,10 @@ fn time_interleaved<R: Real>(
         for k in 0..vias.len() {
             let i = (k + round) % vias.len();
             let (via, c) = (vias[i], &mut calls[i]);
-            if c.walls.len() >= 1000 {
+            if c.walls.len() >= Calls::MAX {
                 continue;
             }
-            let turn = Instant::now();
+            let (turn, before) = (Instant::now(), c.walls.len());
             loop {
                 let t = Instant::now();
                 let info = job.call(via)?;
@@ -442,7 +445,13 @@ fn time_interleaved<R: Real>(
                 c.walls.push(wall);
                 c.spent += wall;
                 c.kernels.extend(info.kernel_time);
-                if turn.elapsed() >= Duration::from_millis(25) || c.walls.len() >= 1000 {
+                // At most 100 calls a turn: small jobs then take ten turns
+                // or more, not all their calls in one burst.
+                let this_turn = c.walls.len() - before;
+                if turn.elapsed() >= Duration::from_millis(25)
+                    || this_turn >= 100
+                    || c.walls.len() >= Calls::MAX
+                {
                     break;
                 }
             }
