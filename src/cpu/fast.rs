@@ -46,6 +46,18 @@ crate::cpu::twin! {
     use super::LANES;
     use crate::status::{NON_ORTHOGONAL, SINGULAR_TOL, ZERO_NORM2};
 
+    /// A kernel's block function that runs a lane function (option word 0)
+    /// over the range through [`all`]: `lane_kernel!(doc, name, Kernel
+    /// variant, lane function)`.
+    macro_rules! lane_kernel {
+        ($(#[$doc:meta])* $name:ident, $kernel:ident, $lanes:ident) => {
+            $(#[$doc])*
+            pub fn $name(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+                all(crate::Kernel::$kernel, 0, $lanes::<LANES>, $lanes::<1>, ins, outs[0], st, first)
+            }
+        };
+    }
+
     /// +0 for a finite `x`, NaN for an infinite or NaN one: summed over an
     /// element's scalars, one comparison tells whether all are finite, and
     /// subtracting the sum leaves a result as it is (even -0) or makes it
@@ -416,10 +428,10 @@ crate::cpu::twin! {
         (any, redo)
     }
 
-    /// Block function of `power`: `power_lanes` over the range.
-    pub fn power(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        all(crate::Kernel::Power, 0, power_lanes::<LANES>, power_lanes::<1>, ins, outs[0], st, first)
-    }
+    lane_kernel!(
+        /// Block function of `power`: `power_lanes` over the range.
+        power, Power, power_lanes
+    );
 
     /// `N` shortest-arc slerps: the interpolate twin's `slerp`, per lane,
     /// without its rare branches. `ins` is a and b (4 raw scalars per
@@ -533,10 +545,10 @@ crate::cpu::twin! {
         (any, redo)
     }
 
-    /// Block function of `quat_to_matrix`: `matrix_lanes` over the range.
-    pub fn quat_to_matrix(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        all(crate::Kernel::QuatToMatrix, 0, matrix_lanes::<LANES>, matrix_lanes::<1>, ins, outs[0], st, first)
-    }
+    lane_kernel!(
+        /// Block function of `quat_to_matrix`: `matrix_lanes` over the range.
+        quat_to_matrix, QuatToMatrix, matrix_lanes
+    );
 
     /// `N` Hamilton products a b (b applied first) of normalized a and b
     /// (4 raw scalars each, either one shared, see [`block`]), per lane.
@@ -569,10 +581,10 @@ crate::cpu::twin! {
         (any, redo)
     }
 
-    /// Block function of `compose`: `compose_lanes` over the range.
-    pub fn compose(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        all(crate::Kernel::Compose, 0, compose_lanes::<LANES>, compose_lanes::<1>, ins, outs[0], st, first)
-    }
+    lane_kernel!(
+        /// Block function of `compose`: `compose_lanes` over the range.
+        compose, Compose, compose_lanes
+    );
 
     /// `N` canonical quaternions of row-major matrices (9 raw scalars each,
     /// see [`block`]): the twin's Shepperd pivot per lane by selects, in its
@@ -636,11 +648,11 @@ crate::cpu::twin! {
         (any, redo)
     }
 
-    /// Block function of `matrix_to_quat`: `matrix_quat_lanes` over the
-    /// range.
-    pub fn matrix_to_quat(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        all(crate::Kernel::MatrixToQuat, 0, matrix_quat_lanes::<LANES>, matrix_quat_lanes::<1>, ins, outs[0], st, first)
-    }
+    lane_kernel!(
+        /// Block function of `matrix_to_quat`: `matrix_quat_lanes` over the
+        /// range.
+        matrix_to_quat, MatrixToQuat, matrix_quat_lanes
+    );
 
     /// Element range `lo..hi` of this call's range of argument `arg` (its
     /// one element when broadcast), `w` scalars per element.
