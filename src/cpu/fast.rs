@@ -552,8 +552,8 @@ crate::cpu::twin! {
 
     /// `N` Hamilton products a b (b applied first) of normalized a and b
     /// (4 raw scalars each, either one shared, see [`block`]), per lane.
-    /// Lanes quat_check would be
-    /// [`undecided`] on, for a or b, are left to the twin.
+    /// Lanes quat_check would be [`undecided`] on, for a or b, are left to
+    /// the twin.
     #[inline(always)]
     fn compose_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
         let ([x0, y0, z0, w0], na2) = normalize_lanes(lanes::<N, 4>(ins[0].0, ins[0].1));
