@@ -411,9 +411,9 @@ impl Calls {
 /// after one warm-up call each (whose status must show no invalid
 /// element: a benchmark of the error path would mislead). The backends
 /// take turns, about 25 ms (at most 100 calls) each and each round in a
-/// rotated order, until every one has enough ([`Calls::enough`]): a machine whose
-/// speed drifts then slows every backend alike, and their ratios stay
-/// true.
+/// rotated order, until every one has enough ([`Calls::enough`]): a
+/// machine whose speed drifts then slows every backend alike, and their
+/// ratios stay true.
 fn time_interleaved<R: Real>(
     job: &mut Job<R>,
     vias: &[Via<'_>],
@@ -590,20 +590,19 @@ fn bench<R: Real>(
         let name = op.name();
         for &n in ns {
             let mut job = Job::<R>::new(op, n, &reference)?;
-            let mut vias = Vec::new();
-            let mut names = Vec::new();
+            let mut backends = Vec::new();
             if let Some(g) = &gpu {
                 job.alloc_buffers(g)?;
-                vias.extend([Via::Slices(g), Via::Buffers(g)]);
-                names.extend(["gpu-slice", "gpu-e2e"]);
+                backends.extend([("gpu-slice", Via::Slices(g)), ("gpu-e2e", Via::Buffers(g))]);
             }
-            vias.extend([
-                Via::Slices(&cpu),
-                Via::Slices(&reference),
-                Via::Slices(&auto),
+            backends.extend([
+                ("cpu", Via::Slices(&cpu)),
+                ("reference", Via::Slices(&reference)),
+                ("auto", Via::Slices(&auto)),
             ]);
-            names.extend(["cpu", "reference", "auto"]);
+            let names: Vec<&str> = backends.iter().map(|b| b.0).collect();
             progress(&format!("{name} n={n}: {}, taking turns", names.join(", ")));
+            let vias: Vec<Via<'_>> = backends.iter().map(|b| b.1).collect();
             let times = time_interleaved(&mut job, &vias, reps)?;
             let mut push = |backend: &'static str, t: Duration| {
                 let eps = n as f64 / t.as_secs_f64().max(1e-12);
@@ -617,7 +616,7 @@ fn bench<R: Real>(
                     fraction_of_triad: 0.0, // once the ceiling is known
                 });
             };
-            for (&backend, (wall, kernel)) in names.iter().zip(times) {
+            for (&(backend, _), (wall, kernel)) in backends.iter().zip(times) {
                 // The slice calls' timestamps: the GPU's own time.
                 if let ("gpu-slice", Some(k)) = (backend, kernel) {
                     push("gpu-kernel", k);
