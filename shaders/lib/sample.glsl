@@ -49,6 +49,18 @@ uint track_guess(uint g, REAL rate, uint tracks) {
     return guess_index(REAL(g) * rate, tracks - 1u);
 }
 
+// Keys k0 .. k1 (x, y) of a track whose key offsets are o0 and o1,
+// clamped to the `nkeys` keys the tables hold.
+uvec2 key_range(uint o0, uint o1, uint nkeys) {
+    uint k1 = min(o1, nkeys);
+    return uvec2(min(o0, k1), k1);
+}
+
+// The times of the first and last of keys k (0, 0 for no keys).
+VEC2 end_times(uvec2 k) {
+    return k.y > k.x ? VEC2(key_times[k.x].v[0], key_times[k.y - 1u].v[0]) : VEC2(0);
+}
+
 VEC4 sample_one(uint g, REAL s, out uint st) {
     st = 0u;
     uint nsoff = uint(sample_offsets.length());
@@ -56,13 +68,11 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
     if (nsoff < 2u || nkoff < nsoff) { st = ST_KEY_ORDER; return nan4(); }
     uint nkeys = min(uint(key_times.length()), uint(keys.length()));
     // The track: first the one holding the workgroup's first sample,
-    // guessed from equal sample counts per track. Its index and everything
-    // read through it are the same for the whole workgroup, which lavapipe
-    // reads once instead of per lane.
-    uint tracks = nsoff - 1u;
-    // Values the same for the whole subgroup are read by one lane and
-    // broadcast: lavapipe loads per lane even at a uniform address.
+    // guessed from equal sample counts per track. Everything read for it is
+    // the same for the whole subgroup, so one lane reads it and broadcasts
+    // it: lavapipe loads per lane even at a uniform address.
     // (subgroupElect, which naga cannot read yet, as the first active lane.)
+    uint tracks = nsoff - 1u;
     bool elect = gl_SubgroupInvocationID == subgroupBroadcastFirst(gl_SubgroupInvocationID);
     uint total = 0u;
     if (elect) total = sample_offsets[tracks];
@@ -70,25 +80,22 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
     REAL rate = REAL(tracks) / REAL(max(total, 1u));
     uint wt = track_guess(pc.first + gl_WorkGroupID.x * gl_WorkGroupSize.x, rate, tracks);
     // The workgroup's track: its sample range, its keys and their end times.
-    uvec4 wo = uvec4(0u);
-    VEC2 wtimes = VEC2(0);
+    uvec2 wsamples = uvec2(0u);
+    uvec2 k = uvec2(0u);
+    VEC2 times = VEC2(0);
     if (elect) {
-        wo = uvec4(sample_offsets[wt], sample_offsets[wt + 1u], key_offsets[wt], key_offsets[wt + 1u]);
-        uint b1 = min(wo.w, nkeys);
-        uint b0 = min(wo.z, b1);
-        if (b1 > b0) wtimes = VEC2(key_times[b0].v[0], key_times[b1 - 1u].v[0]);
+        wsamples = uvec2(sample_offsets[wt], sample_offsets[wt + 1u]);
+        k = key_range(key_offsets[wt], key_offsets[wt + 1u], nkeys);
+        times = end_times(k);
     }
-    wo = subgroupBroadcastFirst(wo);
-    wtimes = subgroupBroadcastFirst(wtimes);
-    uint lo = wt;
-    uint k1 = min(wo.w, nkeys);
-    uint k0 = min(wo.z, k1);
-    REAL t0 = wtimes.x, tl = wtimes.y;
-    if (!(wo.x <= g && g < wo.y)) {
+    wsamples = subgroupBroadcastFirst(wsamples);
+    k = subgroupBroadcastFirst(k);
+    times = subgroupBroadcastFirst(times);
+    if (!(wsamples.x <= g && g < wsamples.y)) {
         // Otherwise this sample's own guess, checked with its neighbours,
         // then binary search in what that left.
         uint tg = track_guess(g, rate, tracks);
-        lo = 0u;
+        uint lo = 0u;
         uint hi = tracks;
         if (sample_offsets[tg] <= g) {
             lo = tg;
@@ -102,10 +109,11 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
             uint mid = (lo + hi) / 2u;
             if (sample_offsets[mid] <= g) lo = mid; else hi = mid;
         }
-        k1 = min(key_offsets[lo + 1u], nkeys);
-        k0 = min(key_offsets[lo], k1);
-        if (k1 > k0) { t0 = key_times[k0].v[0]; tl = key_times[k1 - 1u].v[0]; }
+        k = key_range(key_offsets[lo], key_offsets[lo + 1u], nkeys);
+        times = end_times(k);
     }
+    uint k0 = k.x, k1 = k.y;
+    REAL t0 = times.x, tl = times.y;
     if (k1 == k0) { st = ST_KEY_ORDER; return nan4(); }
     if (nonfinite(s)) st |= ST_NONFINITE;
     uint j;
