@@ -105,6 +105,10 @@ mod gpu {
         width: u32,
         kind: &'static str,
         writable: bool,
+        /// The block's type name and its array's name (`Input0`,
+        /// `points`): the addressed variant's defines.
+        block: String,
+        array: String,
     }
 
     /// A kernel translated by naga: source text, or why it could not be.
@@ -116,13 +120,23 @@ mod gpu {
         bindings: Vec<Binding>,
         workgroup: [u32; 3],
         push_size: u32,
+        /// Status as uvec4 words: a packed kernel (shaders/lib/packed.glsl).
+        packed: bool,
     }
 
     fn fail(file: &Path, what: &str, detail: &str) -> ! {
         panic!("\n{}: {what}\n{detail}\n", file.display());
     }
 
-    fn compile(compiler: &Compiler, file: &Path, f64: bool) -> Vec<u32> {
+    /// Compiles `file` in f32 or f64; with `addressed`, the variant whose
+    /// bindings are buffer references (`ORIENT_ADDRESS`), given the bound
+    /// variant's bindings (each array's name becomes `Block(pc.addr[k]).v`).
+    fn compile(
+        compiler: &Compiler,
+        file: &Path,
+        f64: bool,
+        addressed: Option<&[Binding]>,
+    ) -> Vec<u32> {
         let text = std::fs::read_to_string(file)
             .unwrap_or_else(|e| fail(file, "cannot read shader", &e.to_string()));
         // Make the include extension available without each kernel asking.
@@ -141,11 +155,25 @@ mod gpu {
             version_profile: None,
             messages: glslang::ShaderMessage::DEFAULT,
         };
-        let defines: &[(&str, Option<&str>)] = if f64 {
-            &[("ORIENT_F64", Some("1"))]
-        } else {
-            &[]
-        };
+        let mut owned: Vec<(String, String)> = Vec::new();
+        if f64 {
+            owned.push(("ORIENT_F64".into(), "1".into()));
+        }
+        if let Some(bindings) = addressed {
+            owned.push(("ORIENT_ADDRESS".into(), "1".into()));
+            owned.push(("ORIENT_BINDINGS".into(), bindings.len().to_string()));
+            for b in bindings {
+                owned.push((
+                    b.array.clone(),
+                    format!("{}(pc.addr[{}]).v", b.block, b.binding),
+                ));
+            }
+        }
+        let defines: Vec<(&str, Option<&str>)> = owned
+            .iter()
+            .map(|(k, v)| (k.as_str(), Some(v.as_str())))
+            .collect();
+        let defines = defines.as_slice();
         let mut includer = Includer {
             root: file.parent().unwrap_or(Path::new(".")).to_path_buf(),
         };
@@ -225,11 +253,17 @@ mod gpu {
                         (ScalarKind::Uint, 4) => "u32",
                         other => fail(file, "unsupported scalar", &format!("{other:?}")),
                     };
+                    let (Some(block), Some(array)) = (&module.types[var.ty].name, &last.name)
+                    else {
+                        fail(file, "storage buffer block or array without a name", "")
+                    };
                     bindings.push(Binding {
                         binding: rb.binding,
                         width: stride / u32::from(scalar.width),
                         kind,
                         writable: access.contains(StorageAccess::STORE),
+                        block: block.clone(),
+                        array: array.clone(),
                     });
                 }
                 _ => {}
@@ -245,9 +279,13 @@ mod gpu {
                 );
             }
         }
+        let packed = bindings
+            .iter()
+            .any(|b| b.block == "StatusBuffer" && b.width == 4);
         Variant {
             exports,
             words,
+            packed,
             bindings,
             workgroup: entry.workgroup_size,
             push_size,
@@ -350,8 +388,7 @@ mod gpu {
     }
 
     /// Elements each invocation handles: the kernel's own
-    /// `#define ELEMS_PER_INVOCATION N` (a packed kernel, see
-    /// shaders/lib/packed.glsl), else 1.
+    /// `#define ELEMS_PER_INVOCATION N`, else 1.
     fn elems_per_invocation(file: &Path) -> u32 {
         let text = std::fs::read_to_string(file)
             .unwrap_or_else(|e| fail(file, "cannot read shader", &e.to_string()));
@@ -362,9 +399,13 @@ mod gpu {
                 per = words
                     .next()
                     .and_then(|n| n.parse::<u32>().ok())
-                    .filter(|&n| n >= 4 && n % 4 == 0)
+                    .filter(|&n| n >= 1)
                     .unwrap_or_else(|| {
-                        fail(file, "ELEMS_PER_INVOCATION must be a multiple of 4", line)
+                        fail(
+                            file,
+                            "ELEMS_PER_INVOCATION must be a positive integer",
+                            line,
+                        )
                     });
             }
         }
@@ -383,9 +424,23 @@ mod gpu {
         for file in &files {
             let name = file.file_stem().unwrap().to_string_lossy().into_owned();
             let per = elems_per_invocation(file);
-            let f32v = reflect(file, compile(compiler, file, false), false);
-            let f64v = reflect(file, compile(compiler, file, true), true);
+            let f32v = reflect(file, compile(compiler, file, false, None), false);
+            let f64v = reflect(file, compile(compiler, file, true, None), true);
+            // naga cannot read buffer references: the addressed variants
+            // are the same source with the bindings naga checked above
+            // turned into references (the tests run them under the
+            // validation layer, which checks their SPIR-V).
+            let f32a = compile(compiler, file, false, Some(&f32v.bindings));
+            let f64a = compile(compiler, file, true, Some(&f64v.bindings));
+            if f32v.packed && per % 4 != 0 {
+                fail(
+                    file,
+                    "a packed kernel's ELEMS_PER_INVOCATION must be a multiple of 4",
+                    "",
+                );
+            }
             let same = f32v.bindings.len() == f64v.bindings.len()
+                && f32v.packed == f64v.packed
                 && f32v.workgroup == f64v.workgroup
                 && f32v.push_size == f64v.push_size
                 && f32v.bindings.iter().zip(&f64v.bindings).all(|(a, b)| {
@@ -417,13 +472,17 @@ mod gpu {
                  pub(crate) const {name}: Reflected = Reflected {{\n    \
                  file: \"shaders/{name}.comp\",\n    \
                  spirv_f32: &{:?},\n    spirv_f64: &{:?},\n    \
+                 spirv_f32_addressed: &{:?},\n    spirv_f64_addressed: &{:?},\n    \
                  bindings: &[{bindings}],\n    workgroup_size: {:?},\n    push_constant_size: {},\n    \
-                 elems_per_invocation: {per},\n    \
+                 elems_per_invocation: {per},\n    packed: {},\n    \
                  export_f32: {},\n    export_f64: {},\n}};",
                 f32v.words,
                 f64v.words,
+                f32a,
+                f64a,
                 f32v.workgroup,
                 f32v.push_size,
+                f32v.packed,
                 export_expr(&name, "f32", &f32v),
                 export_expr(&name, "f64", &f64v)
             );

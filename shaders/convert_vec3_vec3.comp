@@ -1,4 +1,5 @@
 #version 460
+#define ELEMS_PER_INVOCATION 8
 // convert_vec3_vec3: rotation vectors or Euler angles to rotation vectors or Euler angles, as pc.flags says
 // (see lib/rep.glsl).
 #define IN_W 3

@@ -1,4 +1,5 @@
 #version 460
+#define ELEMS_PER_INVOCATION 8
 // power: q[i]^t[i], the rotation angle scaled by t on q's shortest branch
 // (w >= 0, as scipy's Rotation.__pow__). Not canonicalized.
 #include "lib/interp.glsl"
@@ -9,21 +10,21 @@ OUTPUT(2, QuatElem, result)
 STATUS(3)
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= pc.count) return;
-    VEC4 q;
-    uint st = quat_check(LOAD4(quats, at(0, i)), q);
-    REAL t = ts[at(1, i)].v[0];
-    if (nonfinite(t)) st |= ST_NONFINITE;
-    VEC4 r = nan4();
-    if ((st & ST_INVALID) == 0u) {
-        VEC4 c = q.w < REAL(0) ? -q : q;
-        REAL h = atan2_poly(length(c.xyz), c.w);
-        REAL f = t * sinc(t * h) / sinc(h);
-        REAL s, ch;
-        sincos_poly(t * h, s, ch);
-        r = VEC4(c.xyz * f, ch);
-    }
-    STORE4(result, i, r);
-    status_out[i] = st;
+    FOR_EACH_ELEMENT(i)
+        VEC4 q;
+        uint st = quat_check(LOAD4(quats, at(0, i)), q);
+        REAL t = ts[at(1, i)].v[0];
+        if (nonfinite(t)) st |= ST_NONFINITE;
+        VEC4 r = nan4();
+        if ((st & ST_INVALID) == 0u) {
+            VEC4 c = q.w < REAL(0) ? -q : q;
+            REAL h = atan2_poly(length(c.xyz), c.w);
+            REAL f = t * sinc(t * h) / sinc(h);
+            REAL s, ch;
+            sincos_poly(t * h, s, ch);
+            r = VEC4(c.xyz * f, ch);
+        }
+        STORE4(result, i, r);
+        status_out[i] = st;
+    END_ELEMENTS
 }

@@ -72,6 +72,12 @@ pub struct EngineConfig {
     /// (default 120,000). After a timeout the engine submits nothing more
     /// ([`Error::DeviceLost`]); drop it and make a new one.
     pub fence_timeout_ms: Option<u64>,
+    /// Bind the kernels' buffers through descriptor sets even where the
+    /// device offers buffer device addresses, which are otherwise used
+    /// (see [`DeviceInfo::buffer_device_address`]); for comparing the two.
+    /// [`Engine::record`] and engines on a caller's device always bind.
+    /// Also on when `ORIENT_DESCRIPTOR_BINDINGS=1`.
+    pub descriptor_bindings: bool,
 }
 
 /// A Vulkan device as `orient info` reports it.
@@ -94,6 +100,12 @@ pub struct DeviceInfo {
     /// keyframe-sampling kernels need them (see
     /// [`Kernel::uses_subgroups`](crate::Kernel::uses_subgroups)).
     pub subgroup_ballot: bool,
+    /// Whether the device offers buffer device addresses (Vulkan 1.2's
+    /// bufferDeviceAddress). An engine that creates its own device then
+    /// runs each kernel's addressed variant, which reaches its buffers
+    /// through addresses in the push constants instead of descriptors
+    /// (faster on lavapipe; see [`EngineConfig::descriptor_bindings`]).
+    pub buffer_device_address: bool,
     /// Whether it has a compute-capable queue.
     pub compute_queue: bool,
     /// maxStorageBufferRange in bytes.
@@ -237,6 +249,9 @@ impl Engine {
         let mut config = config;
         if std::env::var("ORIENT_VALIDATION").is_ok_and(|v| v == "1") {
             config.validation = true;
+        }
+        if std::env::var("ORIENT_DESCRIPTOR_BINDINGS").is_ok_and(|v| v == "1") {
+            config.descriptor_bindings = true;
         }
         let engine = Engine {
             backend,

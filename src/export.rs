@@ -16,8 +16,9 @@
 //! to place each sample in its track), which HLSL receives as a constant
 //! buffer at `b0, space1`;
 //! workgroups of `workgroup_size`, each invocation handling
-//! `elems_per_invocation` elements: 1, except for the packed kernels
-//! (`rotate`, `rigid_quat`: 32), which read and write their 3-vector
+//! `elems_per_invocation` elements (1 for the keyframe-sampling kernels,
+//! 8 for most, 32 for the packed kernels `rotate` and `rigid_quat`; see
+//! `packed_words`). The packed kernels read and write their 3-vector
 //! bindings as 4-scalar words (4 points in 3 words) and their status as
 //! 4-word vectors, so each binding's range is rounded up to a whole
 //! 4-scalar word. Dispatch `count.div_ceil(workgroup_size * elems_per_invocation)`
@@ -220,7 +221,7 @@ pub fn description_json(format: ShaderFormat) -> String {
                 r.workgroup_size[0],
                 r.workgroup_size[1],
                 r.workgroup_size[2],
-                per > 1,
+                k.packed(),
                 k.uses_subgroups(),
                 files.join(",")
             )

@@ -160,13 +160,18 @@ mod reflected {
         pub file: &'static str,
         pub spirv_f32: &'static [u32],
         pub spirv_f64: &'static [u32],
+        /// The same source with its bindings as buffer references whose
+        /// addresses follow the push constants (`ORIENT_ADDRESS`).
+        pub spirv_f32_addressed: &'static [u32],
+        pub spirv_f64_addressed: &'static [u32],
         pub bindings: &'static [ReflectedBinding],
         pub workgroup_size: [u32; 3],
         pub push_constant_size: u32,
-        /// Elements per invocation: above 1 for packed kernels, whose
-        /// 3-vector bindings are vec4 words and whose status is uvec4
-        /// words (shaders/lib/packed.glsl).
+        /// Elements per invocation (`#define ELEMS_PER_INVOCATION`).
         pub elems_per_invocation: u32,
+        /// Whether the kernel is packed: its 3-vector bindings are vec4
+        /// words and its status uvec4 words (shaders/lib/packed.glsl).
+        pub packed: bool,
         /// naga's WGSL, MSL and HLSL of the f32 variant (or why not).
         pub export_f32: [Result<&'static str, &'static str>; 3],
         /// The same for the f64 variant.
@@ -188,7 +193,7 @@ mod reflected {
             return false;
         }
         // Packed kernels read 3-vectors as vec4 words, status as uvec4.
-        let packed = r.elems_per_invocation > 1;
+        let packed = r.packed;
         let mut k = 0;
         while k < n {
             let (elem, writable) = if k < inputs.len() {
@@ -349,16 +354,26 @@ macro_rules! kernel_table {
                 false
             }
 
-            /// Elements one shader invocation handles: 1, or for the packed
-            /// kernels (`rotate`, `rigid_quat`) 32, their 3-vector bindings
-            /// read and written as vec4 words and their status as uvec4
-            /// words (see `shaders/lib/packed.glsl`). A dispatch of `n`
-            /// elements needs `n.div_ceil(workgroup * this)` workgroups,
-            /// and every binding's byte range is rounded up to a whole
-            /// 4-scalar word ([`Kernel::binding_bytes`]).
+            /// Elements one shader invocation handles, block-strided over
+            /// its workgroup (invocation l of workgroup w takes elements
+            /// w * this * workgroup + l, then + workgroup, ...): 1 for the
+            /// sampling kernels, 32 for the packed ones, 8 for the rest. A
+            /// dispatch of `n` elements needs `n.div_ceil(workgroup * this)`
+            /// workgroups.
             #[cfg(feature = "gpu")]
             pub const fn elems_per_invocation(self) -> u32 {
                 self.reflected().elems_per_invocation
+            }
+
+            /// Whether the kernel is packed (`rotate`, `rigid_quat`): its
+            /// 3-vector bindings are read and written as vec4 words, 4
+            /// elements in 3, and its status as uvec4 words (see
+            /// `shaders/lib/packed.glsl`), and every binding's byte range
+            /// is rounded up to a whole 4-scalar word
+            /// ([`Kernel::binding_bytes`]).
+            #[cfg(feature = "gpu")]
+            pub const fn packed(self) -> bool {
+                self.reflected().packed
             }
 
             /// The byte range a binding of `elems` elements of `width`
@@ -368,7 +383,7 @@ macro_rules! kernel_table {
             #[cfg(feature = "gpu")]
             pub const fn binding_bytes(self, elems: u64, width: u64, scalar_bytes: u64) -> u64 {
                 let scalars = elems * width;
-                let scalars = if self.elems_per_invocation() > 1 {
+                let scalars = if self.packed() {
                     scalars.div_ceil(4) * 4
                 } else {
                     scalars

@@ -57,7 +57,7 @@ fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
         let field = format!(
             "\"elems_per_invocation\":{},\"packed_words\":{},\"subgroups\":{}",
             k.elems_per_invocation(),
-            k.elems_per_invocation() > 1,
+            k.packed(),
             k.uses_subgroups()
         );
         assert!(

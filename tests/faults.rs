@@ -54,11 +54,12 @@ fn forced_allocation_failure_is_out_of_memory_and_the_engine_recovers() {
     assert!(run.chunks > 1, "{} chunks", run.chunks);
 }
 
-/// 17,000,000 points through `rigid_matrix` (one invocation per point,
-/// workgroup 256): 66,407 workgroups, more than the 65,535 of one dispatch
-/// on lavapipe, and 204 MB per point binding, more than 128 MiB; then
-/// through the packed `rotate` (32 points per invocation), whose chunks are
-/// set by the binding range. The engine's real limits chunk both.
+/// 17,000,000 points through `rigid_matrix` (8 points per invocation) and
+/// the packed `rotate` (32 per invocation): 204 MB per point binding, more
+/// than 128 MiB, so the binding range sets their chunks; then 17,000,000
+/// keyframe samples (one invocation each, workgroup 256): 66,407
+/// workgroups, more than the 65,535 of one dispatch on lavapipe. The
+/// engine's real limits chunk all three.
 #[test]
 fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
     let engine = gpu(EngineConfig::default());
@@ -78,9 +79,6 @@ fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
         .chunk_elements::<f32>(kernel)
         .unwrap();
         assert_eq!(wg, 256 * kernel.elems_per_invocation() as usize);
-        if kernel == Kernel::RigidMatrix {
-            assert!(n.div_ceil(wg) > 65_535);
-        }
         assert!(n * 12 > 128 << 20);
         let mut out = vec![[0.0f32; 3]; n];
         let ins: Vec<&[f32]> = if kernel == Kernel::Rotate {
@@ -122,6 +120,38 @@ fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
                 want[k]
             );
         }
+    }
+    // One track from the identity to a half turn about z over [0, 1],
+    // sampled at n evenly spaced times.
+    assert_eq!(Kernel::Sample.elems_per_invocation(), 1);
+    assert!(n.div_ceil(256) > 65_535);
+    let keys = [[0.0f32, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]];
+    let tracks = orient::interp::Tracks::new(&[0.0f32, 1.0], &keys, &[0, 2]).unwrap();
+    let at: Vec<f32> = (0..n).map(|i| i as f32 / (n - 1) as f32).collect();
+    let mut out = vec![[0.0f32; 4]; n];
+    let status = engine
+        .sample(
+            &tracks,
+            orient::interp::SampleMethod::Slerp,
+            &at,
+            &[0, n],
+            &mut out,
+        )
+        .unwrap();
+    status.check().unwrap();
+    let per_dispatch = info.max_workgroup_count[0] as usize * 256;
+    for i in (0..n)
+        .step_by(997)
+        .chain([per_dispatch - 1, per_dispatch, n - 1])
+    {
+        // slerp(identity, z half turn, t) = (0, 0, sin(t pi/2), cos(t pi/2)).
+        let h = f64::from(at[i]) * std::f64::consts::FRAC_PI_2;
+        let want = [0.0, 0.0, h.sin(), h.cos()];
+        let d = out[i]
+            .iter()
+            .zip(want)
+            .fold(0.0f64, |m, (&x, y)| m.max((f64::from(x) - y).abs()));
+        assert!(d < 1e-5, "sample {i}: {:?} vs {want:?}", out[i]);
     }
     assert_no_validation_messages(&engine);
 }

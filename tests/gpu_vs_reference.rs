@@ -30,6 +30,35 @@ fn every_kernel_f64() {
     every_kernel::<f64>();
 }
 
+/// The bound variant of every kernel (buffers through descriptor sets, as
+/// `Engine::record` and devices without buffer device addresses run
+/// them) against the twins; the tests above run the addressed variant
+/// where the device offers it, as lavapipe does.
+#[test]
+fn every_kernel_bound_variant() {
+    let addressed = gpu(EngineConfig::default());
+    let info = addressed.device().unwrap();
+    if info.name.contains("llvmpipe") {
+        assert!(
+            info.buffer_device_address,
+            "lavapipe offers bufferDeviceAddress"
+        );
+    }
+    let engine = gpu(EngineConfig {
+        descriptor_bindings: true,
+        ..Default::default()
+    });
+    for &kernel in Kernel::ALL {
+        let per = 256 * kernel.elems_per_invocation() as usize;
+        for n in [0, 1, 9, per - 1, per + 1] {
+            let inputs = kernel_inputs::<f32>(kernel, n, 70 + n as u64);
+            diff_kernel::<f32>(&engine, kernel, &inputs, n);
+            let inputs = kernel_inputs::<f64>(kernel, n, 80 + n as u64);
+            diff_kernel::<f64>(&engine, kernel, &inputs, n);
+        }
+    }
+}
+
 /// Lowered limits force many chunks; sizes sit at the chunk boundary ±1.
 #[test]
 fn chunk_boundaries_with_lowered_limits() {
@@ -106,11 +135,7 @@ fn broadcast_across_chunks() {
 /// group reads and writes only the words that exist.
 fn packed_sizes<R: orient::Real>() {
     let engine = gpu(EngineConfig::default());
-    let packed: Vec<Kernel> = Kernel::ALL
-        .iter()
-        .copied()
-        .filter(|k| k.elems_per_invocation() > 1)
-        .collect();
+    let packed: Vec<Kernel> = Kernel::ALL.iter().copied().filter(|k| k.packed()).collect();
     assert!(packed.contains(&Kernel::Rotate) && packed.contains(&Kernel::RigidQuat));
     for kernel in packed {
         for n in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 31, 32, 33, 8191, 8192, 8193] {

@@ -337,6 +337,20 @@ fn gpu_vs_reference_every_method_f64() {
     gpu_vs_reference::<f64>(EngineConfig::default(), 1e-13);
 }
 
+/// The bound variant (tables and buffers through descriptor sets, their
+/// lengths from the bindings), which the tests above do not run on a
+/// device with buffer device addresses.
+#[cfg(feature = "gpu")]
+#[test]
+fn gpu_vs_reference_bound_variant() {
+    let bound = || EngineConfig {
+        descriptor_bindings: true,
+        ..Default::default()
+    };
+    gpu_vs_reference::<f32>(bound(), 3e-6);
+    gpu_vs_reference::<f64>(bound(), 1e-13);
+}
+
 #[cfg(feature = "gpu")]
 #[test]
 fn tables_are_bound_whole_in_every_chunk() {

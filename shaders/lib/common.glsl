@@ -35,12 +35,35 @@ layout(local_size_x = 256, local_size_y = 1, local_size_z = 1) in;
 // count: elements in this chunk; bcast: bit k set when binding k holds one
 // element shared by all; flags: kernel-specific options; first: index of the
 // chunk's first element in the whole job (for kernels with tables).
+//
+// Addressed variant (ORIENT_ADDRESS, compiled by build.rs beside the bound
+// one from the same source): the push constants also carry each binding's
+// buffer device address (binding k at addr[k], as two 32-bit halves), and
+// the bindings are buffer references instead of descriptors, with each
+// binding's length in elements at len[k] (a buffer reference's runtime
+// array has no length()). lavapipe (Mesa 25.0) accesses a storage buffer
+// one lane and one scalar at a time, each bounds checked, but gathers and
+// scatters through buffer references with vector instructions (measured:
+// rotate-by-one 1.6-1.7x, quat_to_matrix 1.25-1.5x).
+#ifdef ORIENT_ADDRESS
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
+layout(push_constant) uniform Push {
+    uint count;
+    uint bcast;
+    uint flags;
+    uint first;
+    uvec2 addr[ORIENT_BINDINGS];
+    uint len[ORIENT_BINDINGS];
+} pc;
+#else
 layout(push_constant) uniform Push {
     uint count;
     uint bcast;
     uint flags;
     uint first;
 } pc;
+#endif
 
 struct Vec3Elem { REAL v[3]; };
 // A quaternion is one 16-byte (f64: 32-byte) vector: std430 packs a vec4
@@ -50,12 +73,48 @@ struct Vec3Elem { REAL v[3]; };
 struct Mat3Elem { REAL v[9]; };
 struct RealElem { REAL v[1]; };
 
-#define INPUT(B, T, NAME) layout(std430, binding = B) readonly buffer Input##B { T NAME[]; };
-#define OUTPUT(B, T, NAME) layout(std430, binding = B) buffer Output##B { T NAME[]; };
-#define STATUS(B) layout(std430, binding = B) buffer StatusBuffer { uint status_out[]; };
+// Bindings: BLOCK(B, access, block name, element type, array name). Bound,
+// the array is a global; addressed, the block is a buffer reference type
+// and build.rs defines the array's name as `Block(pc.addr[B]).v`, so a
+// kernel's code reads the same in both variants.
+#ifdef ORIENT_ADDRESS
+#define BLOCK(B, ACCESS, BLOCK_NAME, T, NAME) \
+    layout(buffer_reference, std430, buffer_reference_align = 4) ACCESS buffer BLOCK_NAME { T v[]; };
+#else
+#define BLOCK(B, ACCESS, BLOCK_NAME, T, NAME) \
+    layout(std430, binding = B) ACCESS buffer BLOCK_NAME { T NAME[]; };
+#endif
+// The elements in binding B, whose array is NAME.
+#ifdef ORIENT_ADDRESS
+#define LENGTH(NAME, B) pc.len[B]
+#else
+#define LENGTH(NAME, B) uint(NAME.length())
+#endif
+#define INPUT(B, T, NAME) BLOCK(B, readonly, Input##B, T, NAME)
+#define OUTPUT(B, T, NAME) BLOCK(B, , Output##B, T, NAME)
+#define STATUS(B) BLOCK(B, , StatusBuffer, uint, status_out)
 // Tables: bound whole in every chunk, after the status buffer.
-#define TABLE(B, T, NAME) layout(std430, binding = B) readonly buffer Table##B { T NAME[]; };
-#define INDEX_TABLE(B, NAME) layout(std430, binding = B) readonly buffer Table##B { uint NAME[]; };
+#define TABLE(B, T, NAME) BLOCK(B, readonly, Table##B, T, NAME)
+#define INDEX_TABLE(B, NAME) BLOCK(B, readonly, Table##B, uint, NAME)
+
+// The element loop of a kernel's main(): FOR_EACH_ELEMENT(i) body
+// END_ELEMENTS runs the body for each of the invocation's
+// ELEMS_PER_INVOCATION elements (defined by the kernel before its
+// includes; build.rs reads it and the host sizes the dispatch by it),
+// block-strided over the workgroup so neighbouring lanes take neighbouring
+// elements: lane l of workgroup w takes w * ELEMS_PER_INVOCATION * 256 + l,
+// then + 256, ... Several elements per invocation spread lavapipe's
+// per-invocation cost (addressed kernels 1.2-1.6x at 8, 4 about the same,
+// slerp unchanged; unrolled, as a loop it was slower).
+#ifndef ELEMS_PER_INVOCATION
+#define ELEMS_PER_INVOCATION 1
+#endif
+#define FOR_EACH_ELEMENT(I) \
+    uint first_elem_ = gl_WorkGroupID.x * (uint(ELEMS_PER_INVOCATION) * gl_WorkGroupSize.x) + gl_LocalInvocationID.x; \
+    [[unroll]] for (uint k_ = 0u; k_ < uint(ELEMS_PER_INVOCATION); k_++) { \
+        uint I = first_elem_ + k_ * gl_WorkGroupSize.x; \
+        if (I >= pc.count) break;
+#define END_ELEMENTS }
 
 // Index into binding k for element i (0 when k is broadcast).
 uint at(uint k, uint i) { return ((pc.bcast >> k) & 1u) != 0u ? 0u : i; }

@@ -23,31 +23,31 @@ OUTPUT(1, Mat3Elem, dst)
 STATUS(2)
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= pc.count) return;
-    uint j = at(0, i);
-    VEC3 e0 = VEC3(0), e1 = VEC3(0), e2 = VEC3(0);
-#if IN_W == 3
-    e0 = LOAD3(src, j);
-#elif IN_W == 4
-    VEC4 x = LOAD4(src, j);
-    e0 = x.xyz;
-    e1.x = x.w;
-#else
-    LOAD_ROWS(src, j, e0, e1, e2)
-#endif
-    VEC4 q;
-    uint st = rep_to_quat(pc.flags, uint(IN_W), e0, e1, e2, q);
-    VEC3 o0, o1, o2;
-    uint out_st = quat_to_rep(pc.flags, uint(OUT_W), q, o0, o1, o2);
-    if ((st & ST_INVALID) != 0u) { o0 = nan3(); o1 = nan3(); o2 = nan3(); }
-    else st |= out_st;
-#if OUT_W == 3
-    STORE3(dst, i, o0);
-#elif OUT_W == 4
-    STORE4(dst, i, VEC4(o0, o1.x));
-#else
-    STORE_ROWS(dst, i, o0, o1, o2)
-#endif
-    status_out[i] = st;
+    FOR_EACH_ELEMENT(i)
+        uint j = at(0, i);
+        VEC3 e0 = VEC3(0), e1 = VEC3(0), e2 = VEC3(0);
+    #if IN_W == 3
+        e0 = LOAD3(src, j);
+    #elif IN_W == 4
+        VEC4 x = LOAD4(src, j);
+        e0 = x.xyz;
+        e1.x = x.w;
+    #else
+        LOAD_ROWS(src, j, e0, e1, e2)
+    #endif
+        VEC4 q;
+        uint st = rep_to_quat(pc.flags, uint(IN_W), e0, e1, e2, q);
+        VEC3 o0, o1, o2;
+        uint out_st = quat_to_rep(pc.flags, uint(OUT_W), q, o0, o1, o2);
+        if ((st & ST_INVALID) != 0u) { o0 = nan3(); o1 = nan3(); o2 = nan3(); }
+        else st |= out_st;
+    #if OUT_W == 3
+        STORE3(dst, i, o0);
+    #elif OUT_W == 4
+        STORE4(dst, i, VEC4(o0, o1.x));
+    #else
+        STORE_ROWS(dst, i, o0, o1, o2)
+    #endif
+        status_out[i] = st;
+    END_ELEMENTS
 }

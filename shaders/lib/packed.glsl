@@ -19,7 +19,7 @@
 #include "common.glsl"
 
 #define GROUPS (ELEMS_PER_INVOCATION / 4)
-#define STATUS4(B) layout(std430, binding = B) buffer StatusBuffer { uvec4 status_out4[]; };
+#define STATUS4(B) BLOCK(B, , StatusBuffer, uvec4, status_out4)
 
 // Vec4 words that hold the chunk's 3-vectors.
 uint packed_words() { return (3u * pc.count + 3u) / 4u; }

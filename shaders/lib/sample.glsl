@@ -63,10 +63,10 @@ VEC2 end_times(uvec2 k) {
 
 VEC4 sample_one(uint g, REAL s, out uint st) {
     st = 0u;
-    uint nsoff = uint(sample_offsets.length());
-    uint nkoff = uint(key_offsets.length());
+    uint nsoff = LENGTH(sample_offsets, 6);
+    uint nkoff = LENGTH(key_offsets, 5);
     if (nsoff < 2u || nkoff < nsoff) { st = ST_KEY_ORDER; return nan4(); }
-    uint nkeys = min(uint(key_times.length()), uint(keys.length()));
+    uint nkeys = min(LENGTH(key_times, 3), LENGTH(keys, 4));
     // The track: first the one holding the workgroup's first sample,
     // guessed from equal sample counts per track. Everything read for it is
     // the same for the whole subgroup, so one lane reads it and broadcasts

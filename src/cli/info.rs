@@ -5,7 +5,7 @@ use orient::{Backend, DeviceInfo, Engine};
 
 fn device_json(d: &DeviceInfo) -> String {
     format!(
-        "{{\"index\":{},\"name\":{},\"kind\":{},\"api_version\":{},\"driver\":{},\"shader_f64\":{},\"subgroup_ballot\":{},\
+        "{{\"index\":{},\"name\":{},\"kind\":{},\"api_version\":{},\"driver\":{},\"shader_f64\":{},\"subgroup_ballot\":{},\"buffer_device_address\":{},\
          \"max_storage_buffer_range\":{},\"max_workgroup_count\":[{},{},{}],\"max_workgroup_invocations\":{},\
          \"max_push_constants_size\":{},\"timestamp_period_ns\":{},\"heaps\":[{}]}}",
         d.index,
@@ -15,6 +15,7 @@ fn device_json(d: &DeviceInfo) -> String {
         json::string(&d.driver),
         d.shader_f64,
         d.subgroup_ballot,
+        d.buffer_device_address,
         d.max_storage_buffer_range,
         d.max_workgroup_count[0],
         d.max_workgroup_count[1],
@@ -71,9 +72,10 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
                 );
                 println!("      driver: {}", d.driver);
                 println!(
-                    "      shaderFloat64: {}  subgroup ballot: {}  maxStorageBufferRange: {} MiB  maxComputeWorkGroupCount: {:?}",
+                    "      shaderFloat64: {}  subgroup ballot: {}  buffer device address: {}  maxStorageBufferRange: {} MiB  maxComputeWorkGroupCount: {:?}",
                     if d.shader_f64 { "yes" } else { "no" },
                     if d.subgroup_ballot { "yes" } else { "no" },
+                    if d.buffer_device_address { "yes" } else { "no" },
                     d.max_storage_buffer_range >> 20,
                     d.max_workgroup_count
                 );

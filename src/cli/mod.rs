@@ -51,6 +51,9 @@ commands:
 environment:
   ORIENT_DEVICE        device index (as `orient info` lists them) or name substring
   ORIENT_VALIDATION=1  enable the Khronos validation layer
+  ORIENT_DESCRIPTOR_BINDINGS=1
+                       bind buffers through descriptor sets even where the device
+                       offers buffer device addresses (to compare the two)
 
 conventions: quaternions x,y,z,w (Hamilton, active, v' = q v q*); matrices row-major,
 acting on column vectors; angles in radians.

@@ -46,8 +46,7 @@
 //! (`maxComputeWorkGroupCount[0]` workgroups of the kernel's size). Layouts
 //! are those of the kernel table: elements packed, quaternions x,y,z,w,
 //! matrices row-major; the status buffer holds one `u32` per element.
-//! The packed kernels ([`Kernel::elems_per_invocation`] above 1: `rotate`,
-//! `rigid_quat`) bind each region rounded up to a whole 4-scalar word
+//! The packed kernels ([`Kernel::packed`]: `rotate`, `rigid_quat`) bind each region rounded up to a whole 4-scalar word
 //! ([`Kernel::binding_bytes`]; e.g. 3 f32 points bind 48 bytes, 3 status
 //! words 16): the buffer must extend that far past the region's start.
 
@@ -275,7 +274,8 @@ impl Gpu {
         }
         let mut state = self.lock()?;
         let (raw, layout, set_layout, workgroup) = {
-            let p = self.pipeline(&mut state, kernel, R::IS_F64)?;
+            // Recorded dispatches bind the caller's buffers: the bound variant.
+            let p = self.pipeline(&mut state, kernel, R::IS_F64, false)?;
             (p.raw, p.layout, p.set_layout, p.workgroup)
         };
         let groups = super::workgroups(kernel, workgroup, n);

@@ -216,11 +216,19 @@ impl Instance {
         // SAFETY: as above.
         let families = unsafe { self.raw.get_physical_device_queue_family_properties(p) };
         let lim = props.limits;
+        let v = props.api_version;
+        // bufferDeviceAddress is core in Vulkan 1.2; older devices are not
+        // asked (their feature chain need not know the struct).
+        let mut addresses = vk::PhysicalDeviceBufferDeviceAddressFeatures::default();
+        if vk::api_version_major(v) > 1 || vk::api_version_minor(v) >= 2 {
+            let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut addresses);
+            // SAFETY: as above.
+            unsafe { self.raw.get_physical_device_features2(p, &mut features2) };
+        }
         let cstr = |r: std::result::Result<&CStr, _>| {
             r.map(|c: &CStr| c.to_string_lossy().into_owned())
                 .unwrap_or_default()
         };
-        let v = props.api_version;
         crate::DeviceInfo {
             index,
             name: cstr(props.device_name_as_c_str()),
@@ -251,6 +259,7 @@ impl Instance {
                 && subgroup
                     .supported_stages
                     .contains(vk::ShaderStageFlags::COMPUTE),
+            buffer_device_address: addresses.buffer_device_address == vk::TRUE,
             compute_queue: families
                 .iter()
                 .any(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE)),
@@ -299,13 +308,21 @@ pub(crate) struct Device {
     owned: bool,
     /// minStorageBufferOffsetAlignment (for recorded bindings).
     min_offset_alignment: u64,
+    /// Whether bufferDeviceAddress is enabled: the engine's buffers then
+    /// have addresses, and its own jobs run the addressed kernels.
+    addressed: bool,
 }
 
 impl Device {
     /// Picks a device (`selector` is an index in `orient info`'s order or a
     /// name substring; else discrete > integrated > virtual > CPU) and
-    /// creates it with shaderFloat64 where supported.
-    pub(crate) fn new(instance: Arc<Instance>, selector: Option<&str>) -> Result<Arc<Self>> {
+    /// creates it with shaderFloat64 where supported, and with
+    /// bufferDeviceAddress where supported unless `bind_only`.
+    pub(crate) fn new(
+        instance: Arc<Instance>,
+        selector: Option<&str>,
+        bind_only: bool,
+    ) -> Result<Arc<Self>> {
         let devices = instance.devices()?;
         let usable: Vec<_> = devices.iter().filter(|(_, d)| d.compute_queue).collect();
         let chosen = match selector {
@@ -344,16 +361,31 @@ impl Device {
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
         let features = vk::PhysicalDeviceFeatures::default().shader_float64(info.shader_f64);
-        let device_info = vk::DeviceCreateInfo::default()
+        let addressed = info.buffer_device_address && !bind_only;
+        let mut addresses =
+            vk::PhysicalDeviceBufferDeviceAddressFeatures::default().buffer_device_address(true);
+        let mut device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features);
+        if addressed {
+            device_info = device_info.push_next(&mut addresses);
+        }
         // SAFETY: the create info and everything it points to live until
         // the call returns; only features the device reports are enabled.
         let raw = unsafe { raw_i.create_device(phys, &device_info, None) }
             .map_err(|r| map_err("vkCreateDevice", r))?;
         // SAFETY: family and index 0 were requested in `queue_info`.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
-        Self::wrap(instance, phys, info, raw, queue, queue_family, true)
+        Self::wrap(
+            instance,
+            phys,
+            info,
+            raw,
+            queue,
+            queue_family,
+            true,
+            addressed,
+        )
     }
 
     /// Wraps a caller's device and queue without taking ownership.
@@ -407,10 +439,11 @@ impl Device {
         info.shader_f64 &= shader_f64;
         // SAFETY: the caller guarantees the queue was created with `raw`.
         let queue = unsafe { raw.get_device_queue(queue_family, queue_index) };
-        Self::wrap(instance, phys, info, raw, queue, queue_family, false)
+        Self::wrap(instance, phys, info, raw, queue, queue_family, false, false)
     }
 
     /// Reads the memory and timing properties orient needs, and wraps.
+    #[allow(clippy::too_many_arguments)]
     fn wrap(
         instance: Arc<Instance>,
         phys: vk::PhysicalDevice,
@@ -419,6 +452,7 @@ impl Device {
         queue: vk::Queue,
         queue_family: u32,
         owned: bool,
+        addressed: bool,
     ) -> Result<Arc<Self>> {
         let raw_i = &instance.raw;
         // SAFETY: plain queries on a live physical device of this instance.
@@ -457,6 +491,7 @@ impl Device {
             lost: AtomicBool::new(false),
             owned,
             min_offset_alignment,
+            addressed,
         }))
     }
 
@@ -491,11 +526,16 @@ struct Buffer {
     memory: vk::DeviceMemory,
     ptr: *mut u8,
     size: u64,
+    /// Its device address (0 unless the device is addressed).
+    address: u64,
 }
 
-/// A compute pipeline with its layouts and its one descriptor set.
+/// A compute pipeline with its layouts and its one descriptor set (none
+/// for an addressed kernel, whose buffers are addresses in its push
+/// constants).
 struct Pipeline {
     raw: vk::Pipeline,
+    addressed: bool,
     layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
@@ -509,7 +549,8 @@ struct State {
     cmd: vk::CommandBuffer,
     fence: vk::Fence,
     queries: vk::QueryPool,
-    pipelines: HashMap<(Kernel, bool), Pipeline>,
+    /// By kernel, f64 and addressed.
+    pipelines: HashMap<(Kernel, bool, bool), Pipeline>,
     slots: Vec<Option<Buffer>>,
     /// Descriptor pools and sets of recorded dispatches (see `embed`): one
     /// set per distinct binding of caller buffers, never updated again.
@@ -570,7 +611,7 @@ impl Gpu {
             .device
             .clone()
             .or_else(|| std::env::var("ORIENT_DEVICE").ok());
-        let device = Device::new(instance, selector.as_deref())?;
+        let device = Device::new(instance, selector.as_deref(), config.descriptor_bindings)?;
         Self::on_device(device, config)
     }
 
@@ -686,7 +727,7 @@ impl Gpu {
         let total: u64 = elem_bytes.iter().sum::<u64>().max(1);
         let per = kernel.elems_per_invocation();
         // A packed kernel's ranges are rounded up to a word: leave room.
-        let slack = if per > 1 {
+        let slack = if kernel.packed() {
             if f64 {
                 32
             } else {
@@ -710,18 +751,23 @@ impl Gpu {
             .state
             .lock()
             .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
-        self.pipeline(&mut state, kernel, f64).map(|_| ())
+        self.pipeline(&mut state, kernel, f64, self.device.addressed)
+            .map(|_| ())
     }
 
-    /// Creates (once) and returns the pipeline of `kernel` in one precision.
+    /// Creates (once) and returns the pipeline of `kernel` in one precision,
+    /// addressed (buffers as addresses in the push constants: the engine's
+    /// own jobs on an addressed device) or bound (descriptor sets).
     fn pipeline<'s>(
         &self,
         state: &'s mut State,
         kernel: Kernel,
         f64: bool,
+        addressed: bool,
     ) -> Result<&'s Pipeline> {
-        if state.pipelines.contains_key(&(kernel, f64)) {
-            return Ok(&state.pipelines[&(kernel, f64)]);
+        let key = (kernel, f64, addressed);
+        if state.pipelines.contains_key(&key) {
+            return Ok(&state.pipelines[&key]);
         }
         if !self.device.info.subgroup_ballot && kernel.uses_subgroups() {
             return Err(Error::Unsupported(format!(
@@ -732,7 +778,12 @@ impl Gpu {
         }
         let r = kernel.reflected();
         let d = &self.device.raw;
-        let words = if f64 { r.spirv_f64 } else { r.spirv_f32 };
+        let words = match (f64, addressed) {
+            (false, false) => r.spirv_f32,
+            (true, false) => r.spirv_f64,
+            (false, true) => r.spirv_f32_addressed,
+            (true, true) => r.spirv_f64_addressed,
+        };
         let n = r.bindings.len() as u32;
         let bindings: Vec<_> = (0..n)
             .map(|b| {
@@ -743,24 +794,35 @@ impl Gpu {
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
             .collect();
+        let push_size = if addressed {
+            address_push_words(n as usize) as u32 * 4
+        } else {
+            r.push_constant_size
+        };
         let ranges = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::COMPUTE)
-            .size(r.push_constant_size)];
+            .size(push_size)];
         let entry = CString::new("main").expect("no NUL");
         // SAFETY (this block): `d` is live; the SPIR-V was validated by naga
-        // in build.rs; every create-info outlives its call; partial objects
-        // are destroyed on the error paths, the rest in `destroy_state`.
+        // in build.rs (the addressed variant's source and bindings through
+        // the bound one's); every create-info outlives its call; partial
+        // objects are destroyed on the error paths (destroying a null
+        // handle does nothing), the rest in `destroy_state`.
         unsafe {
-            let set_layout = d
-                .create_descriptor_set_layout(
+            let set_layout = if addressed {
+                vk::DescriptorSetLayout::null()
+            } else {
+                d.create_descriptor_set_layout(
                     &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
                     None,
                 )
-                .map_err(|e| self.device.check("vkCreateDescriptorSetLayout", e))?;
+                .map_err(|e| self.device.check("vkCreateDescriptorSetLayout", e))?
+            };
             let layouts = [set_layout];
+            let layouts: &[vk::DescriptorSetLayout] = if addressed { &[] } else { &layouts };
             let layout = match d.create_pipeline_layout(
                 &vk::PipelineLayoutCreateInfo::default()
-                    .set_layouts(&layouts)
+                    .set_layouts(layouts)
                     .push_constant_ranges(&ranges),
                 None,
             ) {
@@ -804,6 +866,21 @@ impl Gpu {
                 }
             };
             d.destroy_shader_module(module, None);
+            if addressed {
+                state.pipelines.insert(
+                    key,
+                    Pipeline {
+                        raw,
+                        addressed,
+                        layout,
+                        set_layout,
+                        pool: vk::DescriptorPool::null(),
+                        set: vk::DescriptorSet::null(),
+                        workgroup: r.workgroup_size[0],
+                    },
+                );
+                return Ok(&state.pipelines[&key]);
+            }
             let sizes = [vk::DescriptorPoolSize::default()
                 .ty(vk::DescriptorType::STORAGE_BUFFER)
                 .descriptor_count(n)];
@@ -823,7 +900,7 @@ impl Gpu {
             let set = match d.allocate_descriptor_sets(
                 &vk::DescriptorSetAllocateInfo::default()
                     .descriptor_pool(pool)
-                    .set_layouts(&layouts),
+                    .set_layouts(layouts),
             ) {
                 Ok(s) => s[0],
                 Err(e) => {
@@ -833,9 +910,10 @@ impl Gpu {
                 }
             };
             state.pipelines.insert(
-                (kernel, f64),
+                key,
                 Pipeline {
                     raw,
+                    addressed,
                     layout,
                     set_layout,
                     pool,
@@ -844,7 +922,7 @@ impl Gpu {
                 },
             );
         }
-        Ok(&state.pipelines[&(kernel, f64)])
+        Ok(&state.pipelines[&key])
     }
 
     /// Makes slot `k` hold at least `size` bytes, reallocating if needed.
@@ -866,7 +944,8 @@ impl Gpu {
     }
 
     /// A storage buffer of at least `size` bytes (256 at least), bound to
-    /// host-visible coherent memory and mapped whole.
+    /// host-visible coherent memory and mapped whole; with a device
+    /// address on an addressed device.
     fn create_mapped(&self, size: u64) -> Result<Buffer> {
         let d = &self.device.raw;
         let size = size.max(256);
@@ -875,15 +954,24 @@ impl Gpu {
                 "forced: {size} B buffer (test hook)"
             )));
         }
+        let addressed = self.device.addressed;
+        let usage = if addressed {
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
+        } else {
+            vk::BufferUsageFlags::STORAGE_BUFFER
+        };
+        let mut flags =
+            vk::MemoryAllocateFlagsInfo::default().flags(vk::MemoryAllocateFlags::DEVICE_ADDRESS);
         // SAFETY (this block): `d` is live; the buffer is bound to memory of a
-        // host-visible coherent type chosen in `Device::new` and mapped whole;
-        // on failure every partial object is destroyed here.
+        // host-visible coherent type chosen in `Device::new` and mapped whole
+        // (memory with a device address only where bufferDeviceAddress is
+        // enabled); on failure every partial object is destroyed here.
         unsafe {
             let raw = d
                 .create_buffer(
                     &vk::BufferCreateInfo::default()
                         .size(size)
-                        .usage(vk::BufferUsageFlags::STORAGE_BUFFER)
+                        .usage(usage)
                         .sharing_mode(vk::SharingMode::EXCLUSIVE),
                     None,
                 )
@@ -895,12 +983,13 @@ impl Gpu {
                     "storage buffers in host-visible memory".into(),
                 ));
             }
-            let memory = match d.allocate_memory(
-                &vk::MemoryAllocateInfo::default()
-                    .allocation_size(req.size)
-                    .memory_type_index(self.device.memory_type),
-                None,
-            ) {
+            let mut alloc = vk::MemoryAllocateInfo::default()
+                .allocation_size(req.size)
+                .memory_type_index(self.device.memory_type);
+            if addressed {
+                alloc = alloc.push_next(&mut flags);
+            }
+            let memory = match d.allocate_memory(&alloc, None) {
                 Ok(m) => m,
                 Err(e) => {
                     d.destroy_buffer(raw, None);
@@ -916,6 +1005,13 @@ impl Gpu {
                     memory,
                     ptr: ptr.cast(),
                     size,
+                    address: if addressed {
+                        d.get_buffer_device_address(
+                            &vk::BufferDeviceAddressInfo::default().buffer(raw),
+                        )
+                    } else {
+                        0
+                    },
                 }),
                 Err(e) => {
                     d.destroy_buffer(raw, None);
@@ -1063,8 +1159,10 @@ impl Gpu {
             .state
             .lock()
             .map_err(|_| Error::DeviceLost("engine poisoned".into()))?;
-        let per_group =
-            self.pipeline(&mut state, kernel, f64)?.workgroup * kernel.elems_per_invocation();
+        let per_group = self
+            .pipeline(&mut state, kernel, f64, self.device.addressed)?
+            .workgroup
+            * kernel.elems_per_invocation();
         let reserved = self.table_bytes(kernel.spec(), n, tables, &elem_bytes, per_group)?;
         Ok((state, elem_bytes, reserved))
     }
@@ -1124,26 +1222,29 @@ impl Gpu {
         Ok(ranges)
     }
 
-    /// Records, submits and waits for one chunk on `bindings` (buffer,
-    /// offset, range per binding, in the kernel's order); `bcast` has bit k
-    /// set for a broadcast input k.
+    /// Records, submits and waits for one chunk on `bindings` (one per
+    /// binding, in the kernel's order); `bcast` has bit k set for a
+    /// broadcast input k.
     fn dispatch(
         &self,
         state: &mut State,
         kernel: Kernel,
         job: &Chunk,
-        bindings: &[(vk::Buffer, u64, u64)],
+        bindings: &[Span],
         bcast: u32,
     ) -> Result<Option<Duration>> {
         let (flags, len) = (job.flags, job.len);
         let d = &self.device.raw;
         // The pipeline exists: `run` created it before the first chunk.
         let f64 = job.f64;
-        let (raw, layout, set, workgroup) = {
-            let p = self.pipeline(state, kernel, f64)?;
-            (p.raw, p.layout, p.set, p.workgroup)
+        let (raw, layout, set, workgroup, addressed) = {
+            let p = self.pipeline(state, kernel, f64, self.device.addressed)?;
+            (p.raw, p.layout, p.set, p.workgroup, p.addressed)
         };
-        let push: [u32; 4] = [len as u32, bcast, flags, job.first];
+        let mut push = vec![len as u32, bcast, flags, job.first];
+        if addressed {
+            push.extend(address_push(kernel, f64, bindings));
+        }
         let groups = workgroups(kernel, workgroup, len as u32);
         let timed = state.queries != vk::QueryPool::null();
         // SAFETY (this block): the previous submission has completed (we
@@ -1152,7 +1253,13 @@ impl Gpu {
         // barrier makes the shader's writes visible to the host reads that
         // follow the fence wait.
         unsafe {
-            write_storage_set(d, set, bindings);
+            if !addressed {
+                let ranges: Vec<_> = bindings
+                    .iter()
+                    .map(|b| (b.buffer, b.offset, b.range))
+                    .collect();
+                write_storage_set(d, set, &ranges);
+            }
             let cmd = state.cmd;
             d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
                 .map_err(|e| self.device.check("vkResetCommandBuffer", e))?;
@@ -1309,6 +1416,7 @@ impl Drop for MappedBuffer {
             memory: self.buf.memory,
             ptr: self.buf.ptr,
             size: self.buf.size,
+            address: self.buf.address,
         };
         // SAFETY: no submission uses the buffer (calls that bind it wait
         // for their fence while borrowing it), and the device outlives it
@@ -1399,26 +1507,26 @@ impl Gpu {
             let len = chunk.min(n - start);
             let range =
                 |w: u64, s: u64| (start as u64 * w * s, kernel.binding_bytes(len as u64, w, s));
-            let mut bindings: Vec<(vk::Buffer, u64, u64)> = Vec::new();
+            let mut bindings: Vec<Span> = Vec::new();
             for (a, &w) in inputs.iter().zip(&in_w) {
                 if a.broadcast {
-                    bindings.push((a.buf.buf.raw, 0, kernel.binding_bytes(1, w, size)));
+                    bindings.push(Span::of(&a.buf.buf, 0, kernel.binding_bytes(1, w, size)));
                 } else {
                     let (off, r) = range(w, size);
-                    bindings.push((a.buf.buf.raw, off, r));
+                    bindings.push(Span::of(&a.buf.buf, off, r));
                 }
             }
             for (o, &w) in outputs.iter().zip(&out_w) {
                 let (off, r) = range(w, size);
-                bindings.push((o.buf.raw, off, r));
+                bindings.push(Span::of(&o.buf, off, r));
             }
             let st = state.slots[status_slot].as_ref().expect("status slot");
-            bindings.push((st.raw, 0, kernel.binding_bytes(len as u64, 1, 4)));
+            bindings.push(Span::of(st, 0, kernel.binding_bytes(len as u64, 1, 4)));
             for (t, &r) in table_ranges.iter().enumerate() {
                 let slot = state.slots[status_slot + 1 + t]
                     .as_ref()
                     .expect("table slot");
-                bindings.push((slot.raw, 0, r));
+                bindings.push(Span::of(slot, 0, r));
             }
             let job = Chunk {
                 flags,
@@ -1481,24 +1589,76 @@ fn workgroups(kernel: Kernel, workgroup: u32, n: u32) -> u32 {
     n.div_ceil(workgroup * kernel.elems_per_invocation())
 }
 
-/// Records one kernel dispatch into `cmd`: pipeline, descriptor set, push
-/// constants, then `groups` workgroups (none when 0). The one place both
-/// the engine's own jobs and `Engine::record` record a kernel.
+/// One binding of a dispatch: `range` bytes of `buffer` from `offset`, and
+/// the buffer's device address (0 where it has none).
+#[derive(Debug, Clone, Copy)]
+struct Span {
+    buffer: vk::Buffer,
+    address: u64,
+    offset: u64,
+    range: u64,
+}
+
+impl Span {
+    /// `range` bytes of `buf` from `offset`.
+    fn of(buf: &Buffer, offset: u64, range: u64) -> Self {
+        Span {
+            buffer: buf.raw,
+            address: buf.address,
+            offset,
+            range,
+        }
+    }
+}
+
+/// 32-bit words of an addressed kernel's push constants with `n` bindings:
+/// the four of every kernel, each binding's address (two words, low
+/// first) and each binding's length in elements (`shaders/lib/common.glsl`).
+fn address_push_words(n: usize) -> usize {
+    4 + 3 * n
+}
+
+/// The push-constant words of an addressed kernel after the first four:
+/// each binding's address (its buffer's plus the offset), then its length
+/// in elements, as `OpArrayLength` would give for the range.
+fn address_push(kernel: Kernel, f64: bool, bindings: &[Span]) -> Vec<u32> {
+    let reflected = kernel.reflected().bindings;
+    let mut words: Vec<u32> = bindings
+        .iter()
+        .flat_map(|b| {
+            let a = b.address + b.offset;
+            [a as u32, (a >> 32) as u32]
+        })
+        .collect();
+    words.extend(bindings.iter().zip(reflected).map(|(b, r)| {
+        let scalar = if r.scalar == "u32" || !f64 { 4 } else { 8 };
+        (b.range / (u64::from(r.width) * scalar)) as u32
+    }));
+    words
+}
+
+/// Records one kernel dispatch into `cmd`: pipeline, descriptor set (none
+/// for an addressed kernel: a null `set`), push constants, then `groups`
+/// workgroups (none when 0). The one place both the engine's own jobs and
+/// `Engine::record` record a kernel.
 ///
 /// # Safety
 /// `cmd` must be recording on `d`; the pipeline, layout and set must be
-/// live objects of `d` that outlive the command buffer's execution.
+/// live objects of `d` that outlive the command buffer's execution, and
+/// `push` must fill the layout's push-constant range.
 unsafe fn cmd_kernel(
     d: &ash::Device,
     cmd: vk::CommandBuffer,
     (raw, layout, set): (vk::Pipeline, vk::PipelineLayout, vk::DescriptorSet),
-    push: &[u32; 4],
+    push: &[u32],
     groups: u32,
 ) {
     // SAFETY: guaranteed by the caller.
     unsafe {
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, raw);
-        d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+        if set != vk::DescriptorSet::null() {
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+        }
         d.cmd_push_constants(
             cmd,
             layout,
@@ -1523,7 +1683,7 @@ fn slot_bindings<R>(
     table_ranges: &[u64],
     len: usize,
     size: u64,
-) -> Vec<(vk::Buffer, u64, u64)> {
+) -> Vec<Span> {
     widths
         .iter()
         .enumerate()
@@ -1535,13 +1695,13 @@ fn slot_bindings<R>(
                 len as u64
             };
             let buf = state.slots[k].as_ref().expect("slot allocated in run");
-            (buf.raw, 0, kernel.binding_bytes(elems, w, s))
+            Span::of(buf, 0, kernel.binding_bytes(elems, w, s))
         })
         .chain(table_ranges.iter().enumerate().map(|(t, &range)| {
             let buf = state.slots[widths.len() + t]
                 .as_ref()
                 .expect("table slot allocated in run");
-            (buf.raw, 0, range)
+            Span::of(buf, 0, range)
         }))
         .collect()
 }
