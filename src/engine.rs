@@ -95,6 +95,10 @@ pub struct DeviceInfo {
     pub driver: String,
     /// Whether the device supports f64 in shaders.
     pub shader_f64: bool,
+    /// Whether the device supports 64-bit integers in shaders
+    /// (shaderInt64), which the addressed kernels need besides
+    /// [`DeviceInfo::buffer_device_address`].
+    pub shader_int64: bool,
     /// Whether compute shaders may use subgroup ballot operations
     /// (Vulkan 1.1's subgroupSupportedOperations and Stages): the
     /// keyframe-sampling kernels need them (see
@@ -102,7 +106,8 @@ pub struct DeviceInfo {
     pub subgroup_ballot: bool,
     /// Whether the device offers buffer device addresses (Vulkan 1.2's
     /// bufferDeviceAddress). An engine that creates its own device then
-    /// runs each kernel's addressed variant, which reaches its buffers
+    /// (with [`DeviceInfo::shader_int64`]) runs each kernel's addressed
+    /// variant, which reaches its buffers
     /// through addresses in the push constants instead of descriptors
     /// (faster on lavapipe; see [`EngineConfig::descriptor_bindings`]).
     pub buffer_device_address: bool,

@@ -17,8 +17,7 @@
 //! buffer at `b0, space1`;
 //! workgroups of `workgroup_size`, each invocation handling
 //! `elems_per_invocation` elements (1 for the keyframe-sampling kernels,
-//! 8 for most, 32 for the packed kernels `rotate` and `rigid_quat`; see
-//! `packed_words`). The packed kernels read and write their 3-vector
+//! 8 for the rest). The packed kernels read and write their 3-vector
 //! bindings as 4-scalar words (4 points in 3 words) and their status as
 //! 4-word vectors, so each binding's range is rounded up to a whole
 //! 4-scalar word. Dispatch `count.div_ceil(workgroup_size * elems_per_invocation)`

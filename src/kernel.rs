@@ -357,7 +357,7 @@ macro_rules! kernel_table {
             /// Elements one shader invocation handles, block-strided over
             /// its workgroup (invocation l of workgroup w takes elements
             /// w * this * workgroup + l, then + workgroup, ...): 1 for the
-            /// sampling kernels, 32 for the packed ones, 8 for the rest. A
+            /// sampling kernels, 8 for the rest. A
             /// dispatch of `n` elements needs `n.div_ceil(workgroup * this)`
             /// workgroups.
             #[cfg(feature = "gpu")]

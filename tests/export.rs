@@ -65,7 +65,7 @@ fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
             "{name}"
         );
     }
-    assert_eq!(Kernel::Rotate.elems_per_invocation(), 32);
+    assert_eq!(Kernel::Rotate.elems_per_invocation(), 8);
     // Only the keyframe-sampling kernels broadcast within a subgroup, and
     // they read `first` from the push constants.
     for &k in Kernel::ALL.iter().chain(Kernel::WITH_TABLES) {

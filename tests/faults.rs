@@ -55,7 +55,7 @@ fn forced_allocation_failure_is_out_of_memory_and_the_engine_recovers() {
 }
 
 /// 17,000,000 points through `rigid_matrix` (8 points per invocation) and
-/// the packed `rotate` (32 per invocation): 204 MB per point binding, more
+/// the packed `rotate` (8 per invocation): 204 MB per point binding, more
 /// than 128 MiB, so the binding range sets their chunks; then 17,000,000
 /// keyframe samples (one invocation each, workgroup 256): 66,407
 /// workgroups, more than the 65,535 of one dispatch on lavapipe. The

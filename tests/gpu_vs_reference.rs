@@ -40,8 +40,8 @@ fn every_kernel_bound_variant() {
     let info = addressed.device().unwrap();
     if info.name.contains("llvmpipe") {
         assert!(
-            info.buffer_device_address,
-            "lavapipe offers bufferDeviceAddress"
+            info.buffer_device_address && info.shader_int64,
+            "lavapipe offers bufferDeviceAddress and shaderInt64"
         );
     }
     let engine = gpu(EngineConfig {
@@ -119,8 +119,8 @@ fn broadcast_across_chunks() {
         max_workgroup_count: Some(1),
         ..Default::default()
     });
-    // One workgroup of 256 invocations of 32 points: chunks of 8192.
-    let n = 3 * 8192 + 5;
+    // One workgroup of 256 invocations of 8 points: chunks of 2048.
+    let n = 3 * 2048 + 5;
     let pts = kernel_inputs::<f32>(Kernel::Rotate, n, 11).swap_remove(0);
     let q = vec![0.0f32, 0.0, 0.6, 0.8];
     let run = diff_kernel::<f32>(&engine, Kernel::Rotate, &[pts.clone(), q.clone()], n);
@@ -129,16 +129,16 @@ fn broadcast_across_chunks() {
     diff_kernel::<f32>(&engine, Kernel::RigidQuat, &[pts, q, t], n);
 }
 
-/// The packed kernels (4 points in 3 vec4 words, 32 per invocation) at
-/// every size around a group of 4, an invocation of 32 and a workgroup of
-/// 8192 points, per-point and broadcast, in both precisions: the tail
+/// The packed kernels (4 points in 3 vec4 words, 8 per invocation) at
+/// every size around a group of 4, an invocation of 8 and a workgroup of
+/// 2048 points, per-point and broadcast, in both precisions: the tail
 /// group reads and writes only the words that exist.
 fn packed_sizes<R: orient::Real>() {
     let engine = gpu(EngineConfig::default());
     let packed: Vec<Kernel> = Kernel::ALL.iter().copied().filter(|k| k.packed()).collect();
     assert!(packed.contains(&Kernel::Rotate) && packed.contains(&Kernel::RigidQuat));
     for kernel in packed {
-        for n in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 31, 32, 33, 8191, 8192, 8193] {
+        for n in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 2047, 2048, 2049] {
             let each = kernel_inputs::<R>(kernel, n, 40 + n as u64);
             diff_kernel::<R>(&engine, kernel, &each, n);
             diff_kernel::<R>(&engine, kernel, &broadcast_after_first(kernel, &each), n);

@@ -69,7 +69,21 @@ struct Vec3Elem { REAL v[3]; };
 // A quaternion is one 16-byte (f64: 32-byte) vector: std430 packs a vec4
 // array tightly, and lavapipe loads a whole vector per lane far faster than
 // four scalars (measured: a quaternion copy kernel 94 -> 164 M/s).
-#define QuatElem VEC4
+//
+// Addressed f32 (WORDS64): 4-scalar words are read and written as two
+// 64-bit halves, since lavapipe gathers and scatters a 64-bit element for
+// the cost of a 32-bit one: half the accesses per quaternion or packed
+// word. Bound, and in f64, a word is a VEC4. Code reads and writes words
+// through LOAD4 and STORE4 (STORE_STATUS4 for packed status) only.
+#if defined(ORIENT_ADDRESS) && !defined(ORIENT_F64)
+#define WORDS64
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+struct Word4 { uint64_t lo; uint64_t hi; };
+#define WORD4 Word4
+#else
+#define WORD4 VEC4
+#endif
+#define QuatElem WORD4
 struct Mat3Elem { REAL v[9]; };
 struct RealElem { REAL v[1]; };
 
@@ -120,9 +134,16 @@ struct RealElem { REAL v[1]; };
 uint at(uint k, uint i) { return ((pc.bcast >> k) & 1u) != 0u ? 0u : i; }
 
 #define LOAD3(BUF, J) VEC3(BUF[J].v[0], BUF[J].v[1], BUF[J].v[2])
-#define LOAD4(BUF, J) (BUF[J])
 #define STORE3(BUF, J, X) { VEC3 s_ = (X); BUF[J].v[0] = s_.x; BUF[J].v[1] = s_.y; BUF[J].v[2] = s_.z; }
+#ifdef WORDS64
+uvec4 word_bits(Word4 w) { return uvec4(unpackUint2x32(w.lo), unpackUint2x32(w.hi)); }
+Word4 bits_word(uvec4 x) { return Word4(packUint2x32(x.xy), packUint2x32(x.zw)); }
+#define LOAD4(BUF, J) uintBitsToFloat(word_bits(BUF[J]))
+#define STORE4(BUF, J, X) { BUF[J] = bits_word(floatBitsToUint(X)); }
+#else
+#define LOAD4(BUF, J) (BUF[J])
 #define STORE4(BUF, J, X) { BUF[J] = (X); }
+#endif
 
 // Status bits: the same values as `orient::status` on the host.
 const uint ST_NONFINITE = 1u;

@@ -7,13 +7,14 @@
 // track by the host), key_offsets and sample_offsets (T+1 each: track t owns
 // keys key_offsets[t] .. key_offsets[t+1] and samples sample_offsets[t] ..).
 // Each sample finds its track, then its segment, by first guesses (the
-// track of the workgroup's first sample, then tracks of equal sample
+// track of the first of the 256 consecutive samples the workgroup takes
+// in one step of its element loop, then tracks of equal sample
 // counts; evenly spaced keys) checked against their neighbours, then
 // binary search in what the guesses left. The offsets never decrease (the
 // engine checks), so the track is the one holding the sample however good
 // the guess, and with increasing times so is the segment (measured on
 // lavapipe, 1600 random-time samples per track of 32 keys: 14 -> 21 M/s
-// against binary search alone). The workgroup's track (its offsets and end
+// against binary search alone). That block's track (its offsets and end
 // times) is read by one lane of each subgroup and broadcast, and the
 // guesses turn floats into indices without a float-to-int conversion
 // (lavapipe does those one lane at a time): 1.15-1.35x together, back to
@@ -61,13 +62,15 @@ VEC2 end_times(uvec2 k) {
     return k.y > k.x ? VEC2(key_times[k.x].v[0], key_times[k.y - 1u].v[0]) : VEC2(0);
 }
 
-VEC4 sample_one(uint g, REAL s, out uint st) {
+// Sample g (of the whole job) at time s; `block` is the first sample of
+// the 256 this iteration of the workgroup's element loop takes.
+VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
     st = 0u;
     uint nsoff = LENGTH(sample_offsets, 6);
     uint nkoff = LENGTH(key_offsets, 5);
     if (nsoff < 2u || nkoff < nsoff) { st = ST_KEY_ORDER; return nan4(); }
     uint nkeys = min(LENGTH(key_times, 3), LENGTH(keys, 4));
-    // The track: first the one holding the workgroup's first sample,
+    // The track: first the one holding the block's first sample,
     // guessed from equal sample counts per track. Everything read for it is
     // the same for the whole subgroup, so one lane reads it and broadcasts
     // it: lavapipe loads per lane even at a uniform address.
@@ -78,8 +81,8 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
     if (elect) total = sample_offsets[tracks];
     total = subgroupBroadcastFirst(total);
     REAL rate = REAL(tracks) / REAL(max(total, 1u));
-    uint wt = track_guess(pc.first + gl_WorkGroupID.x * gl_WorkGroupSize.x, rate, tracks);
-    // The workgroup's track: its sample range, its keys and their end times.
+    uint wt = track_guess(block, rate, tracks);
+    // The block's track: its sample range, its keys and their end times.
     uvec2 wsamples = uvec2(0u);
     uvec2 k = uvec2(0u);
     VEC2 times = VEC2(0);
@@ -178,17 +181,18 @@ VEC4 sample_one(uint g, REAL s, out uint st) {
 }
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= pc.count) return;
-    uint st;
-    VEC4 q = sample_one(pc.first + i, at_times[i].v[0], st);
-    if ((st & ST_INVALID) != 0u) q = nan4();
+    FOR_EACH_ELEMENT(i)
+        uint st;
+        uint block = pc.first + i - gl_LocalInvocationID.x;
+        VEC4 q = sample_one(pc.first + i, block, at_times[i].v[0], st);
+        if ((st & ST_INVALID) != 0u) q = nan4();
 #ifdef SAMPLE_MATRIX
-    VEC3 r0, r1, r2;
-    quat_to_rows(q / sqrt(dot(q, q)), r0, r1, r2);
-    STORE_ROWS(result, i, r0, r1, r2)
+        VEC3 r0, r1, r2;
+        quat_to_rows(q / sqrt(dot(q, q)), r0, r1, r2);
+        STORE_ROWS(result, i, r0, r1, r2)
 #else
-    STORE4(result, i, q);
+        STORE4(result, i, q);
 #endif
-    status_out[i] = st;
+        status_out[i] = st;
+    END_ELEMENTS
 }

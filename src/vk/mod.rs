@@ -253,6 +253,7 @@ impl Instance {
             .trim()
             .to_string(),
             shader_f64: features.shader_float64 == vk::TRUE,
+            shader_int64: features.shader_int64 == vk::TRUE,
             subgroup_ballot: subgroup
                 .supported_operations
                 .contains(vk::SubgroupFeatureFlags::BASIC | vk::SubgroupFeatureFlags::BALLOT)
@@ -317,7 +318,8 @@ impl Device {
     /// Picks a device (`selector` is an index in `orient info`'s order or a
     /// name substring; else discrete > integrated > virtual > CPU) and
     /// creates it with shaderFloat64 where supported, and with
-    /// bufferDeviceAddress where supported unless `bind_only`.
+    /// bufferDeviceAddress and shaderInt64 where both are supported
+    /// unless `bind_only`.
     pub(crate) fn new(
         instance: Arc<Instance>,
         selector: Option<&str>,
@@ -360,8 +362,11 @@ impl Device {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let features = vk::PhysicalDeviceFeatures::default().shader_float64(info.shader_f64);
-        let addressed = info.buffer_device_address && !bind_only;
+        // The addressed kernels move 4-scalar words as 64-bit halves.
+        let addressed = info.buffer_device_address && info.shader_int64 && !bind_only;
+        let features = vk::PhysicalDeviceFeatures::default()
+            .shader_float64(info.shader_f64)
+            .shader_int64(addressed);
         let mut addresses =
             vk::PhysicalDeviceBufferDeviceAddressFeatures::default().buffer_device_address(true);
         let mut device_info = vk::DeviceCreateInfo::default()
