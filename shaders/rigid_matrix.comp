@@ -1,26 +1,44 @@
 #version 460
-#define ELEMS_PER_INVOCATION 8
 // rigid_matrix: out[i] = M[i] p[i] + t[i], M row-major, applied as given
 // (a non-orthogonal M is flagged, not corrected).
+// Packed (lib/packed.glsl): 8 points per invocation, points and
+// translations as vec4 words.
+#define ELEMS_PER_INVOCATION 8
 #include "lib/matrix.glsl"
+#include "lib/packed.glsl"
 
-INPUT(0, Vec3Elem, points)
+INPUT(0, WORD4, points)
 INPUT(1, Mat3Elem, matrices)
-INPUT(2, Vec3Elem, translations)
-OUTPUT(3, Vec3Elem, result)
-STATUS(4)
+INPUT(2, WORD4, translations)
+OUTPUT(3, WORD4, result)
+STATUS4(4)
 
 void main() {
-    FOR_EACH_ELEMENT(i)
-        VEC3 p = LOAD3(points, at(0, i));
-        VEC3 t = LOAD3(translations, at(2, i));
-        VEC3 r0, r1, r2;
-        uint j = at(1, i);
-        LOAD_ROWS(matrices, j, r0, r1, r2)
-        uint st = matrix_check(r0, r1, r2);
-        if (nonfinite3(p) || nonfinite3(t)) st |= ST_NONFINITE;
-        VEC3 o = VEC3(dot(r0, p), dot(r1, p), dot(r2, p)) + t;
-        STORE3(result, i, (st & ST_INVALID) != 0u ? nan3() : o);
-        status_out[i] = st;
-    END_ELEMENTS
+    // A broadcast matrix is read and checked once per invocation.
+    bool one_m = ((pc.bcast >> 1) & 1u) != 0u;
+    VEC3 m0, m1, m2;
+    LOAD_ROWS(matrices, 0, m0, m1, m2)
+    uint st1 = matrix_check(m0, m1, m2);
+    FOR_EACH_GROUP(g)
+        VEC3 p[4];
+        LOAD_GROUP3(points, 0, g, p)
+        VEC3 t[4];
+        LOAD_GROUP3(translations, 2, g, t)
+        VEC3 r[4];
+        uint s[4];
+        [[unroll]] for (uint j = 0u; j < 4u; j++) {
+            VEC3 r0 = m0, r1 = m1, r2 = m2;
+            uint st = st1;
+            if (!one_m) {
+                LOAD_ROWS(matrices, element(g, j), r0, r1, r2)
+                st = matrix_check(r0, r1, r2);
+            }
+            if (nonfinite3(p[j]) || nonfinite3(t[j])) st |= ST_NONFINITE;
+            VEC3 o = VEC3(dot(r0, p[j]), dot(r1, p[j]), dot(r2, p[j])) + t[j];
+            r[j] = (st & ST_INVALID) != 0u ? nan3() : o;
+            s[j] = st;
+        }
+        STORE_GROUP3(result, g, r)
+        STORE_STATUS4(g, uvec4(s[0], s[1], s[2], s[3]))
+    END_GROUPS
 }

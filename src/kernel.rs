@@ -365,7 +365,7 @@ macro_rules! kernel_table {
                 self.reflected().elems_per_invocation
             }
 
-            /// Whether the kernel is packed (`rotate`, `rigid_quat`): its
+            /// Whether the kernel is packed (`rotate`, `rigid_quat`, `rigid_matrix`): its
             /// 3-vector bindings are read and written as vec4 words, 4
             /// elements in 3, and its status as uvec4 words (see
             /// `shaders/lib/packed.glsl`), and every binding's byte range
