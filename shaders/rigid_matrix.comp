@@ -1,14 +1,14 @@
 #version 460
 // rigid_matrix: out[i] = M[i] p[i] + t[i], M row-major, applied as given
 // (a non-orthogonal M is flagged, not corrected).
-// Packed (lib/packed.glsl): 8 points per invocation, points and
-// translations as vec4 words.
+// Packed (lib/packed.glsl): 8 points per invocation, points,
+// translations and matrices as vec4 words.
 #define ELEMS_PER_INVOCATION 8
 #include "lib/matrix.glsl"
 #include "lib/packed.glsl"
 
 INPUT(0, WORD4, points)
-INPUT(1, Mat3Elem, matrices)
+INPUT(1, WORD4, matrices)
 INPUT(2, WORD4, translations)
 OUTPUT(3, WORD4, result)
 STATUS4(4)
@@ -16,23 +16,23 @@ STATUS4(4)
 void main() {
     // A broadcast matrix is read and checked once per invocation.
     bool one_m = ((pc.bcast >> 1) & 1u) != 0u;
-    VEC3 m0, m1, m2;
-    LOAD_ROWS(matrices, 0, m0, m1, m2)
+    VEC4 w0 = LOAD4(matrices, 0), w1 = LOAD4(matrices, 1), w2 = LOAD4(matrices, 2);
+    VEC3 m0 = w0.xyz, m1 = VEC3(w0.w, w1.xy), m2 = VEC3(w1.zw, w2.x);
     uint st1 = matrix_check(m0, m1, m2);
     FOR_EACH_GROUP(g)
         VEC3 p[4];
         LOAD_GROUP3(points, 0, g, p)
         VEC3 t[4];
         LOAD_GROUP3(translations, 2, g, t)
+        VEC3 a0[4] = VEC3[4](m0, m0, m0, m0);
+        VEC3 a1[4] = VEC3[4](m1, m1, m1, m1);
+        VEC3 a2[4] = VEC3[4](m2, m2, m2, m2);
+        if (!one_m) LOAD_GROUP9(matrices, 1, g, a0, a1, a2)
         VEC3 r[4];
         uint s[4];
         [[unroll]] for (uint j = 0u; j < 4u; j++) {
-            VEC3 r0 = m0, r1 = m1, r2 = m2;
-            uint st = st1;
-            if (!one_m) {
-                LOAD_ROWS(matrices, element(g, j), r0, r1, r2)
-                st = matrix_check(r0, r1, r2);
-            }
+            VEC3 r0 = a0[j], r1 = a1[j], r2 = a2[j];
+            uint st = one_m ? st1 : matrix_check(r0, r1, r2);
             if (nonfinite3(p[j]) || nonfinite3(t[j])) st |= ST_NONFINITE;
             VEC3 o = VEC3(dot(r0, p[j]), dot(r1, p[j]), dot(r2, p[j])) + t[j];
             r[j] = (st & ST_INVALID) != 0u ? nan3() : o;

@@ -169,8 +169,8 @@ mod reflected {
         pub push_constant_size: u32,
         /// Elements per invocation (`#define ELEMS_PER_INVOCATION`).
         pub elems_per_invocation: u32,
-        /// Whether the kernel is packed: its 3-vector bindings are vec4
-        /// words and its status uvec4 words (shaders/lib/packed.glsl).
+        /// Whether the kernel is packed: its 3-vector and matrix bindings
+        /// are vec4 words and its status uvec4 words (shaders/lib/packed.glsl).
         pub packed: bool,
         /// naga's WGSL, MSL and HLSL of the f32 variant (or why not).
         pub export_f32: [Result<&'static str, &'static str>; 3],
@@ -192,7 +192,8 @@ mod reflected {
         if r.bindings.len() != n + 1 + tables.len() || r.push_constant_size != 16 {
             return false;
         }
-        // Packed kernels read 3-vectors as vec4 words, status as uvec4.
+        // Packed kernels read 3-vectors and matrices as vec4 words, status
+        // as uvec4.
         let packed = r.packed;
         let mut k = 0;
         while k < n {
@@ -202,7 +203,7 @@ mod reflected {
                 (outputs[k - inputs.len()], true)
             };
             let b = r.bindings[k];
-            let width = if packed && matches!(elem, super::Elem::Vec3) {
+            let width = if packed && matches!(elem, super::Elem::Vec3 | super::Elem::Mat3) {
                 4
             } else {
                 elem.width()
@@ -365,9 +366,10 @@ macro_rules! kernel_table {
                 self.reflected().elems_per_invocation
             }
 
-            /// Whether the kernel is packed (`rotate`, `rigid_quat`, `rigid_matrix`): its
-            /// 3-vector bindings are read and written as vec4 words, 4
-            /// elements in 3, and its status as uvec4 words (see
+            /// Whether the kernel is packed (`rotate`, `rigid_quat`,
+            /// `rigid_matrix`, `quat_to_matrix`): its 3-vector and matrix
+            /// bindings are read and written as vec4 words (4 points in 3,
+            /// 4 matrices in 9), and its status as uvec4 words (see
             /// `shaders/lib/packed.glsl`), and every binding's byte range
             /// is rounded up to a whole 4-scalar word
             /// ([`Kernel::binding_bytes`]).

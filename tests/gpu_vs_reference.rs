@@ -84,19 +84,19 @@ fn chunk_boundaries_with_lowered_limits() {
             assert_eq!(run.chunks, n.div_ceil(chunk), "{kernel:?} n={n}");
         }
     }
-    // A 128-element binding limit: matrices (9 x 8 bytes in f64) set the chunk.
+    // A 100-matrix binding limit: matrices (9 x 8 bytes in f64) set the
+    // chunk; a packed kernel keeps a word of slack for its rounded ranges.
     let engine = gpu(EngineConfig {
         max_storage_buffer_range: Some(72 * 100),
         ..Default::default()
     });
-    assert_eq!(
-        engine.chunk_elements::<f64>(Kernel::MatrixToQuat),
-        Some(100)
-    );
-    for n in [99, 100, 101, 301] {
-        let inputs = kernel_inputs::<f64>(Kernel::MatrixToQuat, n, 3);
-        let run = diff_kernel::<f64>(&engine, Kernel::MatrixToQuat, &inputs, n);
-        assert_eq!(run.chunks, n.div_ceil(100));
+    for (kernel, chunk) in [(Kernel::MatrixToQuat, 100), (Kernel::QuatToMatrix, 99)] {
+        assert_eq!(engine.chunk_elements::<f64>(kernel), Some(chunk));
+        for n in [chunk - 1, chunk, chunk + 1, 3 * chunk + 1] {
+            let inputs = kernel_inputs::<f64>(kernel, n, 3);
+            let run = diff_kernel::<f64>(&engine, kernel, &inputs, n);
+            assert_eq!(run.chunks, n.div_ceil(chunk), "{kernel:?} n={n}");
+        }
     }
     // A memory budget: rotate f32 needs 12 + 16 + 12 + 4 = 44 bytes/element.
     let engine = gpu(EngineConfig {

@@ -1,6 +1,6 @@
-// Packed kernels: 3-vectors (points, translations) are bound as arrays of
-// vec4 words, 4 elements in 3 words, and the status as uvec4 words, one per
-// group of 4 elements. Each invocation handles GROUPS groups, block-strided
+// Packed kernels: 3-vectors (points, translations) and matrices are bound
+// as arrays of vec4 words, 4 elements in 3 words (matrices: in 9), and the
+// status as uvec4 words, one per group of 4 elements. Each invocation handles GROUPS groups, block-strided
 // over its workgroup (lane l of workgroup w takes groups
 // w * GROUPS * 256 + l, then + 256, ...), so the 8 lanes lavapipe runs as
 // one SIMD vector read neighbouring words.
@@ -61,6 +61,53 @@ uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
         if (w_ + 2u < nw_) { b_ = LOAD4(BUF, w_ + 1u); c_ = LOAD4(BUF, w_ + 2u); } \
         else if (w_ + 1u < nw_) { b_ = LOAD4(BUF, w_ + 1u); } \
         P[0] = a_.xyz; P[1] = VEC3(a_.w, b_.xy); P[2] = VEC3(b_.zw, c_.x); P[3] = c_.yzw; \
+    }
+
+// The 4 matrices of group G of binding K, 4 matrices (36 scalars) in 9
+// words, as rows R0[j], R1[j], R2[j] (all equal when K is broadcast: its
+// one matrix is words 0-2). The tail group's missing words repeat the last
+// one (no branch per word): they fill lanes whose results land nowhere.
+// Measured: packing matrices pays where they are written (quat_to_matrix
+// 1.2-1.3x), not where they are read (matrix_to_quat 0.85-1.0x, so it is
+// not packed; rigid_matrix about the same either way).
+#define LOAD_GROUP9(BUF, K, G, R0, R1, R2) \
+    if (((pc.bcast >> K) & 1u) != 0u) { \
+        VEC4 a_ = LOAD4(BUF, 0), b_ = LOAD4(BUF, 1), c_ = LOAD4(BUF, 2); \
+        VEC3 r0_ = a_.xyz, r1_ = VEC3(a_.w, b_.xy), r2_ = VEC3(b_.zw, c_.x); \
+        R0[0] = r0_; R0[1] = r0_; R0[2] = r0_; R0[3] = r0_; \
+        R1[0] = r1_; R1[1] = r1_; R1[2] = r1_; R1[3] = r1_; \
+        R2[0] = r2_; R2[1] = r2_; R2[2] = r2_; R2[3] = r2_; \
+    } else { \
+        uint w_ = 9u * (G); \
+        uint nw_ = (9u * pc.count + 3u) / 4u; \
+        REAL m_[36]; \
+        [[unroll]] for (uint k_ = 0u; k_ < 9u; k_++) { \
+            VEC4 x_ = LOAD4(BUF, min(w_ + k_, nw_ - 1u)); \
+            m_[4u * k_] = x_.x; m_[4u * k_ + 1u] = x_.y; m_[4u * k_ + 2u] = x_.z; m_[4u * k_ + 3u] = x_.w; \
+        } \
+        [[unroll]] for (uint j_ = 0u; j_ < 4u; j_++) { \
+            R0[j_] = VEC3(m_[9u * j_], m_[9u * j_ + 1u], m_[9u * j_ + 2u]); \
+            R1[j_] = VEC3(m_[9u * j_ + 3u], m_[9u * j_ + 4u], m_[9u * j_ + 5u]); \
+            R2[j_] = VEC3(m_[9u * j_ + 6u], m_[9u * j_ + 7u], m_[9u * j_ + 8u]); \
+        } \
+    }
+
+// Writes the 4 matrices (rows R0[j], R1[j], R2[j]) of group G, 9 words
+// (only the words that exist).
+#define STORE_GROUP9(BUF, G, R0, R1, R2) { \
+        REAL m_[36]; \
+        [[unroll]] for (uint j_ = 0u; j_ < 4u; j_++) { \
+            uint e_ = 9u * j_; \
+            m_[e_] = R0[j_].x; m_[e_ + 1u] = R0[j_].y; m_[e_ + 2u] = R0[j_].z; \
+            m_[e_ + 3u] = R1[j_].x; m_[e_ + 4u] = R1[j_].y; m_[e_ + 5u] = R1[j_].z; \
+            m_[e_ + 6u] = R2[j_].x; m_[e_ + 7u] = R2[j_].y; m_[e_ + 8u] = R2[j_].z; \
+        } \
+        uint w_ = 9u * (G); \
+        uint nw_ = (9u * pc.count + 3u) / 4u; \
+        [[unroll]] for (uint k_ = 0u; k_ < 9u; k_++) { \
+            if (w_ + k_ < nw_) \
+                STORE4(BUF, w_ + k_, VEC4(m_[4u * k_], m_[4u * k_ + 1u], m_[4u * k_ + 2u], m_[4u * k_ + 3u])) \
+        } \
     }
 
 // Writes the 4 3-vectors R of group G (only the words that exist).
