@@ -871,48 +871,39 @@ impl Gpu {
                 }
             };
             d.destroy_shader_module(module, None);
-            if addressed {
-                state.pipelines.insert(
-                    key,
-                    Pipeline {
-                        raw,
-                        addressed,
-                        layout,
-                        set_layout,
-                        pool: vk::DescriptorPool::null(),
-                        set: vk::DescriptorSet::null(),
-                        workgroup: r.workgroup_size[0],
-                    },
-                );
-                return Ok(&state.pipelines[&key]);
-            }
-            let sizes = [vk::DescriptorPoolSize::default()
-                .ty(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(n)];
-            let pool = match d.create_descriptor_pool(
-                &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(1)
-                    .pool_sizes(&sizes),
-                None,
-            ) {
-                Ok(p) => p,
-                Err(e) => {
-                    d.destroy_pipeline(raw, None);
-                    cleanup(None, None);
-                    return Err(self.device.check("vkCreateDescriptorPool", e));
-                }
-            };
-            let set = match d.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default()
-                    .descriptor_pool(pool)
-                    .set_layouts(layouts),
-            ) {
-                Ok(s) => s[0],
-                Err(e) => {
-                    d.destroy_pipeline(raw, None);
-                    cleanup(None, Some(pool));
-                    return Err(self.device.check("vkAllocateDescriptorSets", e));
-                }
+            // An addressed kernel has no descriptor set.
+            let (pool, set) = if addressed {
+                (vk::DescriptorPool::null(), vk::DescriptorSet::null())
+            } else {
+                let sizes = [vk::DescriptorPoolSize::default()
+                    .ty(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(n)];
+                let pool = match d.create_descriptor_pool(
+                    &vk::DescriptorPoolCreateInfo::default()
+                        .max_sets(1)
+                        .pool_sizes(&sizes),
+                    None,
+                ) {
+                    Ok(p) => p,
+                    Err(e) => {
+                        d.destroy_pipeline(raw, None);
+                        cleanup(None, None);
+                        return Err(self.device.check("vkCreateDescriptorPool", e));
+                    }
+                };
+                let set = match d.allocate_descriptor_sets(
+                    &vk::DescriptorSetAllocateInfo::default()
+                        .descriptor_pool(pool)
+                        .set_layouts(layouts),
+                ) {
+                    Ok(s) => s[0],
+                    Err(e) => {
+                        d.destroy_pipeline(raw, None);
+                        cleanup(None, Some(pool));
+                        return Err(self.device.check("vkAllocateDescriptorSets", e));
+                    }
+                };
+                (pool, set)
             };
             state.pipelines.insert(
                 key,
