@@ -16,8 +16,8 @@ STATUS4(4)
 void main() {
     // A broadcast matrix is read and checked once per invocation.
     bool one_m = ((pc.bcast >> 1) & 1u) != 0u;
-    VEC4 w0 = LOAD4(matrices, 0), w1 = LOAD4(matrices, 1), w2 = LOAD4(matrices, 2);
-    VEC3 m0 = w0.xyz, m1 = VEC3(w0.w, w1.xy), m2 = VEC3(w1.zw, w2.x);
+    VEC3 m0, m1, m2;
+    LOAD_ONE9(matrices, m0, m1, m2)
     uint st1 = matrix_check(m0, m1, m2);
     FOR_EACH_GROUP(g)
         VEC3 p[4];

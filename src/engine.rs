@@ -107,9 +107,9 @@ pub struct DeviceInfo {
     /// Whether the device offers buffer device addresses (Vulkan 1.2's
     /// bufferDeviceAddress). An engine that creates its own device then
     /// (with [`DeviceInfo::shader_int64`]) runs each kernel's addressed
-    /// variant, which reaches its buffers
-    /// through addresses in the push constants instead of descriptors
-    /// (faster on lavapipe; see [`EngineConfig::descriptor_bindings`]).
+    /// variant, which reaches its buffers through addresses in the push
+    /// constants instead of descriptors (faster on lavapipe; see
+    /// [`EngineConfig::descriptor_bindings`]).
     pub buffer_device_address: bool,
     /// Whether it has a compute-capable queue.
     pub compute_queue: bool,

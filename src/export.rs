@@ -20,8 +20,8 @@
 //! 8 for the rest). The packed kernels (`"packed_words": true`) read and
 //! write their 3-vector and matrix bindings as 4-scalar words (4 points in
 //! 3 words, 4 matrices in 9) and their status as 4-word vectors, so each
-//! binding's range is rounded up to a whole 4-scalar word. Dispatch `count.div_ceil(workgroup_size * elems_per_invocation)`
-//! workgroups. A kernel whose description says `"subgroups": true` (the
+//! binding's range is rounded up to a whole 4-scalar word. Dispatch
+//! `count.div_ceil(workgroup_size * elems_per_invocation)` workgroups. A kernel whose description says `"subgroups": true` (the
 //! keyframe-sampling ones) uses subgroup broadcasts: wgpu's `SUBGROUP`
 //! feature, Metal's SIMD-group functions, HLSL's wave intrinsics, Vulkan's
 //! subgroup ballot.

@@ -358,9 +358,8 @@ macro_rules! kernel_table {
             /// Elements one shader invocation handles, block-strided over
             /// its workgroup (invocation l of workgroup w takes elements
             /// w * this * workgroup + l, then + workgroup, ...): 1 for the
-            /// sampling kernels, 8 for the rest. A
-            /// dispatch of `n` elements needs `n.div_ceil(workgroup * this)`
-            /// workgroups.
+            /// sampling kernels, 8 for the rest. A dispatch of `n` elements
+            /// needs `n.div_ceil(workgroup * this)` workgroups.
             #[cfg(feature = "gpu")]
             pub const fn elems_per_invocation(self) -> u32 {
                 self.reflected().elems_per_invocation

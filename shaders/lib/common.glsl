@@ -123,11 +123,14 @@ struct RealElem { REAL v[1]; };
 #ifndef ELEMS_PER_INVOCATION
 #define ELEMS_PER_INVOCATION 1
 #endif
-#define FOR_EACH_ELEMENT(I) \
-    uint first_elem_ = gl_WorkGroupID.x * (uint(ELEMS_PER_INVOCATION) * gl_WorkGroupSize.x) + gl_LocalInvocationID.x; \
-    [[unroll]] for (uint k_ = 0u; k_ < uint(ELEMS_PER_INVOCATION); k_++) { \
-        uint I = first_elem_ + k_ * gl_WorkGroupSize.x; \
-        if (I >= pc.count) break;
+// The block-strided loop itself: index I takes the invocation's PER
+// indices below COUNT (packed.glsl's FOR_EACH_GROUP runs it over groups).
+#define BLOCK_STRIDED(I, PER, COUNT) \
+    uint first_index_ = gl_WorkGroupID.x * (uint(PER) * gl_WorkGroupSize.x) + gl_LocalInvocationID.x; \
+    [[unroll]] for (uint k_ = 0u; k_ < uint(PER); k_++) { \
+        uint I = first_index_ + k_ * gl_WorkGroupSize.x; \
+        if (I >= (COUNT)) break;
+#define FOR_EACH_ELEMENT(I) BLOCK_STRIDED(I, ELEMS_PER_INVOCATION, pc.count)
 #define END_ELEMENTS }
 
 // Index into binding k for element i (0 when k is broadcast).

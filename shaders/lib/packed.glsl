@@ -1,7 +1,7 @@
 // Packed kernels: 3-vectors (points, translations) and matrices are bound
 // as arrays of vec4 words, 4 elements in 3 words (matrices: in 9), and the
-// status as uvec4 words, one per group of 4 elements. Each invocation handles GROUPS groups, block-strided
-// over its workgroup (lane l of workgroup w takes groups
+// status as uvec4 words, one per group of 4 elements. Each invocation
+// handles GROUPS groups, block-strided over its workgroup (lane l of workgroup w takes groups
 // w * GROUPS * 256 + l, then + 256, ...), so the 8 lanes lavapipe runs as
 // one SIMD vector read neighbouring words.
 //
@@ -31,21 +31,23 @@
 #define STORE_STATUS4(G, S) { status_out4[G] = (S); }
 #endif
 
-// Vec4 words that hold the chunk's 3-vectors.
-uint packed_words() { return (3u * pc.count + 3u) / 4u; }
+// Vec4 words that hold the chunk's elements of `width` scalars (3-vectors:
+// 3, matrices: 9).
+uint packed_words(uint width) { return (width * pc.count + 3u) / 4u; }
 
 // Element j of group g, clamped into the chunk (for per-element reads of
 // the tail group's missing lanes, whose results land in padding).
 uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
 
 // Runs its body for each group G of this invocation.
-#define FOR_EACH_GROUP(G) \
-    uint groups_ = (pc.count + 3u) / 4u; \
-    uint base_ = gl_WorkGroupID.x * (uint(GROUPS) * gl_WorkGroupSize.x) + gl_LocalInvocationID.x; \
-    [[unroll]] for (uint k_ = 0u; k_ < uint(GROUPS); k_++) { \
-        uint G = base_ + k_ * gl_WorkGroupSize.x; \
-        if (G >= groups_) break;
+#define FOR_EACH_GROUP(G) BLOCK_STRIDED(G, GROUPS, (pc.count + 3u) / 4u)
 #define END_GROUPS }
+
+// The rows of the one matrix in words 0-2 of binding BUF (a broadcast one).
+#define LOAD_ONE9(BUF, R0, R1, R2) { \
+        VEC4 a_ = LOAD4(BUF, 0), b_ = LOAD4(BUF, 1), c_ = LOAD4(BUF, 2); \
+        R0 = a_.xyz; R1 = VEC3(a_.w, b_.xy); R2 = VEC3(b_.zw, c_.x); \
+    }
 
 // The 4 3-vectors of group G of binding K (all equal when K is broadcast).
 #define LOAD_GROUP3(BUF, K, G, P) \
@@ -54,7 +56,7 @@ uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
         P[0] = one_; P[1] = one_; P[2] = one_; P[3] = one_; \
     } else { \
         uint w_ = 3u * (G); \
-        uint nw_ = packed_words(); \
+        uint nw_ = packed_words(3u); \
         VEC4 a_ = LOAD4(BUF, w_); \
         VEC4 b_ = VEC4(0); \
         VEC4 c_ = VEC4(0); \
@@ -72,14 +74,14 @@ uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
 // not packed; rigid_matrix about the same either way).
 #define LOAD_GROUP9(BUF, K, G, R0, R1, R2) \
     if (((pc.bcast >> K) & 1u) != 0u) { \
-        VEC4 a_ = LOAD4(BUF, 0), b_ = LOAD4(BUF, 1), c_ = LOAD4(BUF, 2); \
-        VEC3 r0_ = a_.xyz, r1_ = VEC3(a_.w, b_.xy), r2_ = VEC3(b_.zw, c_.x); \
+        VEC3 r0_, r1_, r2_; \
+        LOAD_ONE9(BUF, r0_, r1_, r2_) \
         R0[0] = r0_; R0[1] = r0_; R0[2] = r0_; R0[3] = r0_; \
         R1[0] = r1_; R1[1] = r1_; R1[2] = r1_; R1[3] = r1_; \
         R2[0] = r2_; R2[1] = r2_; R2[2] = r2_; R2[3] = r2_; \
     } else { \
         uint w_ = 9u * (G); \
-        uint nw_ = (9u * pc.count + 3u) / 4u; \
+        uint nw_ = packed_words(9u); \
         REAL m_[36]; \
         [[unroll]] for (uint k_ = 0u; k_ < 9u; k_++) { \
             VEC4 x_ = LOAD4(BUF, min(w_ + k_, nw_ - 1u)); \
@@ -103,7 +105,7 @@ uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
             m_[e_ + 6u] = R2[j_].x; m_[e_ + 7u] = R2[j_].y; m_[e_ + 8u] = R2[j_].z; \
         } \
         uint w_ = 9u * (G); \
-        uint nw_ = (9u * pc.count + 3u) / 4u; \
+        uint nw_ = packed_words(9u); \
         [[unroll]] for (uint k_ = 0u; k_ < 9u; k_++) { \
             if (w_ + k_ < nw_) \
                 STORE4(BUF, w_ + k_, VEC4(m_[4u * k_], m_[4u * k_ + 1u], m_[4u * k_ + 2u], m_[4u * k_ + 3u])) \
@@ -113,7 +115,7 @@ uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
 // Writes the 4 3-vectors R of group G (only the words that exist).
 #define STORE_GROUP3(BUF, G, R) { \
         uint w_ = 3u * (G); \
-        uint nw_ = packed_words(); \
+        uint nw_ = packed_words(3u); \
         STORE4(BUF, w_, VEC4(R[0], R[1].x)) \
         if (w_ + 1u < nw_) STORE4(BUF, w_ + 1u, VEC4(R[1].yz, R[2].xy)) \
         if (w_ + 2u < nw_) STORE4(BUF, w_ + 2u, VEC4(R[2].z, R[3])) \

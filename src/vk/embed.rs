@@ -47,9 +47,9 @@
 //! are those of the kernel table: elements packed, quaternions x,y,z,w,
 //! matrices row-major; the status buffer holds one `u32` per element.
 //! The packed kernels ([`Kernel::packed`]: `rotate`, `rigid_quat`,
-//! `rigid_matrix`, `quat_to_matrix`) bind each region rounded up to a whole 4-scalar word
-//! ([`Kernel::binding_bytes`]; e.g. 3 f32 points bind 48 bytes, 3 status
-//! words 16): the buffer must extend that far past the region's start.
+//! `rigid_matrix`, `quat_to_matrix`) bind each region rounded up to a
+//! whole 4-scalar word ([`Kernel::binding_bytes`]; e.g. 3 f32 points bind
+//! 48 bytes, 3 status words 16): the buffer must extend that far past the region's start.
 //! Recorded dispatches run the bound variant of each kernel (descriptor
 //! sets), whatever the device offers.
 

@@ -540,7 +540,6 @@ struct Buffer {
 /// constants).
 struct Pipeline {
     raw: vk::Pipeline,
-    addressed: bool,
     layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
@@ -909,7 +908,6 @@ impl Gpu {
                 key,
                 Pipeline {
                     raw,
-                    addressed,
                     layout,
                     set_layout,
                     pool,
@@ -1233,9 +1231,10 @@ impl Gpu {
         let d = &self.device.raw;
         // The pipeline exists: `run` created it before the first chunk.
         let f64 = job.f64;
-        let (raw, layout, set, workgroup, addressed) = {
-            let p = self.pipeline(state, kernel, f64, self.device.addressed)?;
-            (p.raw, p.layout, p.set, p.workgroup, p.addressed)
+        let addressed = self.device.addressed;
+        let (raw, layout, set, workgroup) = {
+            let p = self.pipeline(state, kernel, f64, addressed)?;
+            (p.raw, p.layout, p.set, p.workgroup)
         };
         let mut push = vec![len as u32, bcast, flags, job.first];
         if addressed {
