@@ -16,13 +16,16 @@
 //! | [`Method::EulerLerp`] | lerp raw Euler angles (24 sequences) | — (bit 64 at gimbal lock) |
 //! | [`Method::AxisAngle`] | turn the axis about n₁ × n₂, lerp the angle | antiparallel axes: a fixed perpendicular |
 //!
-//! Slerp is computed stably: with b sign-aligned to a, the arc
-//! Ω = 2·atan2(|a − b|, |a + b|) (half the rotation angle between them) and
-//! the weights sin((1−t)Ω)/sin Ω = (1−t)·sinc((1−t)Ω)/sinc Ω, sinc by its
-//! series below 1e-3 (f64) / 2e-2 (f32); so it is finite and unit for
-//! identical, nearly identical, opposite-sign and near-180° pairs, and it
-//! returns a and b exactly at t = 0 and 1. `t` outside [0, 1] is clamped
-//! (bit 512).
+//! Slerp is computed without trigonometry: with b sign-aligned to a (so
+//! the arc between them is at most π/2), the half of the arc that holds
+//! t runs from a to the midpoint m = (a + b)/|a + b| (at 2t) or from m to
+//! b (at 2t − 1). That half arc H has cos H = |a + b|/2 ≥ cos π/4, and the
+//! weights sin((1−s)H)/sin H and sin(sH)/sin H come from Eberly's series
+//! in cos H − 1 ("A Fast and Accurate Estimate for SLERP", 2011; 7 terms
+//! in f32, 18 in f64, truncation error 2.4e-8 / 1.1e-17). So it is finite
+//! and unit for identical, nearly identical, opposite-sign and near-180°
+//! pairs, and it returns a and b exactly at t = 0 and 1. `t` outside
+//! [0, 1] is clamped (bit 512).
 //!
 //! Thresholds (f32 / f64): the long arc is undefined for Ω < 1e-3 / 1e-7;
 //! axes are (anti)parallel for |n₁ × n₂| < 1e-3 / 1e-7; Euler gimbal lock

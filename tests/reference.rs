@@ -258,6 +258,35 @@ fn matrix_to_quat_agrees_with_glam() {
     }
 }
 
+/// The half-arc slerp weights (interp.glsl's sin_ratios and its twin)
+/// against libm's sin(uH)/sin H over the whole square they serve, u in
+/// [0, 1] and H in (0, π/4], and exactly u at H = 0.
+#[test]
+fn slerp_weight_series_accuracy() {
+    use orient::cpu::interp::{f32 as i32, f64 as i64};
+    let (mut w64, mut w32) = (0.0f64, 0.0f64);
+    for i in 0..=400 {
+        let u = i as f64 / 400.0;
+        for j in 1..=400 {
+            let h = std::f64::consts::FRAC_PI_4 * j as f64 / 400.0;
+            let exact = (u * h).sin() / h.sin();
+            let (fu, fv) = i64::sin_ratios(u, 1.0 - u, h.cos() - 1.0);
+            w64 = w64
+                .max((fu - exact).abs())
+                .max((fv - ((1.0 - u) * h).sin() / h.sin()).abs());
+            let (u32_, c32) = (u as f32, h.cos() as f32);
+            let h32 = f64::from(c32).acos();
+            let exact32 = (f64::from(u32_) * h32).sin() / h32.sin();
+            let (fu32, _) = i32::sin_ratios(u32_, 0.5, c32 - 1.0);
+            w32 = w32.max((f64::from(fu32) - exact32).abs());
+        }
+        assert_eq!(i64::sin_ratios(u, 1.0 - u, 0.0), (u, 1.0 - u));
+    }
+    assert!(w64 < 4e-16, "f64 slerp weights max error {w64:e}");
+    assert!(w32 < 2e-7, "f32 slerp weights max error {w32:e}");
+    assert_eq!(i32::sin_ratios(0.0, 1.0, -0.25), (0.0, 1.0));
+}
+
 /// The polynomial sin/cos/asin/acos shared by shaders and twins, against libm.
 #[test]
 fn polynomial_sincos_asin_acos_accuracy() {

@@ -19,6 +19,11 @@ VEC3 quat_rotate(VEC4 q, VEC3 v) {
     return v + q.w * t + cross(q.xyz, t);
 }
 
+// Whether quat_check(q, unit) would return 0 with unit = q: |q|^2 within
+// UNIT_TOL of 1 (a non-finite or overflowing q makes the difference NaN or
+// infinite, and the comparison false). No branch: the kernels' usual case.
+bool quat_unit(VEC4 q) { return abs(dot(q, q) - REAL(1)) <= UNIT_TOL; }
+
 // Checks a quaternion read as a rotation and returns its status bits;
 // `unit` receives the normalized quaternion (NaN when invalid).
 uint quat_check(VEC4 q, out VEC4 unit) {
@@ -32,9 +37,12 @@ uint quat_check(VEC4 q, out VEC4 unit) {
         unit = s / sqrt(dot(s, s));
         return ST_NON_UNIT;
     }
-    uint st = abs(n2 - REAL(1)) > UNIT_TOL ? ST_NON_UNIT : 0u;
-    unit = st != 0u ? q / sqrt(n2) : q;
-    return st;
+    // A branch, not a select: lanes that skip it (unit input, the usual
+    // case) then cost no square root and no divisions.
+    unit = q;
+    if (abs(n2 - REAL(1)) <= UNIT_TOL) return 0u;
+    unit = q / sqrt(n2);
+    return ST_NON_UNIT;
 }
 
 // Canonical sign: w > 0, or at w == 0 the first nonzero of x, y, z positive.

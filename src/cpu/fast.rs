@@ -13,9 +13,10 @@
 //!   it) broadcast it.
 //! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
 //!   per point, left to right as the twin.
-//! - `interpolate` by shortest-arc slerp: the twin's `slerp_arc` per lane
-//!   (one polynomial atan2 and sincos, selects instead of branches), ends
-//!   exact, t outside [0, 1] clamped and flagged as the twin does.
+//! - `interpolate` by shortest-arc slerp: the twin's half-arc series per
+//!   lane (only multiplies and adds after one square root, selects instead
+//!   of branches), ends exact, t outside [0, 1] clamped and flagged as the
+//!   twin does.
 //! - `power`: the twin's q^t per lane, in the twin's order of operations
 //!   (bit for bit the twin's for unit quaternions).
 //! - `quat_to_matrix`: glam's `Mat3::from_quat` per lane (bit for bit the
@@ -28,8 +29,8 @@
 //! Status bits are the twins' exactly: a lane the block cannot decide
 //! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
 //! within a hair of the non-unit threshold) is recomputed by the kernel's
-//! twin (for slerp also a hemisphere test within rounding of a · b = 0,
-//! a non-finite t and an arc below the sinc threshold). Outputs agree with
+//! twin (for slerp also a hemisphere test within rounding of a · b = 0
+//! and a non-finite t). Outputs agree with
 //! the twins to the GPU tolerances (the quaternion formula and the sums of
 //! |q|² and a · b round differently from glam's), and for `rigid_matrix`
 //! bit for bit; tests hold them to that (tests/reference.rs).
@@ -440,9 +441,8 @@ crate::cpu::twin! {
     /// OUT_OF_RANGE, and the ends are exact (a, and b in a's hemisphere),
     /// as in the twin. A lane is left to the twin (returned `true`) when
     /// quat_check would be [`undecided`] on a or b, when a · b is so near 0
-    /// that the order of its sum could pick the other hemisphere, when t is
-    /// not finite, or when the arc is below the twin's sinc threshold
-    /// (identical or antipodal ends) at a t between the ends.
+    /// that the order of its sum could pick the other hemisphere, or when t
+    /// is not finite.
     #[inline(always)]
     fn slerp_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
         let (ra, rb) = (lanes::<N, 4>(ins[0].0, ins[0].1), lanes::<N, 4>(ins[1].0, ins[1].1));
@@ -460,28 +460,29 @@ crate::cpu::twin! {
             // b into a's hemisphere, then the twin's slerp_arc.
             let d = (ua[0] * ub[0] + ua[1] * ub[1]) + (ua[2] * ub[2] + ua[3] * ub[3]);
             let ub = if d < 0.0 { ub.map(|c| -c) } else { ub };
-            let (mut m2, mut p2) = (0.0, 0.0);
+            // The twin's half arc: the midpoint, cos H - 1 and the weights.
+            let mut p2 = 0.0;
             for c in 0..4 {
-                let (dm, dp) = (ua[c] - ub[c], ua[c] + ub[c]);
-                m2 += dm * dm;
-                p2 += dp * dp;
+                let s = ua[c] + ub[c];
+                p2 += s * s;
             }
-            let (m, p) = (m2.sqrt(), p2.sqrt());
-            let w = 2.0 * trig::atan2_poly(m, p);
-            let dd = 1.0 / (m * m + p * p);
-            let (sin_w, cos_w) = (2.0 * m * p * dd, (p * p - m * m) * dd);
+            let p = p2.sqrt();
+            let inv_p = 1.0 / p;
             // The twin clamps a t outside [0, 1] (flagging it) onto an end.
             let tc = t[j].clamp(0.0, 1.0);
-            let (s, c) = trig::sincos_poly(tc * w);
-            let fa = sin_w * c - cos_w * s;
+            let lower = tc < 0.5;
+            let h = if lower { 2.0 * tc } else { 2.0 * tc - 1.0 };
+            let (fu, fh) = interp::sin_ratios(1.0 - h, h, 0.5 * p - 1.0);
             let mut n2 = 0.0;
             for k in 0..4 {
-                r[k][j] = (ua[k] * fa + ub[k] * s) / sin_w;
+                let m = (ua[k] + ub[k]) * inv_p;
+                let (e0, e1) = if lower { (ua[k], m) } else { (m, ub[k]) };
+                r[k][j] = e0 * fu + e1 * fh;
                 n2 += r[k][j] * r[k][j];
             }
-            let len = n2.sqrt();
+            let inv_len = 1.0 / n2.sqrt();
             for row in r.iter_mut() {
-                row[j] /= len;
+                row[j] *= inv_len;
             }
             for k in 0..4 {
                 ends[k][j] = if tc == 0.0 { ua[k] } else { ub[k] };
@@ -490,14 +491,9 @@ crate::cpu::twin! {
             let non_unit = non_unit(na2) || non_unit(nb2);
             let out_of_range = t[j] < 0.0 || t[j] > 1.0;
             st[j] = if non_unit { NON_UNIT } else { 0 } | if out_of_range { OUT_OF_RANGE } else { 0 };
-            let inside = tc > 0.0 && tc < 1.0;
             // Near d = 0 the order of the sum could flip the hemisphere.
             let hemisphere_tie = d.abs() < 64.0 * R::EPSILON;
-            redo[j] = undecided(na2)
-                || undecided(nb2)
-                || hemisphere_tie
-                || !t[j].is_finite()
-                || (inside && (w < interp::SINC_SERIES || w.is_nan()));
+            redo[j] = undecided(na2) || undecided(nb2) || hemisphere_tie || !t[j].is_finite();
             any |= redo[j];
         }
         for j in 0..N {

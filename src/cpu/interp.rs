@@ -83,12 +83,58 @@ crate::cpu::twin! {
 
     fn normalized(v: V4) -> V4 { v / v.dot(v).sqrt() }
 
-    /// Shortest-arc slerp: exact ends, normalized in between.
+    /// Terms of the [`sin_ratios`] series: 7 (f32), 18 (f64).
+    pub const SIN_RATIO_TERMS: usize = if F64 { 18 } else { 7 };
+
+    /// (i², 1 / (i (2i + 1))) for i from [`SIN_RATIO_TERMS`] down to 1.
+    const SIN_RATIO_TABLE: [(R, R); SIN_RATIO_TERMS] = {
+        let mut table = [(0.0, 0.0); SIN_RATIO_TERMS];
+        let mut j = 0;
+        while j < SIN_RATIO_TERMS {
+            let i = (SIN_RATIO_TERMS - j) as u32;
+            table[j] = ((i * i) as R, 1.0 / (i * (2 * i + 1)) as R);
+            j += 1;
+        }
+        table
+    };
+
+    /// sin(uH)/sin H and sin(vH)/sin H for u, v in [0, 1], from
+    /// `xm1` = cos H − 1 with H ≤ π/4: Eberly's series in cos H − 1 ("A Fast
+    /// and Accurate Estimate for SLERP", 2011), sin(uH)/sin H = u (1 + c₁ (x
+    /// − 1) (1 + c₂ (x − 1) (1 + …))) with cᵢ = (u² − i²) / (i (2i + 1)),
+    /// summed inside out over [`SIN_RATIO_TERMS`] terms (truncation error
+    /// 2.4e-8 in f32, 1.1e-17 in f64 over the whole square; see
+    /// sin_ratios in interp.glsl). Exactly u at x = 1, 0 at u = 0, 1 at u = 1.
+    #[inline(always)]
+    pub fn sin_ratios(u: R, v: R, xm1: R) -> (R, R) {
+        let (u2, v2) = (u * u, v * v);
+        let (mut fu, mut fv) = (1.0, 1.0);
+        for &(i2, c) in &SIN_RATIO_TABLE {
+            let k = xm1 * c;
+            fu = 1.0 + (u2 - i2) * k * fu;
+            fv = 1.0 + (v2 - i2) * k * fv;
+        }
+        (fu * u, fv * v)
+    }
+
+    /// Shortest-arc slerp: b into a's hemisphere (arc W ≤ π/2), then the
+    /// half of the arc that holds t, a to the midpoint m = (a + b)/|a + b|
+    /// at 2t or m to b at 2t − 1, whose arc H = W/2 has cos H = |a + b|/2,
+    /// weighted by [`sin_ratios`]: no trigonometry, no singularity at
+    /// identical or antipodal ends (see slerp in interp.glsl). Exactly a at
+    /// t = 0 and b at t = 1, normalized in between.
     pub fn slerp(a: V4, b: V4, t: R) -> V4 {
         let b = align(a, b);
         if t == 0.0 { return a; }
         if t == 1.0 { return b; }
-        normalized(slerp_arc(a, b, t))
+        let s = a + b;
+        let p = s.length();
+        let m = s * (1.0 / p);
+        let lower = t < 0.5;
+        let h = if lower { 2.0 * t } else { 2.0 * t - 1.0 };
+        let (fu, fh) = sin_ratios(1.0 - h, h, 0.5 * p - 1.0);
+        let r = if lower { a * fu + m * fh } else { m * fu + b * fh };
+        r * (1.0 / r.length())
     }
 
     /// Sign-aligned normalized lerp.
