@@ -165,8 +165,10 @@ VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
         h = clamp((s - ta) / dt, REAL(0), REAL(1));
     }
     uint j1 = min(j + 1u, k1 - 1u);
-    VEC4 q0, q1;
-    st |= quat_check(LOAD4(keys, j), q0) | quat_check(LOAD4(keys, j1), q1);
+    VEC4 q0 = LOAD4(keys, j), q1 = LOAD4(keys, j1);
+    // Unit keys (the usual case) without quat_check's branches.
+    bool u0 = quat_unit(q0), u1 = quat_unit(q1);
+    if (!(u0 && u1)) st |= quat_check(q0, q0) | quat_check(q1, q1);
     uint m = pc.flags & 15u;
     if (m == M_NLERP) return nlerp(q0, q1, h);
     if (m == M_SQUAD) {
