@@ -181,8 +181,9 @@ fn foreign_and_cpu_buffers_fall_back_to_slices() {
 /// the slice path's bit for bit and the reference's within tolerance.
 #[test]
 fn gpu_buffers_with_tables_in_chunks() {
+    // Bindings of at most 4096 bytes: 256 quaternions per chunk.
     let engine = gpu(EngineConfig {
-        max_workgroup_count: Some(1),
+        max_storage_buffer_range: Some(4096),
         ..Default::default()
     });
     // Three tracks of 5, 1 and 9 keys (unevenly spaced times); 700, 0 and

@@ -57,11 +57,14 @@ fn forced_allocation_failure_is_out_of_memory_and_the_engine_recovers() {
 /// 17,000,000 points through `rigid_matrix` (8 points per invocation) and
 /// the packed `rotate` (8 per invocation): 204 MB per point binding, more
 /// than 128 MiB, so the binding range sets their chunks; then 17,000,000
-/// keyframe samples (one invocation each, workgroup 256): 66,407
-/// workgroups, more than the 65,535 of one dispatch on lavapipe. The
-/// engine's real limits chunk all three.
+/// keyframe samples (8 per invocation), 68 MB of output quaternions, in
+/// chunks the engine's real limits set, checked on both sides of every
+/// chunk boundary. (Every kernel runs 8 elements per invocation, so on
+/// lavapipe the binding range always binds before the 65,535 workgroups of
+/// one dispatch; the tests with a smaller `max_workgroup_count` split
+/// dispatches by workgroups.)
 #[test]
-fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
+fn chunks_of_128_mib_per_binding_at_full_size() {
     let engine = gpu(EngineConfig::default());
     let n: usize = 17_000_000;
     let info = engine.device().unwrap().clone();
@@ -123,8 +126,8 @@ fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
     }
     // One track from the identity to a half turn about z over [0, 1],
     // sampled at n evenly spaced times.
-    assert_eq!(Kernel::Sample.elems_per_invocation(), 1);
-    assert!(n.div_ceil(256) > 65_535);
+    let chunk = engine.chunk_elements::<f32>(Kernel::Sample).unwrap();
+    assert!(chunk < n, "one chunk of {chunk}");
     let keys = [[0.0f32, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]];
     let tracks = orient::interp::Tracks::new(&[0.0f32, 1.0], &keys, &[0, 2]).unwrap();
     let at: Vec<f32> = (0..n).map(|i| i as f32 / (n - 1) as f32).collect();
@@ -139,11 +142,8 @@ fn more_than_65535_workgroups_and_128_mib_per_binding_at_full_size() {
         )
         .unwrap();
     status.check().unwrap();
-    let per_dispatch = info.max_workgroup_count[0] as usize * 256;
-    for i in (0..n)
-        .step_by(997)
-        .chain([per_dispatch - 1, per_dispatch, n - 1])
-    {
+    let boundaries = (chunk..n).step_by(chunk).flat_map(|b| [b - 1, b]);
+    for i in (0..n).step_by(997).chain(boundaries).chain([n - 1]) {
         // slerp(identity, z half turn, t) = (0, 0, sin(t pi/2), cos(t pi/2)).
         let h = f64::from(at[i]) * std::f64::consts::FRAC_PI_2;
         let want = [0.0, 0.0, h.sin(), h.cos()];

@@ -354,11 +354,12 @@ fn gpu_vs_reference_bound_variant() {
 #[cfg(feature = "gpu")]
 #[test]
 fn tables_are_bound_whole_in_every_chunk() {
-    // 256 samples per chunk: the 461 samples take two chunks, each binding
-    // the whole key table and finding tracks from pc.first.
+    // Bindings of at most 4096 bytes, 256 quaternions: the 461 samples take
+    // two chunks (sample_matrix five), each binding the whole key table
+    // (under 4096 bytes) and finding tracks from pc.first.
     let chunks = gpu_vs_reference::<f32>(
         EngineConfig {
-            max_workgroup_count: Some(1),
+            max_storage_buffer_range: Some(4096),
             ..Default::default()
         },
         3e-6,

@@ -119,7 +119,9 @@ struct RealElem { REAL v[1]; };
 // elements: lane l of workgroup w takes w * ELEMS_PER_INVOCATION * 256 + l,
 // then + 256, ... Several elements per invocation spread lavapipe's
 // per-invocation cost (addressed kernels 1.2-1.6x at 8, 4 about the same,
-// slerp unchanged; unrolled, as a loop it was slower).
+// slerp unchanged). lavapipe's x86 code keeps it a loop; eight guarded
+// calls unrolled by hand measured 1.0-1.1x (slerp) and 0.85-0.9x
+// (matrix_to_quat).
 #ifndef ELEMS_PER_INVOCATION
 #define ELEMS_PER_INVOCATION 1
 #endif

@@ -18,7 +18,10 @@
 // times) is read by one lane of each subgroup and broadcast, and the
 // guesses turn floats into indices without a float-to-int conversion
 // (lavapipe does those one lane at a time): 1.15-1.35x together, back to
-// back. Times
+// back. 8 samples per invocation, with the block's track read again only
+// when its guess changes (1.12x), both times and both keys of the guessed
+// segment read at once, before the check needs them (1.15x together with
+// 1 / span computed once per block). Times
 // outside a track clamp to its end keys (bit 512); a segment whose times do
 // not increase sets bit 256. Methods: slerp, nlerp, squad (Shoemake, with
 // the end keys as their own neighbours).
@@ -62,39 +65,35 @@ VEC2 end_times(uvec2 k) {
     return k.y > k.x ? VEC2(key_times[k.x].v[0], key_times[k.y - 1u].v[0]) : VEC2(0);
 }
 
-// Sample g (of the whole job) at time s; `block` is the first sample of
-// the 256 this iteration of the workgroup's element loop takes.
-VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
-    st = 0u;
-    uint nsoff = LENGTH(sample_offsets, 6);
-    uint nkoff = LENGTH(key_offsets, 5);
-    if (nsoff < 2u || nkoff < nsoff) { st = ST_KEY_ORDER; return nan4(); }
-    uint nkeys = min(LENGTH(key_times, 3), LENGTH(keys, 4));
-    // The track: first the one holding the block's first sample,
-    // guessed from equal sample counts per track. Everything read for it is
-    // the same for the whole subgroup, so one lane reads it and broadcasts
-    // it: lavapipe loads per lane even at a uniform address.
-    // (subgroupElect, which naga cannot read yet, as the first active lane.)
-    uint tracks = nsoff - 1u;
+// The track of a block of 256 consecutive samples: the one that holds
+// them if every track had the same number of samples (wt), its sample
+// range, its keys (span), their end times and 1 / (last - first time). Everything in it is the same for
+// the whole subgroup, so one lane reads it and broadcasts it: lavapipe
+// loads per lane even at a uniform address. (subgroupElect, which naga
+// cannot read yet, as the first active lane.)
+struct BlockTrack { uint wt; uvec2 samples; uvec2 span; VEC2 times; REAL inv_span; };
+
+BlockTrack block_track(uint wt, uint nkeys) {
     bool elect = gl_SubgroupInvocationID == subgroupBroadcastFirst(gl_SubgroupInvocationID);
-    uint total = 0u;
-    if (elect) total = sample_offsets[tracks];
-    total = subgroupBroadcastFirst(total);
-    REAL rate = REAL(tracks) / REAL(max(total, 1u));
-    uint wt = track_guess(block, rate, tracks);
-    // The block's track: its sample range, its keys and their end times.
-    uvec2 wsamples = uvec2(0u);
+    uvec2 ws = uvec2(0u);
     uvec2 k = uvec2(0u);
     VEC2 times = VEC2(0);
     if (elect) {
-        wsamples = uvec2(sample_offsets[wt], sample_offsets[wt + 1u]);
+        ws = uvec2(sample_offsets[wt], sample_offsets[wt + 1u]);
         k = key_range(key_offsets[wt], key_offsets[wt + 1u], nkeys);
         times = end_times(k);
     }
-    wsamples = subgroupBroadcastFirst(wsamples);
-    k = subgroupBroadcastFirst(k);
     times = subgroupBroadcastFirst(times);
-    if (!(wsamples.x <= g && g < wsamples.y)) {
+    return BlockTrack(wt, subgroupBroadcastFirst(ws), subgroupBroadcastFirst(k), times, REAL(1) / (times.y - times.x));
+}
+
+// Sample g (of the whole job) at time s, `bt` the track of its block.
+VEC4 sample_one(uint g, REAL s, BlockTrack bt, REAL rate, uint tracks, uint nkeys, out uint st) {
+    st = 0u;
+    uvec2 k = bt.span;
+    VEC2 times = bt.times;
+    REAL inv_span = bt.inv_span;
+    if (!(bt.samples.x <= g && g < bt.samples.y)) {
         // Otherwise this sample's own guess, checked with its neighbours,
         // then binary search in what that left.
         uint tg = track_guess(g, rate, tracks);
@@ -114,6 +113,7 @@ VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
         }
         k = key_range(key_offsets[lo], key_offsets[lo + 1u], nkeys);
         times = end_times(k);
+        inv_span = REAL(1) / (times.y - times.x);
     }
     uint k0 = k.x, k1 = k.y;
     REAL t0 = times.x, tl = times.y;
@@ -121,6 +121,9 @@ VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
     if (nonfinite(s)) st |= ST_NONFINITE;
     uint j;
     REAL h;
+    // The keys of the guessed segment, read with its times (see below).
+    uint jg = 0xFFFFFFFFu;
+    VEC4 g0 = VEC4(0), g1 = VEC4(0);
     if (k1 - k0 == 1u) {
         j = k0;
         h = REAL(0);
@@ -136,18 +139,23 @@ VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
     } else {
         // The segment: a guess from evenly spaced keys, then binary search
         // in what it left, keeping the times at both ends (ta <= s, and
-        // s < tb or b is the last key). r is NaN for a NaN s or an infinite
-        // span: no guess then.
+        // s < tb or b is the last key). r is NaN for a NaN s: no guess
+        // then. The guess only saves steps: any guess gives the same segment.
         uint a = k0, b = k1 - 1u;
         REAL ta = t0, tb = tl;
-        REAL r = (s - t0) / (tl - t0);
+        REAL r = (s - t0) * inv_span;
         if (r >= REAL(0) && r <= REAL(1)) {
-            uint jg = k0 + guess_index(r * REAL(b - k0), b - k0 - 1u);
+            jg = k0 + guess_index(r * REAL(b - k0), b - k0 - 1u);
+            // Both times and both keys of the guessed segment at once (jg + 1
+            // <= b is in the track): the gathers overlap, and when the guess
+            // is the segment (the usual case) its keys are at hand.
             REAL tg = key_times[jg].v[0];
+            REAL tn = key_times[jg + 1u].v[0];
+            g0 = LOAD4(keys, jg);
+            g1 = LOAD4(keys, jg + 1u);
             if (tg <= s) {
                 a = jg;
                 ta = tg;
-                REAL tn = key_times[jg + 1u].v[0];
                 if (tn > s) { b = jg + 1u; tb = tn; }
             } else {
                 b = jg;
@@ -164,8 +172,13 @@ VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
         if (!(dt > REAL(0))) st |= ST_KEY_ORDER;
         h = clamp((s - ta) / dt, REAL(0), REAL(1));
     }
+    // j1 = min(j + 1, k1 - 1) is jg + 1 when j = jg <= k1 - 2.
+    VEC4 q0 = g0, q1 = g1;
     uint j1 = min(j + 1u, k1 - 1u);
-    VEC4 q0 = LOAD4(keys, j), q1 = LOAD4(keys, j1);
+    if (j != jg) {
+        q0 = LOAD4(keys, j);
+        q1 = LOAD4(keys, j1);
+    }
     // Unit keys (the usual case) without quat_check's branches.
     bool u0 = quat_unit(q0), u1 = quat_unit(q1);
     if (!(u0 && u1)) st |= quat_check(q0, q0) | quat_check(q1, q1);
@@ -183,10 +196,33 @@ VEC4 sample_one(uint g, uint block, REAL s, out uint st) {
 }
 
 void main() {
+    // Per invocation: the tables' shape and the samples per track, read by
+    // one lane and broadcast; then per block of 256 samples its track,
+    // read again only when the block's guessed track changes (the 8
+    // blocks of an invocation span 2048 samples, mostly of one track).
+    uint nsoff = LENGTH(sample_offsets, 6);
+    uint nkoff = LENGTH(key_offsets, 5);
+    bool tables_ok = nsoff >= 2u && nkoff >= nsoff;
+    uint nkeys = min(LENGTH(key_times, 3), LENGTH(keys, 4));
+    uint tracks = max(nsoff, 1u) - 1u;
+    REAL rate = REAL(0);
+    if (tables_ok) {
+        bool elect = gl_SubgroupInvocationID == subgroupBroadcastFirst(gl_SubgroupInvocationID);
+        uint total = 0u;
+        if (elect) total = sample_offsets[tracks];
+        total = subgroupBroadcastFirst(total);
+        rate = REAL(tracks) / REAL(max(total, 1u));
+    }
+    BlockTrack bt = BlockTrack(0xFFFFFFFFu, uvec2(0u), uvec2(0u), VEC2(0), REAL(0));
     FOR_EACH_ELEMENT(i)
-        uint st;
-        uint block = pc.first + i - gl_LocalInvocationID.x;
-        VEC4 q = sample_one(pc.first + i, block, at_times[i].v[0], st);
+        uint st = ST_KEY_ORDER;
+        VEC4 q = nan4();
+        if (tables_ok) {
+            uint block = pc.first + i - gl_LocalInvocationID.x;
+            uint wt = track_guess(block, rate, tracks);
+            if (wt != bt.wt) bt = block_track(wt, nkeys);
+            q = sample_one(pc.first + i, at_times[i].v[0], bt, rate, tracks, nkeys, st);
+        }
         if ((st & ST_INVALID) != 0u) q = nan4();
 #ifdef SAMPLE_MATRIX
         VEC3 r0, r1, r2;
