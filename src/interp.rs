@@ -21,8 +21,9 @@
 //! t runs from a to the midpoint m = (a + b)/|a + b| (at 2t) or from m to
 //! b (at 2t − 1). That half arc H has cos H = |a + b|/2 ≥ cos π/4, and the
 //! weights sin((1−s)H)/sin H and sin(sH)/sin H come from Eberly's series
-//! in cos H − 1 ("A Fast and Accurate Estimate for SLERP", 2011; 7 terms
-//! in f32, 18 in f64, truncation error 2.4e-8 / 1.1e-17). So it is finite
+//! in cos H − 1 ("A Fast and Accurate Estimate for SLERP", 2011; 6 terms
+//! in f32, 16 in f64, the last one scaled for the tail as Eberly does,
+//! truncation error 8.6e-9 / 1.0e-17). So it is finite
 //! and unit for identical, nearly identical, opposite-sign and near-180°
 //! pairs, and it returns a and b exactly at t = 0 and 1. `t` outside
 //! [0, 1] is clamped (bit 512).

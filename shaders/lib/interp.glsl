@@ -78,36 +78,41 @@ VEC4 slerp_arc(VEC4 a, VEC4 b, REAL t) {
 VEC4 align(VEC4 a, VEC4 b) { return dot(a, b) < REAL(0) ? -b : b; }
 VEC4 normalized(VEC4 v) { return v / sqrt(dot(v, v)); }
 
-// One step of sin_ratios, for term I (see there): the same
-// factor of x - 1 serves both series.
-#define SIN_RATIO_TERM(I) { \
-    REAL k = xm1 * (REAL(1) / REAL((I) * (2 * (I) + 1))); \
+// One step of sin_ratios, for term I with its factor scaled by N / D (see
+// there): the same factor of x - 1 serves both series.
+#define SIN_RATIO_TERM_MU(I, N, D) { \
+    REAL k = xm1 * (REAL(N) / REAL((D) * (I) * (2 * (I) + 1))); \
     REAL i2 = REAL((I) * (I)); \
     fu = REAL(1) + (u2 - i2) * k * fu; \
     fv = REAL(1) + (v2 - i2) * k * fv; \
 }
+#define SIN_RATIO_TERM(I) SIN_RATIO_TERM_MU(I, 1, 1)
 
 // sin(uH)/sin H and sin(vH)/sin H for u, v in [0, 1], from xm1 = cos H - 1
 // with H <= pi/4, by the series in cos H - 1 of Eberly ("A Fast and Accurate
 // Estimate for SLERP", 2011): sin(uH)/sin H = u (1 + c_1 (x - 1) (1 + c_2
 // (x - 1) (1 + ...))) with c_i = (u^2 - i^2) / (i (2i + 1)), x = cos H,
 // summed inside out. Over H <= pi/4 each term is at most ~0.14 of the one
-// before; measured against 40-digit sin ratios over the whole (u, H) square
-// the truncation error is 2.4e-8 after 7 terms (f32) and 1.1e-17 after 18
-// (f64), below the rounding of the result. Exactly u at x = 1, exactly 0
-// at u = 0 and 1 at u = 1 (c_1 vanishes). Only multiplies and adds: no
-// division, square root or branch.
+// before, and, as Eberly does, the last term's factor is scaled by mu to
+// stand for the tail: 6 terms with mu = 23/20 in f32, 16 with mu = 93/80 in
+// f64 (fitted against 40-digit sin ratios over the whole (u, H) square:
+// truncation error 8.6e-9 and 1.0e-17, below the rounding of the result;
+// without mu it takes 7 and 18 terms). Exactly u at x = 1, exactly 0 at
+// u = 0 and 1 at u = 1 (c_1 vanishes). Only multiplies and adds: no
+// division, square root or branch. Twin: src/cpu/interp.rs.
 void sin_ratios(REAL u, REAL v, REAL xm1, out REAL fu, out REAL fv) {
     REAL u2 = u * u, v2 = v * v;
     fu = REAL(1);
     fv = REAL(1);
 #ifdef ORIENT_F64
-    SIN_RATIO_TERM(18) SIN_RATIO_TERM(17) SIN_RATIO_TERM(16) SIN_RATIO_TERM(15)
-    SIN_RATIO_TERM(14) SIN_RATIO_TERM(13) SIN_RATIO_TERM(12) SIN_RATIO_TERM(11)
-    SIN_RATIO_TERM(10) SIN_RATIO_TERM(9) SIN_RATIO_TERM(8)
+    SIN_RATIO_TERM_MU(16, 93, 80) SIN_RATIO_TERM(15) SIN_RATIO_TERM(14) SIN_RATIO_TERM(13)
+    SIN_RATIO_TERM(12) SIN_RATIO_TERM(11) SIN_RATIO_TERM(10) SIN_RATIO_TERM(9)
+    SIN_RATIO_TERM(8) SIN_RATIO_TERM(7) SIN_RATIO_TERM(6)
+#else
+    SIN_RATIO_TERM_MU(6, 23, 20)
 #endif
-    SIN_RATIO_TERM(7) SIN_RATIO_TERM(6) SIN_RATIO_TERM(5) SIN_RATIO_TERM(4)
-    SIN_RATIO_TERM(3) SIN_RATIO_TERM(2) SIN_RATIO_TERM(1)
+    SIN_RATIO_TERM(5) SIN_RATIO_TERM(4) SIN_RATIO_TERM(3) SIN_RATIO_TERM(2)
+    SIN_RATIO_TERM(1)
     fu *= u;
     fv *= v;
 }

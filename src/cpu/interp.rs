@@ -83,16 +83,22 @@ crate::cpu::twin! {
 
     fn normalized(v: V4) -> V4 { v / v.dot(v).sqrt() }
 
-    /// Terms of the [`sin_ratios`] series: 7 (f32), 18 (f64).
-    pub const SIN_RATIO_TERMS: usize = if F64 { 18 } else { 7 };
+    /// Terms of the [`sin_ratios`] series: 6 (f32), 16 (f64).
+    pub const SIN_RATIO_TERMS: usize = if F64 { 16 } else { 6 };
+    /// The last term's factor is scaled by μ = N / D to stand for the tail
+    /// (Eberly's correction): 23/20 (f32), 93/80 (f64), fitted against
+    /// 40-digit sin ratios.
+    const SIN_RATIO_MU: (u32, u32) = if F64 { (93, 80) } else { (23, 20) };
 
-    /// (i², 1 / (i (2i + 1))) for i from [`SIN_RATIO_TERMS`] down to 1.
+    /// (i², μᵢ / (i (2i + 1))) for i from [`SIN_RATIO_TERMS`] down to 1,
+    /// μᵢ = μ for the first (the last term), else 1.
     const SIN_RATIO_TABLE: [(R, R); SIN_RATIO_TERMS] = {
         let mut table = [(0.0, 0.0); SIN_RATIO_TERMS];
         let mut j = 0;
         while j < SIN_RATIO_TERMS {
             let i = (SIN_RATIO_TERMS - j) as u32;
-            table[j] = ((i * i) as R, 1.0 / (i * (2 * i + 1)) as R);
+            let (n, d) = if j == 0 { SIN_RATIO_MU } else { (1, 1) };
+            table[j] = ((i * i) as R, n as R / (d * i * (2 * i + 1)) as R);
             j += 1;
         }
         table
@@ -102,9 +108,9 @@ crate::cpu::twin! {
     /// `xm1` = cos H − 1 with H ≤ π/4: Eberly's series in cos H − 1 ("A Fast
     /// and Accurate Estimate for SLERP", 2011), sin(uH)/sin H = u (1 + c₁ (x
     /// − 1) (1 + c₂ (x − 1) (1 + …))) with cᵢ = (u² − i²) / (i (2i + 1)),
-    /// summed inside out over [`SIN_RATIO_TERMS`] terms (truncation error
-    /// 2.4e-8 in f32, 1.1e-17 in f64 over the whole square; see
-    /// sin_ratios in interp.glsl). Exactly u at x = 1, 0 at u = 0, 1 at u = 1.
+    /// summed inside out over [`SIN_RATIO_TERMS`] terms, the last one's
+    /// factor scaled by μ (truncation error 8.6e-9 in f32, 1.0e-17 in f64
+    /// over the whole square; see sin_ratios in interp.glsl). Exactly u at x = 1, 0 at u = 0, 1 at u = 1.
     #[inline(always)]
     pub fn sin_ratios(u: R, v: R, xm1: R) -> (R, R) {
         let (u2, v2) = (u * u, v * v);
