@@ -67,10 +67,10 @@ VEC2 end_times(uvec2 k) {
 
 // The track of a block of 256 consecutive samples: the one that holds
 // them if every track had the same number of samples (wt), its sample
-// range, its keys (span), their end times and 1 / (last - first time). Everything in it is the same for
-// the whole subgroup, so one lane reads it and broadcasts it: lavapipe
-// loads per lane even at a uniform address. (subgroupElect, which naga
-// cannot read yet, as the first active lane.)
+// range, its keys (span), their end times and 1 / (last - first time).
+// Everything in it is the same for the whole subgroup, so one lane reads
+// it and broadcasts it: lavapipe loads per lane even at a uniform address.
+// (subgroupElect, which naga cannot read yet, as the first active lane.)
 struct BlockTrack { uint wt; uvec2 samples; uvec2 span; VEC2 times; REAL inv_span; };
 
 BlockTrack block_track(uint wt, uint nkeys) {
