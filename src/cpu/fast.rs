@@ -78,12 +78,13 @@ crate::cpu::twin! {
     }
 
     /// `N` points (3 scalars each) by the row-major matrix `m`, plus their
-    /// translations `ts` (3 scalars for a shared one, else 3 per point):
+    /// translations `ts` (with `TS` one shared, 3 scalars, else 3 per
+    /// point; a compile-time choice, which made the shared case 1.3x):
     /// a non-finite point or translation sets
     /// NONFINITE and gives NaN; every status also carries `st_base` (the
     /// rotation's own bits, never invalid here).
     #[inline(always)]
-    fn affine<const N: usize>(
+    fn affine<const N: usize, const TS: bool>(
         m: &[R; 9],
         p: &[R],
         ts: &[R],
@@ -92,7 +93,7 @@ crate::cpu::twin! {
         st_base: u32,
     ) {
         let [x, y, z] = gather::<N, 3>(p);
-        let t = lanes::<N, 3>(ts, ts.len() == 3);
+        let t = lanes::<N, 3>(ts, TS);
         let o = &mut o[..3 * N];
         let st = &mut st[..N];
         for j in 0..N {
@@ -110,8 +111,9 @@ crate::cpu::twin! {
 
     /// The translations of elements `first..first + n`: a shared one
     /// (zeros without any), or the range's own scalars when there is one
-    /// per element; the lane functions tell the two apart by length (in a
-    /// block of one both hold 3 scalars, and mean the same).
+    /// per element; the lane functions are told which at compile time
+    /// (their `TS`; in a block of one both hold 3 scalars, and mean the
+    /// same).
     fn translations<'a>(trans: Option<Arg<'a, R>>, first: usize, n: usize) -> ([R; 3], Option<&'a [R]>) {
         match trans {
             Some(t) if t.broadcast => ([t.data[0], t.data[1], t.data[2]], None),
@@ -131,6 +133,23 @@ crate::cpu::twin! {
         first: usize,
         st_base: u32,
     ) {
+        if trans.broadcast {
+            affine_range::<true>(m, points, trans, out, status, first, st_base)
+        } else {
+            affine_range::<false>(m, points, trans, out, status, first, st_base)
+        }
+    }
+
+    /// [`affine_all`] with the translation shared (`TS`) or per point.
+    fn affine_range<const TS: bool>(
+        m: &[R; 9],
+        points: &[R],
+        trans: Arg<'_, R>,
+        out: &mut [R],
+        status: &mut [u32],
+        first: usize,
+        st_base: u32,
+    ) {
         let n = status.len();
         let pts = &points[first * 3..(first + n) * 3];
         let (one, each) = translations(Some(trans), first, n);
@@ -139,12 +158,12 @@ crate::cpu::twin! {
         for b in 0..blocks {
             let r = b * w..(b + 1) * w;
             let t = each.map_or(&one[..], |e| &e[r.clone()]);
-            affine::<LANES>(m, &pts[r.clone()], t, &mut out[r], &mut status[b * LANES..(b + 1) * LANES], st_base);
+            affine::<LANES, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[b * LANES..(b + 1) * LANES], st_base);
         }
         for i in blocks * LANES..n {
             let r = 3 * i..3 * i + 3;
             let t = each.map_or(&one[..], |e| &e[r.clone()]);
-            affine::<1>(m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
+            affine::<1, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
         }
     }
 
@@ -206,13 +225,14 @@ crate::cpu::twin! {
     }
 
     /// `N` points by quaternions plus their translations `ts` when `ADD`
-    /// (3 scalars for a shared one, else 3 per point). With
+    /// (with `TS` one shared, 3 scalars, else 3 per point; a compile-time
+    /// choice, which made the shared case 1.3x). With
     /// `SHARED`, `qs` is one quaternion already through [`normalize`] with
     /// |q|² `shared_n2`; else 4 raw scalars (x y z w) per point. Returns
     /// whether any lane must be redone by the twin (see [`undecided`]),
     /// and which.
     #[inline(always)]
-    fn quat_lanes<const N: usize, const ADD: bool, const SHARED: bool>(
+    fn quat_lanes<const N: usize, const ADD: bool, const SHARED: bool, const TS: bool>(
         p: &[R],
         qs: &[R],
         shared_n2: R,
@@ -227,7 +247,7 @@ crate::cpu::twin! {
             normalize_lanes(gather::<N, 4>(qs))
         };
         let [bx, by, bz, w] = q;
-        let t = if ADD { lanes::<N, 3>(ts, ts.len() == 3) } else { [[0.0; N]; 3] };
+        let t = if ADD { lanes::<N, 3>(ts, TS) } else { [[0.0; N]; 3] };
         let o = &mut o[..3 * N];
         let st = &mut st[..N];
         let mut redo = [false; N];
@@ -297,18 +317,26 @@ crate::cpu::twin! {
             if undecided(n2) {
                 return false;
             }
-            quat_range::<ADD, true>(kernel, ins, &u, n2, out, status, first)
+            if ADD && ins[2].broadcast {
+                quat_range::<ADD, true, true>(kernel, ins, &u, n2, out, status, first)
+            } else {
+                quat_range::<ADD, true, false>(kernel, ins, &u, n2, out, status, first)
+            }
         } else {
             let n = status.len();
             let qs = &ins[1].data[first * 4..(first + n) * 4];
-            quat_range::<ADD, false>(kernel, ins, qs, 0.0, out, status, first)
+            if ADD && ins[2].broadcast {
+                quat_range::<ADD, false, true>(kernel, ins, qs, 0.0, out, status, first)
+            } else {
+                quat_range::<ADD, false, false>(kernel, ins, qs, 0.0, out, status, first)
+            }
         }
         true
     }
 
     /// [`quat_all`] with `qs` as [`quat_lanes`] takes it (the range's
     /// quaternions, or the one normalized shared one).
-    fn quat_range<const ADD: bool, const SHARED: bool>(
+    fn quat_range<const ADD: bool, const SHARED: bool, const TS: bool>(
         kernel: crate::Kernel,
         ins: &[Arg<'_, R>],
         qs: &[R],
@@ -329,7 +357,7 @@ crate::cpu::twin! {
             let lanes = b * LANES..(b + 1) * LANES;
             let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
             let q = q_at(lanes.start, lanes.end);
-            let (any, lane) = quat_lanes::<LANES, ADD, SHARED>(&pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
+            let (any, lane) = quat_lanes::<LANES, ADD, SHARED, TS>(&pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
             if any {
                 for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
                     let local = lanes.start + j;
@@ -340,7 +368,7 @@ crate::cpu::twin! {
         for i in blocks * LANES..n {
             let r = 3 * i..3 * i + 3;
             let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
-            if quat_lanes::<1, ADD, SHARED>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
+            if quat_lanes::<1, ADD, SHARED, TS>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
                 redo(kernel, 0, ins, out, status, first + i, i);
             }
         }
