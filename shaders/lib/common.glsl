@@ -174,6 +174,8 @@ const REAL ORTHO_TOL = REAL(1e-9);
 const REAL UNIT_TOL = REAL(1e-5);
 const REAL ORTHO_TOL = REAL(1e-4);
 #endif
+// Whether |v|^2 = n2 is unit within UNIT_TOL (false for NaN or infinity).
+bool unit_norm2(REAL n2) { return abs(n2 - REAL(1)) <= UNIT_TOL; }
 
 // NaN is built at run time (from a push constant, masked to 0):
 // glslang would fold a constant NaN into a literal, which naga rejects.

@@ -22,7 +22,7 @@ VEC3 quat_rotate(VEC4 q, VEC3 v) {
 // Whether quat_check(q, unit) would return 0 with unit = q: |q|^2 within
 // UNIT_TOL of 1 (a non-finite or overflowing q makes the difference NaN or
 // infinite, and the comparison false). No branch: the kernels' usual case.
-bool quat_unit(VEC4 q) { return abs(dot(q, q) - REAL(1)) <= UNIT_TOL; }
+bool quat_unit(VEC4 q) { return unit_norm2(dot(q, q)); }
 
 // Checks a quaternion read as a rotation and returns its status bits;
 // `unit` receives the normalized quaternion (NaN when invalid).
@@ -40,7 +40,7 @@ uint quat_check(VEC4 q, out VEC4 unit) {
     // A branch, not a select: lanes that skip it (unit input, the usual
     // case) then cost no square root and no divisions.
     unit = q;
-    if (abs(n2 - REAL(1)) <= UNIT_TOL) return 0u;
+    if (unit_norm2(n2)) return 0u;
     unit = q / sqrt(n2);
     return ST_NON_UNIT;
 }

@@ -172,7 +172,8 @@ uint rep_to_quat(uint flags, uint w, VEC3 e0, VEC3 e1, VEC3 e2, out VEC4 q) {
             q = VEC4(0, 0, 0, 1);
             return 0u;
         }
-        if (abs(n2 - REAL(1)) > UNIT_TOL) st = ST_NON_UNIT;
+        // n2 is finite or +infinity here (e0 is finite).
+        if (!unit_norm2(n2)) st = ST_NON_UNIT;
         REAL s, c;
         sincos_poly(REAL(0.5) * angle, s, c);
         q = VEC4(e0 * (s / sqrt(n2)), c);

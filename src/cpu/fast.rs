@@ -79,7 +79,7 @@ crate::cpu::twin! {
 
     /// `N` points (3 scalars each) by the row-major matrix `m`, plus their
     /// translations `ts` (with `TS` one shared, 3 scalars, else 3 per
-    /// point; a compile-time choice, which made the shared case 1.3x):
+    /// point; a compile-time choice: the shared case 1.1-1.2x):
     /// a non-finite point or translation sets
     /// NONFINITE and gives NaN; every status also carries `st_base` (the
     /// rotation's own bits, never invalid here).
@@ -122,26 +122,10 @@ crate::cpu::twin! {
         }
     }
 
-    /// Every point of `status`'s range by one matrix: blocks of LANES, then
-    /// the tail one point at a time through the same function.
-    fn affine_all(
-        m: &[R; 9],
-        points: &[R],
-        trans: Arg<'_, R>,
-        out: &mut [R],
-        status: &mut [u32],
-        first: usize,
-        st_base: u32,
-    ) {
-        if trans.broadcast {
-            affine_range::<true>(m, points, trans, out, status, first, st_base)
-        } else {
-            affine_range::<false>(m, points, trans, out, status, first, st_base)
-        }
-    }
-
-    /// [`affine_all`] with the translation shared (`TS`) or per point.
-    fn affine_range<const TS: bool>(
+    /// Every point of `status`'s range by one matrix, its translation shared
+    /// (`TS`) or per point: blocks of LANES, then the tail one point at a
+    /// time through the same function.
+    fn affine_all<const TS: bool>(
         m: &[R; 9],
         points: &[R],
         trans: Arg<'_, R>,
@@ -226,7 +210,7 @@ crate::cpu::twin! {
 
     /// `N` points by quaternions plus their translations `ts` when `ADD`
     /// (with `TS` one shared, 3 scalars, else 3 per point; a compile-time
-    /// choice, which made the shared case 1.3x). With
+    /// choice: the shared case 1.1-1.2x). With
     /// `SHARED`, `qs` is one quaternion already through [`normalize`] with
     /// |q|² `shared_n2`; else 4 raw scalars (x y z w) per point. Returns
     /// whether any lane must be redone by the twin (see [`undecided`]),
@@ -317,19 +301,13 @@ crate::cpu::twin! {
             if undecided(n2) {
                 return false;
             }
-            if ADD && ins[2].broadcast {
-                quat_range::<ADD, true, true>(kernel, ins, &u, n2, out, status, first)
-            } else {
-                quat_range::<ADD, true, false>(kernel, ins, &u, n2, out, status, first)
-            }
+            let f = if ADD && ins[2].broadcast { quat_range::<ADD, true, true> } else { quat_range::<ADD, true, false> };
+            f(kernel, ins, &u, n2, out, status, first)
         } else {
             let n = status.len();
             let qs = &ins[1].data[first * 4..(first + n) * 4];
-            if ADD && ins[2].broadcast {
-                quat_range::<ADD, false, true>(kernel, ins, qs, 0.0, out, status, first)
-            } else {
-                quat_range::<ADD, false, false>(kernel, ins, qs, 0.0, out, status, first)
-            }
+            let f = if ADD && ins[2].broadcast { quat_range::<ADD, false, true> } else { quat_range::<ADD, false, false> };
+            f(kernel, ins, qs, 0.0, out, status, first)
         }
         true
     }
@@ -390,7 +368,8 @@ crate::cpu::twin! {
                     let t_ok = !ins[2].broadcast || load3(&ins[2].data[..3]).is_finite();
                     if st_base & INVALID == 0 && t_ok {
                         let rows: [R; 9] = ins[1].data[..9].try_into().expect("nine scalars");
-                        return affine_all(&rows, ins[0].data, ins[2], outs[0], st, first, st_base);
+                        let f = if ins[2].broadcast { affine_all::<true> } else { affine_all::<false> };
+                        return f(&rows, ins[0].data, ins[2], outs[0], st, first, st_base);
                     }
                 }
             } else {

@@ -110,7 +110,8 @@ crate::cpu::twin! {
     /// − 1) (1 + c₂ (x − 1) (1 + …))) with cᵢ = (u² − i²) / (i (2i + 1)),
     /// summed inside out over [`SIN_RATIO_TERMS`] terms, the last one's
     /// factor scaled by μ (truncation error 8.6e-9 in f32, 1.0e-17 in f64
-    /// over the whole square; see sin_ratios in interp.glsl). Exactly u at x = 1, 0 at u = 0, 1 at u = 1.
+    /// over the whole square; see sin_ratios in interp.glsl). Exactly u at
+    /// x = 1, 0 at u = 0, 1 at u = 1.
     #[inline(always)]
     pub fn sin_ratios(u: R, v: R, xm1: R) -> (R, R) {
         let (u2, v2) = (u * u, v * v);
