@@ -85,12 +85,17 @@ fn chunk_boundaries_with_lowered_limits() {
         }
     }
     // A 100-matrix binding limit: matrices (9 x 8 bytes in f64) set the
-    // chunk; a packed kernel keeps a word of slack for its rounded ranges.
+    // chunk; a packed kernel (matrices read or written as words) keeps a
+    // word of slack for its rounded ranges.
     let engine = gpu(EngineConfig {
         max_storage_buffer_range: Some(72 * 100),
         ..Default::default()
     });
-    for (kernel, chunk) in [(Kernel::MatrixToQuat, 100), (Kernel::QuatToMatrix, 99)] {
+    for (kernel, chunk) in [
+        (Kernel::ConvertMat3Quat, 100),
+        (Kernel::MatrixToQuat, 99),
+        (Kernel::QuatToMatrix, 99),
+    ] {
         assert_eq!(engine.chunk_elements::<f64>(kernel), Some(chunk));
         for n in [chunk - 1, chunk, chunk + 1, 3 * chunk + 1] {
             let inputs = kernel_inputs::<f64>(kernel, n, 3);

@@ -18,15 +18,19 @@
 // Checks a matrix read as a rotation: non-finite, singular, reflection,
 // non-orthogonal (see the thresholds in common.glsl).
 uint matrix_check(VEC3 r0, VEC3 r1, VEC3 r2) {
-    if (nonfinite3(r0) || nonfinite3(r1) || nonfinite3(r2)) return ST_NONFINITE;
+    // Every test is computed and the first that applies picked by selects,
+    // in the order non-finite, singular, reflection, non-orthogonal: no
+    // branch. (Non-finite rows make det and e NaN or infinite, whose
+    // comparisons the non-finite test then overrides.)
     REAL det = dot(r0, cross(r1, r2));
-    if (abs(det) < SINGULAR_TOL) return ST_SINGULAR;
-    if (det < REAL(0)) return ST_REFLECTION;
     // M M^T = I is equivalent to M^T M = I for square M; rows are at hand.
     REAL e = max(max(abs(dot(r0, r0) - REAL(1)), abs(dot(r1, r1) - REAL(1))),
                  abs(dot(r2, r2) - REAL(1)));
     e = max(e, max(max(abs(dot(r0, r1)), abs(dot(r0, r2))), abs(dot(r1, r2))));
-    return e > ORTHO_TOL ? ST_NON_ORTHOGONAL : 0u;
+    uint st = e > ORTHO_TOL ? ST_NON_ORTHOGONAL : 0u;
+    st = det < REAL(0) ? ST_REFLECTION : st;
+    st = abs(det) < SINGULAR_TOL ? ST_SINGULAR : st;
+    return nonfinite3(r0) || nonfinite3(r1) || nonfinite3(r2) ? ST_NONFINITE : st;
 }
 
 // Largest-pivot (Shepperd) matrix to quaternion: picks the biggest of
@@ -40,20 +44,17 @@ VEC4 matrix_to_quat(VEC3 r0, VEC3 r1, VEC3 r2) {
     REAL m10 = r1.x, m11 = r1.y, m12 = r1.z;
     REAL m20 = r2.x, m21 = r2.y, m22 = r2.z;
     REAL tr = m00 + m11 + m22;
-    VEC4 q;
-    if (tr >= m00 && tr >= m11 && tr >= m22) {
-        REAL s = REAL(1) + tr;
-        q = VEC4(m21 - m12, m02 - m20, m10 - m01, s);
-    } else if (m00 >= m11 && m00 >= m22) {
-        REAL s = REAL(1) + m00 - m11 - m22;
-        q = VEC4(s, m01 + m10, m02 + m20, m21 - m12);
-    } else if (m11 >= m22) {
-        REAL s = REAL(1) + m11 - m00 - m22;
-        q = VEC4(m01 + m10, s, m12 + m21, m02 - m20);
-    } else {
-        REAL s = REAL(1) + m22 - m00 - m11;
-        q = VEC4(m02 + m20, m12 + m21, s, m10 - m01);
-    }
+    // The four candidates' components, then the pivot's picked by selects
+    // (lanes of one vector take different pivots on general input).
+    REAL d0 = m21 - m12, d1 = m02 - m20, d2 = m10 - m01;
+    REAL a01 = m01 + m10, a02 = m02 + m20, a12 = m12 + m21;
+    bool pw = tr >= m00 && tr >= m11 && tr >= m22;
+    bool px = !pw && m00 >= m11 && m00 >= m22;
+    bool py = !pw && !px && m11 >= m22;
+    VEC4 q = VEC4(a02, a12, REAL(1) + m22 - m00 - m11, d2);
+    q = py ? VEC4(a01, REAL(1) + m11 - m00 - m22, a12, d1) : q;
+    q = px ? VEC4(REAL(1) + m00 - m11 - m22, a01, a02, d0) : q;
+    q = pw ? VEC4(d0, d1, d2, REAL(1) + tr) : q;
     return q * inversesqrt(dot(q, q));
 }
 

@@ -70,8 +70,8 @@ uint element(uint g, uint j) { return min(4u * g + j, pc.count - 1u); }
 // one matrix is words 0-2). The tail group's missing words repeat the last
 // one (no branch per word): they fill lanes whose results land nowhere.
 // Measured: packing matrices pays where they are written (quat_to_matrix
-// 1.2-1.3x), not where they are read (matrix_to_quat 0.85-1.0x, so it is
-// not packed; rigid_matrix about the same either way).
+// 1.2-1.3x) and, once the pivot was picked by selects, where they are read
+// (matrix_to_quat 1.1-1.15x; rigid_matrix about the same either way).
 #define LOAD_GROUP9(BUF, K, G, R0, R1, R2) \
     if (((pc.bcast >> K) & 1u) != 0u) { \
         VEC3 r0_, r1_, r2_; \
