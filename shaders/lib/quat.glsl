@@ -27,8 +27,13 @@ bool quat_unit(VEC4 q) { return unit_norm2(dot(q, q)); }
 // Checks a quaternion read as a rotation and returns its status bits;
 // `unit` receives the normalized quaternion (NaN when invalid).
 uint quat_check(VEC4 q, out VEC4 unit) {
-    if (nonfinite4(q)) { unit = nan4(); return ST_NONFINITE; }
+    // The usual case first, in one branch: |q|^2 within UNIT_TOL of 1
+    // (which a non-finite, zero or overflowing q never is). Lanes that
+    // take it cost no square root and no divisions.
     REAL n2 = dot(q, q);
+    unit = q;
+    if (unit_norm2(n2)) return 0u;
+    if (nonfinite4(q)) { unit = nan4(); return ST_NONFINITE; }
     if (n2 < ZERO_NORM2) { unit = nan4(); return ST_ZERO_NORM; }
     if (nonfinite(n2)) {
         // |q|^2 overflowed (components above ~1.8e19 in f32): normalize the
@@ -37,10 +42,6 @@ uint quat_check(VEC4 q, out VEC4 unit) {
         unit = s / sqrt(dot(s, s));
         return ST_NON_UNIT;
     }
-    // A branch, not a select: lanes that skip it (unit input, the usual
-    // case) then cost no square root and no divisions.
-    unit = q;
-    if (unit_norm2(n2)) return 0u;
     unit = q / sqrt(n2);
     return ST_NON_UNIT;
 }
