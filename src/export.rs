@@ -16,12 +16,13 @@
 //! to place each sample in its track), which HLSL receives as a constant
 //! buffer at `b0, space1`;
 //! workgroups of `workgroup_size`, each invocation handling
-//! `elems_per_invocation` elements (1 for the keyframe-sampling kernels,
-//! 8 for the rest). The packed kernels (`"packed_words": true`) read and
-//! write their 3-vector and matrix bindings as 4-scalar words (4 points in
-//! 3 words, 4 matrices in 9) and their status as 4-word vectors, so each
-//! binding's range is rounded up to a whole 4-scalar word. Dispatch
-//! `count.div_ceil(workgroup_size * elems_per_invocation)` workgroups. A kernel whose description says `"subgroups": true` (the
+//! `elems_per_invocation` elements (8 for every kernel). The packed kernels
+//! (`"packed_words": true`) read and write their 3-vector and matrix
+//! bindings as 4-scalar words (4 points in 3 words, 4 matrices in 9) and
+//! their status as 4-word vectors, so each binding's range is rounded up
+//! to a whole 4-scalar word. Dispatch
+//! `count.div_ceil(workgroup_size * elems_per_invocation)` workgroups. A
+//! kernel whose description says `"subgroups": true` (the
 //! keyframe-sampling ones) uses subgroup broadcasts: wgpu's `SUBGROUP`
 //! feature, Metal's SIMD-group functions, HLSL's wave intrinsics, Vulkan's
 //! subgroup ballot.

@@ -366,7 +366,8 @@ macro_rules! kernel_table {
             }
 
             /// Whether the kernel is packed (`rotate`, `rigid_quat`,
-            /// `rigid_matrix`, `quat_to_matrix`, `matrix_to_quat`): its 3-vector and matrix
+            /// `rigid_matrix`, `quat_to_matrix`, `matrix_to_quat`,
+            /// `compose`): its 3-vector and matrix
             /// bindings are read and written as vec4 words (4 points in 3,
             /// 4 matrices in 9), and its status as uvec4 words (see
             /// `shaders/lib/packed.glsl`), and every binding's byte range
