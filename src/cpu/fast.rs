@@ -3,7 +3,8 @@
 //!
 //! The loops work on blocks of [`LANES`] points written as fixed-length
 //! loops over plain arrays, which the compiler vectorizes (safe code, no
-//! intrinsics); the tail runs the very same function with one lane, so the
+//! intrinsics; the point loops are compiled for AVX2 too and pick it at
+//! run time where the CPU has it); the tail runs the very same function with one lane, so the
 //! result of a point never depends on where a thread's range starts.
 //!
 //! - `rotate` and `rigid_quat`, with one quaternion or one per point:
@@ -57,6 +58,20 @@ crate::cpu::twin! {
                 all(crate::Kernel::$kernel, 0, $lanes::<LANES>, $lanes::<1>, ins, outs[0], st, first)
             }
         };
+    }
+
+    /// Runs a lane loop (an `#[inline(always)]` closure) compiled for the
+    /// widest instruction set pulp finds on this CPU at run time (x86-64-v3:
+    /// AVX2 and FMA; else the baseline, SSE2 on x86-64): safe code, and the
+    /// same results bit for bit (Rust never contracts a multiply and an
+    /// add into an FMA). What the loop calls per block is
+    /// `#[inline(always)]`, so it is compiled for that set too; the rare
+    /// redo through the twin is not. Used by the point loops ([`quat_range`],
+    /// [`affine_all`]): 1.1-1.3x at 1 M back to back. The other lane loops
+    /// measured 0.4-1.0x under it (power 0.37x), so they keep the baseline.
+    #[inline(always)]
+    fn simd<T>(f: impl FnOnce() -> T) -> T {
+        pulp::Arch::new().dispatch(f)
     }
 
     /// +0 for a finite `x`, NaN for an infinite or NaN one: summed over an
@@ -139,16 +154,18 @@ crate::cpu::twin! {
         let (one, each) = translations(Some(trans), first, n);
         let w = 3 * LANES;
         let blocks = n / LANES;
-        for b in 0..blocks {
-            let r = b * w..(b + 1) * w;
-            let t = each.map_or(&one[..], |e| &e[r.clone()]);
-            affine::<LANES, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[b * LANES..(b + 1) * LANES], st_base);
-        }
-        for i in blocks * LANES..n {
-            let r = 3 * i..3 * i + 3;
-            let t = each.map_or(&one[..], |e| &e[r.clone()]);
-            affine::<1, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
-        }
+        simd(#[inline(always)] || {
+            for b in 0..blocks {
+                let r = b * w..(b + 1) * w;
+                let t = each.map_or(&one[..], |e| &e[r.clone()]);
+                affine::<LANES, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[b * LANES..(b + 1) * LANES], st_base);
+            }
+            for i in blocks * LANES..n {
+                let r = 3 * i..3 * i + 3;
+                let t = each.map_or(&one[..], |e| &e[r.clone()]);
+                affine::<1, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
+            }
+        })
     }
 
     /// Whether quat_check on |q|² = `n2` needs the twin: not finite, near
@@ -330,26 +347,28 @@ crate::cpu::twin! {
         let q_at = |a: usize, b: usize| if SHARED { qs } else { &qs[4 * a..4 * b] };
         let w = 3 * LANES;
         let blocks = n / LANES;
-        for b in 0..blocks {
-            let r = b * w..(b + 1) * w;
-            let lanes = b * LANES..(b + 1) * LANES;
-            let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
-            let q = q_at(lanes.start, lanes.end);
-            let (any, lane) = quat_lanes::<LANES, ADD, SHARED, TS>(&pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
-            if any {
-                for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
-                    let local = lanes.start + j;
-                    redo(kernel, 0, ins, out, status, first + local, local);
+        simd(#[inline(always)] || {
+            for b in 0..blocks {
+                let r = b * w..(b + 1) * w;
+                let lanes = b * LANES..(b + 1) * LANES;
+                let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
+                let q = q_at(lanes.start, lanes.end);
+                let (any, lane) = quat_lanes::<LANES, ADD, SHARED, TS>(&pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
+                if any {
+                    for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
+                        let local = lanes.start + j;
+                        redo(kernel, 0, ins, out, status, first + local, local);
+                    }
                 }
             }
-        }
-        for i in blocks * LANES..n {
-            let r = 3 * i..3 * i + 3;
-            let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
-            if quat_lanes::<1, ADD, SHARED, TS>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
-                redo(kernel, 0, ins, out, status, first + i, i);
+            for i in blocks * LANES..n {
+                let r = 3 * i..3 * i + 3;
+                let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
+                if quat_lanes::<1, ADD, SHARED, TS>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
+                    redo(kernel, 0, ins, out, status, first + i, i);
+                }
             }
-        }
+        })
     }
 
     /// A point kernel: a shared matrix through [`affine_all`] (when it is
