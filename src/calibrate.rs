@@ -4,10 +4,16 @@
 //!
 //! Measurement (the first `Auto` call of a kernel with at least
 //! [`MIN_GPU_N`] elements, when no cached value exists): both backends run
-//! the kernel on 2^16 and 2^20 seeded elements (one warm-up, then the best
-//! of five), a line `a + b n` is fitted to each, and the crossover is
-//! where they meet (never, if the GPU's slope is not smaller). This costs
-//! 0.2 to 1 s per kernel (and option word) on lavapipe, once.
+//! the kernel on 2^16, 2^18 and 2^20 seeded elements (one warm-up, then
+//! the best of five). The crossover is the smallest measured size from
+//! which the GPU is faster at every larger one, placed between it and the
+//! size below by the two backends' lines through those points; below 2^16
+//! and above 2^20 it is extrapolated by the nearest two points' lines
+//! (never, if the GPU's slope is not smaller). The middle size keeps a
+//! crossover near 2^16, where both take about as long and two points'
+//! lines went wrong by 30x, from being extrapolated across the sizes
+//! people run. This costs 0.3 to 1.2 s per kernel (and option word) on
+//! lavapipe, once.
 //!
 //! Cache: `$ORIENT_CACHE_DIR`, else `$XDG_CACHE_HOME/orient`, else
 //! `$HOME/.cache/orient`, file `calibration-v2.txt`, one line per kernel,
@@ -32,6 +38,12 @@ use crate::{Backend, Engine, Real};
 pub const MIN_GPU_N: usize = 4096;
 
 const FILE: &str = "calibration-v2.txt";
+
+/// Part of the cache key: a change of the measurement below measures again.
+const METHOD: &str = "three-sizes";
+
+/// The job sizes the calibration measures.
+const SIZES: [usize; 3] = [1 << 16, 1 << 18, 1 << 20];
 
 /// Cached crossovers (kernel name, f64) → element count.
 pub(crate) struct Calibration {
@@ -65,7 +77,8 @@ impl Calibration {
         let key = format!(
             "{:016x}",
             fnv(&format!(
-                "{}|{}|{}|{}|{}",
+                "{}|{}|{}|{}|{}|{}",
+                METHOD,
                 env!("CARGO_PKG_VERSION"),
                 env!("ORIENT_CODE_HASH"),
                 var("ORIENT_DEVICE"),
@@ -252,11 +265,10 @@ pub(crate) fn measure<R: Real>(
     flags: u32,
     broadcast: &[bool],
 ) -> u64 {
-    let (n1, n2) = (1usize << 16, 1usize << 20);
     let spec = kernel.spec();
-    let fit = |backend: Backend| -> Option<(f64, f64)> {
-        let mut t = [0.0; 2];
-        for (i, &n) in [n1, n2].iter().enumerate() {
+    let times = |backend: Backend| -> Option<[f64; 3]> {
+        let mut t = [0.0; 3];
+        for (i, &n) in SIZES.iter().enumerate() {
             let ins: Vec<Vec<R>> = spec
                 .inputs
                 .iter()
@@ -265,19 +277,84 @@ pub(crate) fn measure<R: Real>(
                 .collect();
             t[i] = time(engine, backend, kernel, flags, &ins, broadcast, n)?.as_secs_f64();
         }
-        let slope = (t[1] - t[0]) / (n2 - n1) as f64;
-        Some((t[0] - slope * n1 as f64, slope))
+        Some(t)
     };
-    let (Some((ac, bc)), Some((ag, bg))) = (fit(Backend::Cpu), fit(Backend::Gpu)) else {
-        return u64::MAX;
-    };
-    if bg >= bc {
-        return u64::MAX;
+    match (times(Backend::Cpu), times(Backend::Gpu)) {
+        (Some(cpu), Some(gpu)) => crossover(&SIZES, &cpu, &gpu),
+        _ => u64::MAX,
     }
-    let cross = ((ag - ac) / (bc - bg)).max(MIN_GPU_N as f64);
+}
+
+/// The crossover from times measured at `sizes` (increasing) on the CPU
+/// and the GPU: see the module documentation. At least [`MIN_GPU_N`];
+/// `u64::MAX` for never.
+fn crossover(sizes: &[usize], cpu: &[f64], gpu: &[f64]) -> u64 {
+    let last = sizes.len() - 1;
+    // Where two lines through points i and j of each backend meet.
+    let meet = |i: usize, j: usize| -> f64 {
+        let (ni, nj) = (sizes[i] as f64, sizes[j] as f64);
+        let bc = (cpu[j] - cpu[i]) / (nj - ni);
+        let bg = (gpu[j] - gpu[i]) / (nj - ni);
+        if bg >= bc {
+            return f64::INFINITY;
+        }
+        ni + ((gpu[i] - cpu[i]) / (bc - bg))
+    };
+    // The smallest size from which the GPU wins at every larger one.
+    let from = (0..=last).rev().take_while(|&i| gpu[i] < cpu[i]).last();
+    let cross = match from {
+        // The CPU wins at the largest size: beyond it, if ever.
+        None => meet(last - 1, last).max(sizes[last] as f64),
+        // The GPU wins everywhere measured: below the smallest size.
+        Some(0) => meet(0, 1).min(sizes[0] as f64),
+        // Between the size below and this one.
+        Some(i) => meet(i - 1, i).clamp(sizes[i - 1] as f64, sizes[i] as f64),
+    };
     if cross.is_finite() {
-        cross as u64
+        cross.max(MIN_GPU_N as f64).round() as u64
     } else {
         u64::MAX
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Times of `a + b n` at the calibration sizes.
+    fn line(a: f64, b: f64) -> Vec<f64> {
+        SIZES.iter().map(|&n| a + b * n as f64).collect()
+    }
+
+    #[test]
+    fn crossover_of_two_lines() {
+        // CPU 10 ns per element; GPU 200 us + 2 ns: they meet at 25,000.
+        let cpu = line(0.0, 10e-9);
+        let gpu = line(200e-6, 2e-9);
+        assert_eq!(crossover(&SIZES, &cpu, &gpu), 25_000);
+        // Meeting at 100,000, between the first and the middle size.
+        let gpu = line(800e-6, 2e-9);
+        assert_eq!(crossover(&SIZES, &cpu, &gpu), 100_000);
+        // Beyond the largest size: 2,000,000.
+        let gpu = line(16e-3, 2e-9);
+        assert_eq!(crossover(&SIZES, &cpu, &gpu), 2_000_000);
+        // A GPU that is never faster, and one faster even at MIN_GPU_N.
+        assert_eq!(crossover(&SIZES, &cpu, &line(1e-3, 20e-9)), u64::MAX);
+        assert_eq!(crossover(&SIZES, &cpu, &line(0.0, 1e-9)), MIN_GPU_N as u64);
+    }
+
+    #[test]
+    fn crossover_follows_the_measured_sizes() {
+        // A noisy first point that a line through the outer two points
+        // alone would carry far off: the GPU loses at 2^16 and wins at
+        // 2^18 and 2^20, so the crossover lies between 2^16 and 2^18.
+        let cpu = [1.0e-3, 4.0e-3, 16.0e-3];
+        let gpu = [1.1e-3, 2.0e-3, 6.0e-3];
+        let n = crossover(&SIZES, &cpu, &gpu);
+        assert!((SIZES[0] as u64..=SIZES[1] as u64).contains(&n), "{n}");
+        // A win at 2^16 only (noise), lost at 2^18: not a crossover there.
+        let gpu = [0.9e-3, 4.5e-3, 12.0e-3];
+        let n = crossover(&SIZES, &cpu, &gpu);
+        assert!((SIZES[1] as u64..=SIZES[2] as u64).contains(&n), "{n}");
     }
 }
