@@ -1706,9 +1706,10 @@ fn write_slot(state: &State, k: usize, bytes: &[u8]) {
     let buf = state.slots[k].as_ref().expect("slot allocated");
     assert!(bytes.len() as u64 <= buf.size, "slot sized for the chunk");
     // SAFETY: `ptr` maps `size` bytes of coherent memory that no submission
-    // is using (jobs wait for their fence), and the assert keeps the copy
-    // inside it; source and destination cannot overlap.
-    unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.ptr, bytes.len()) };
+    // is using (jobs wait for their fence) and nothing else references
+    // while `state` is borrowed, and the assert keeps the slice inside it.
+    let dst = unsafe { std::slice::from_raw_parts_mut(buf.ptr, bytes.len()) };
+    copy_bytes(bytes, dst);
 }
 
 /// Copies the start of slot `k`'s mapped memory into `out`.
@@ -1717,7 +1718,26 @@ fn read_slot(state: &State, k: usize, out: &mut [u8]) {
     assert!(out.len() as u64 <= buf.size, "slot sized for the chunk");
     // SAFETY: as in `write_slot`; the fence wait and the shader-to-host
     // barrier make the kernel's writes visible here.
-    unsafe { std::ptr::copy_nonoverlapping(buf.ptr, out.as_mut_ptr(), out.len()) };
+    let src = unsafe { std::slice::from_raw_parts(buf.ptr, out.len()) };
+    copy_bytes(src, out);
+}
+
+/// Copies `src` into `dst` (equal lengths), split over the cores from
+/// 4 MiB on: one thread copies into and out of mapped memory at only
+/// 7-11 GB/s here, and the device is idle while the host copies.
+fn copy_bytes(src: &[u8], dst: &mut [u8]) {
+    const SPLIT: usize = 4 << 20;
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get().min(4));
+    if src.len() < SPLIT || threads == 1 {
+        dst.copy_from_slice(src);
+        return;
+    }
+    let per = src.len().div_ceil(threads).next_multiple_of(64);
+    std::thread::scope(|s| {
+        for (d, c) in dst.chunks_mut(per).zip(src.chunks(per)) {
+            s.spawn(move || d.copy_from_slice(c));
+        }
+    });
 }
 
 /// Destroys a buffer and frees its memory.
