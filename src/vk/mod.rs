@@ -1706,8 +1706,10 @@ fn write_slot(state: &State, k: usize, bytes: &[u8]) {
     let buf = state.slots[k].as_ref().expect("slot allocated");
     assert!(bytes.len() as u64 <= buf.size, "slot sized for the chunk");
     // SAFETY: `ptr` maps `size` bytes of coherent memory that no submission
-    // is using (jobs wait for their fence) and nothing else references
-    // while `state` is borrowed, and the assert keeps the slice inside it.
+    // is using (jobs wait for their fence) and that no other reference
+    // points into (slots are reached only through `state`, held under the
+    // engine's state mutex for the whole job), and the assert keeps the
+    // slice inside it.
     let dst = unsafe { std::slice::from_raw_parts_mut(buf.ptr, bytes.len()) };
     copy_bytes(bytes, dst);
 }
