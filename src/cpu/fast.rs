@@ -4,8 +4,9 @@
 //! The loops work on blocks of [`LANES`] points written as fixed-length
 //! loops over plain arrays, which the compiler vectorizes (safe code, no
 //! intrinsics; the point loops are compiled for AVX2 too and pick it at
-//! run time where the CPU has it); the tail runs the very same function with one lane, so the
-//! result of a point never depends on where a thread's range starts.
+//! run time where the CPU has it); the tail runs the very same function
+//! with one lane, so the result of a point never depends on where a
+//! thread's range starts.
 //!
 //! - `rotate` and `rigid_quat`, with one quaternion or one per point:
 //!   `t = 2 b × v`, then `v + w t + b × t` (the shaders' `quat_rotate`),
@@ -66,9 +67,10 @@ crate::cpu::twin! {
     /// same results bit for bit (Rust never contracts a multiply and an
     /// add into an FMA). What the loop calls per block is
     /// `#[inline(always)]`, so it is compiled for that set too; the rare
-    /// redo through the twin is not. Used by the point loops ([`quat_range`],
-    /// [`affine_all`]): 1.1-1.3x at 1 M back to back. The other lane loops
-    /// measured 0.4-1.0x under it (power 0.37x), so they keep the baseline.
+    /// redo through the twin is not. Used by the point loops
+    /// ([`quat_range`], [`affine_all`]): 1.07-1.29x at 1 M back to back.
+    /// The other lane loops measured 0.37-1.07x under it (power 0.37x,
+    /// compose 0.77x), so they keep the baseline.
     #[inline(always)]
     fn simd<T>(f: impl FnOnce() -> T) -> T {
         pulp::Arch::new().dispatch(f)
