@@ -62,7 +62,9 @@ pub struct EngineConfig {
     pub max_workgroup_count: Option<u32>,
     /// Bytes of device memory one job may hold (default: half the heap).
     pub memory_budget: Option<u64>,
-    /// Threads for [`Backend::Cpu`] (default: all cores).
+    /// Threads for [`Backend::Cpu`], and for the GPU backend's host copies
+    /// of 4 MiB and more into and out of device memory (default: all
+    /// cores).
     pub threads: Option<usize>,
     /// Fault injection for tests: every device buffer allocation larger
     /// than this many bytes fails with [`Error::OutOfMemory`], as a full
@@ -78,6 +80,15 @@ pub struct EngineConfig {
     /// [`Engine::record`] and engines on a caller's device always bind.
     /// Also on when `ORIENT_DESCRIPTOR_BINDINGS=1`.
     pub descriptor_bindings: bool,
+}
+
+impl EngineConfig {
+    /// [`threads`](Self::threads), or every core, at least 1.
+    pub(crate) fn thread_count(&self) -> usize {
+        self.threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .max(1)
+    }
 }
 
 /// A Vulkan device as `orient info` reports it.
@@ -247,10 +258,7 @@ impl Engine {
     /// is sent to it, and if that fails the CPU runs it and
     /// [`Engine::notice`] says why.
     pub fn with_config(backend: Backend, config: EngineConfig) -> Result<Engine> {
-        let threads = config
-            .threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-            .max(1);
+        let threads = config.thread_count();
         let mut config = config;
         if std::env::var("ORIENT_VALIDATION").is_ok_and(|v| v == "1") {
             config.validation = true;
@@ -279,10 +287,7 @@ impl Engine {
     pub(crate) fn with_gpu(gpu: crate::vk::Gpu, config: EngineConfig) -> Engine {
         let engine = Engine {
             backend: Backend::Gpu,
-            threads: config
-                .threads
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-                .max(1),
+            threads: config.thread_count(),
             config,
             notice: OnceLock::new(),
             gpu: OnceLock::new(),

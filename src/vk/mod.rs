@@ -560,6 +560,9 @@ struct State {
     /// set per distinct binding of caller buffers, never updated again.
     record_pools: Vec<vk::DescriptorPool>,
     record_sets: HashMap<embed::RecordKey, vk::DescriptorSet>,
+    /// Threads for host copies into and out of the slots (see
+    /// `copy_bytes`): `EngineConfig::thread_count`, at most 4.
+    copy_threads: usize,
 }
 
 // SAFETY: the raw mapped pointers in `Buffer` are only dereferenced while
@@ -665,6 +668,7 @@ impl Gpu {
                 slots: Vec::new(),
                 record_pools: Vec::new(),
                 record_sets: HashMap::new(),
+                copy_threads: config.thread_count().min(4),
             };
             let gpu_err = |s: State, e: Error| {
                 destroy_state(&device.raw, s);
@@ -1711,7 +1715,7 @@ fn write_slot(state: &State, k: usize, bytes: &[u8]) {
     // engine's state mutex for the whole job), and the assert keeps the
     // slice inside it.
     let dst = unsafe { std::slice::from_raw_parts_mut(buf.ptr, bytes.len()) };
-    copy_bytes(bytes, dst);
+    copy_bytes(bytes, dst, state.copy_threads);
 }
 
 /// Copies the start of slot `k`'s mapped memory into `out`.
@@ -1721,16 +1725,15 @@ fn read_slot(state: &State, k: usize, out: &mut [u8]) {
     // SAFETY: as in `write_slot`; the fence wait and the shader-to-host
     // barrier make the kernel's writes visible here.
     let src = unsafe { std::slice::from_raw_parts(buf.ptr, out.len()) };
-    copy_bytes(src, out);
+    copy_bytes(src, out, state.copy_threads);
 }
 
-/// Copies `src` into `dst` (equal lengths), split over the cores from
+/// Copies `src` into `dst` (equal lengths), split over `threads` from
 /// 4 MiB on: one thread copies into and out of mapped memory at only
 /// 7-11 GB/s here, and the device is idle while the host copies.
-fn copy_bytes(src: &[u8], dst: &mut [u8]) {
+fn copy_bytes(src: &[u8], dst: &mut [u8], threads: usize) {
     const SPLIT: usize = 4 << 20;
-    let threads = std::thread::available_parallelism().map_or(1, |t| t.get().min(4));
-    if src.len() < SPLIT || threads == 1 {
+    if src.len() < SPLIT || threads <= 1 {
         dst.copy_from_slice(src);
         return;
     }
@@ -1804,6 +1807,7 @@ fn empty_state() -> State {
         slots: Vec::new(),
         record_pools: Vec::new(),
         record_sets: HashMap::new(),
+        copy_threads: 1,
     }
 }
 
