@@ -141,9 +141,13 @@ impl Engine {
     /// [`Engine::run_reusing`] on buffers from [`Engine::alloc`]: on the
     /// GPU backend, when every buffer is this engine's device memory, each
     /// chunk binds ranges of them in place, so nothing is copied but the
-    /// status words (and the `tables`, once per call: they are small and
-    /// bound whole). Otherwise (other backends, other engines' buffers) it
-    /// runs on their slices.
+    /// `tables` (once per call: they are small and bound whole). The
+    /// status words are written in place too: the returned
+    /// [`RunInfo::status`] is mapped device memory
+    /// ([`Status::is_device_memory`]), and passed back as `reuse` it is
+    /// written again when it holds `n` words (else a fresh one is
+    /// allocated). Otherwise (other backends, other engines' buffers) it
+    /// runs on their slices, with `reuse` as in `run_reusing`.
     pub fn run_buffers<R: Real>(
         &self,
         kernel: Kernel,
@@ -160,9 +164,13 @@ impl Engine {
                 let ins: Vec<&[R]> = inputs.iter().map(|b| b.as_slice()).collect();
                 let out_lens: Vec<usize> = outputs.iter().map(|b| b.len()).collect();
                 let (n, broadcast) = job_shape(kernel, &ins, tables, &out_lens)?;
-                let mut status = reuse.bits;
-                status.truncate(n);
-                status.resize(n, 0);
+                // The status words too are mapped memory the kernels write
+                // in place: the caller's from the previous call when it
+                // holds n words, else fresh (a typed error if that fails).
+                let status = match reuse.into_mapped(gpu, n) {
+                    Some(m) => m,
+                    None => gpu.alloc(4 * n)?,
+                };
                 let args: Vec<crate::vk::MappedArg<'_>> = inputs
                     .iter()
                     .zip(&broadcast)
@@ -177,9 +185,9 @@ impl Engine {
                     .collect();
                 let table_bytes: Vec<&[u8]> = tables.iter().map(|t| t.bytes()).collect();
                 let r =
-                    gpu.run_mapped::<R>(kernel, flags, n, &args, &table_bytes, &outs, &mut status)?;
+                    gpu.run_mapped::<R>(kernel, flags, n, &args, &table_bytes, &outs, &status)?;
                 return Ok(RunInfo {
-                    status: Status { bits: status },
+                    status: Status::mapped(status, n),
                     kernel_time: r.kernel_time,
                     chunks: r.chunks,
                     backend: Backend::Gpu,

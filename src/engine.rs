@@ -502,9 +502,7 @@ impl Engine {
     ) -> Result<RunInfo> {
         let spec = kernel.spec();
         // Every backend writes every word: keep the old ones, only add.
-        let mut status = reuse.bits;
-        status.truncate(n);
-        status.resize(n, 0);
+        let mut status = reuse.into_words(n);
         match backend {
             #[cfg(feature = "gpu")]
             Backend::Gpu => {
@@ -520,7 +518,7 @@ impl Engine {
                 let table_bytes: Vec<&[u8]> = tables.iter().map(|t| t.bytes()).collect();
                 let r = gpu.run(kernel, flags, n, &args, &table_bytes, outputs, &mut status)?;
                 Ok(RunInfo {
-                    status: Status { bits: status },
+                    status: Status::new(status),
                     kernel_time: r.kernel_time,
                     chunks: r.chunks,
                     backend: Backend::Gpu,
@@ -549,7 +547,7 @@ impl Engine {
                 };
                 cpu::run(flags, spec, twin, &args, outputs, &mut status, threads);
                 Ok(RunInfo {
-                    status: Status { bits: status },
+                    status: Status::new(status),
                     kernel_time: None,
                     chunks: usize::from(n > 0),
                     backend: if backend == Backend::Reference {

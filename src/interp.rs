@@ -390,7 +390,7 @@ impl Engine {
         let w = kernel.spec().outputs[0].width();
         for &(track, _) in &tracks.bad {
             for i in at_offsets[track]..at_offsets[track + 1] {
-                info.status.bits[i] |= KEYS_NOT_INCREASING;
+                info.status.bits_mut()[i] |= KEYS_NOT_INCREASING;
                 out[i * w..(i + 1) * w].fill(R::NAN);
             }
         }

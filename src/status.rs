@@ -79,34 +79,152 @@ pub fn describe(bits: u32) -> String {
     }
 }
 
-/// The status of every element of one call.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+/// The status of every element of one call: one `u32` of bits per
+/// element, read as a slice through [`Status::bits`].
+///
+/// Usually ordinary memory. A status that came back from
+/// [`Engine::run_buffers`](crate::Engine::run_buffers) on the GPU backend
+/// is the engine's mapped device memory instead, which the kernels wrote
+/// in place: pass it back to the next `run_buffers` call and nothing is
+/// copied for it there either ([`Status::is_device_memory`]).
+///
+/// ```
+/// use orient::{status::ZERO_NORM, Status};
+/// let s = Status::new(vec![0, ZERO_NORM, 0]);
+/// assert_eq!(s.bits(), &[0, ZERO_NORM, 0]);
+/// assert_eq!((s.len(), s.count(ZERO_NORM), s.first_invalid()), (3, 1, Some(1)));
+/// ```
+#[derive(Default)]
 pub struct Status {
-    /// One word of bits per element.
-    pub bits: Vec<u32>,
+    words: Words,
+}
+
+/// Where a [`Status`]'s words live.
+#[derive(Default)]
+enum Words {
+    #[default]
+    Empty,
+    Heap(Vec<u32>),
+    /// Mapped device memory of at least `len` words, written by kernels.
+    #[cfg(feature = "gpu")]
+    Mapped(crate::vk::MappedBuffer, usize),
 }
 
 impl Status {
+    /// A status holding `bits`, one word per element.
+    pub fn new(bits: Vec<u32>) -> Status {
+        Status {
+            words: Words::Heap(bits),
+        }
+    }
+
+    /// One word of bits per element.
+    pub fn bits(&self) -> &[u32] {
+        match &self.words {
+            Words::Empty => &[],
+            Words::Heap(v) => v,
+            #[cfg(feature = "gpu")]
+            Words::Mapped(m, len) => &bytemuck::cast_slice(m.bytes())[..*len],
+        }
+    }
+
+    /// One word of bits per element, writable.
+    pub fn bits_mut(&mut self) -> &mut [u32] {
+        match &mut self.words {
+            Words::Empty => &mut [],
+            Words::Heap(v) => v,
+            #[cfg(feature = "gpu")]
+            Words::Mapped(m, len) => &mut bytemuck::cast_slice_mut(m.bytes_mut())[..*len],
+        }
+    }
+
+    /// The words as a vector (copied when they are device memory).
+    pub fn into_vec(self) -> Vec<u32> {
+        match self.words {
+            Words::Empty => Vec::new(),
+            Words::Heap(v) => v,
+            #[cfg(feature = "gpu")]
+            Words::Mapped(..) => self.bits().to_vec(),
+        }
+    }
+
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.bits().len()
+    }
+
+    /// Whether it has no elements.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether the words are the engine's mapped device memory (see the
+    /// type's documentation).
+    pub fn is_device_memory(&self) -> bool {
+        match self.words {
+            Words::Empty | Words::Heap(_) => false,
+            #[cfg(feature = "gpu")]
+            Words::Mapped(..) => true,
+        }
+    }
+
+    /// `n` words of ordinary memory for a backend to overwrite, reusing
+    /// this status's vector when it has one.
+    pub(crate) fn into_words(self, n: usize) -> Vec<u32> {
+        match self.words {
+            Words::Heap(mut v) => {
+                v.truncate(n);
+                v.resize(n, 0);
+                v
+            }
+            // Zeroed pages from the allocator, touched by the kernel.
+            _ => vec![0; n],
+        }
+    }
+
+    /// The mapped buffer behind this status, when it has one that holds
+    /// `n` words and belongs to `gpu`.
+    #[cfg(feature = "gpu")]
+    pub(crate) fn into_mapped(
+        self,
+        gpu: &crate::vk::Gpu,
+        n: usize,
+    ) -> Option<crate::vk::MappedBuffer> {
+        match self.words {
+            Words::Mapped(m, _) if m.belongs_to(gpu) && m.bytes().len() >= 4 * n => Some(m),
+            _ => None,
+        }
+    }
+
+    /// A status of `n` words in `buf` (which holds at least that many).
+    #[cfg(feature = "gpu")]
+    pub(crate) fn mapped(buf: crate::vk::MappedBuffer, n: usize) -> Status {
+        debug_assert!(buf.bytes().len() >= 4 * n);
+        Status {
+            words: Words::Mapped(buf, n),
+        }
+    }
+
     /// Number of elements with any of `mask` set.
     pub fn count(&self, mask: u32) -> usize {
-        self.bits.iter().filter(|&&b| b & mask != 0).count()
+        self.bits().iter().filter(|&&b| b & mask != 0).count()
     }
 
     /// The index of the first invalid element, if any.
     pub fn first_invalid(&self) -> Option<usize> {
-        self.bits.iter().position(|&b| b & INVALID != 0)
+        self.bits().iter().position(|&b| b & INVALID != 0)
     }
 
     /// The bitwise OR of every element's bits.
     pub fn union(&self) -> u32 {
-        self.bits.iter().fold(0, |a, &b| a | b)
+        self.bits().iter().fold(0, |a, &b| a | b)
     }
 
     /// `Err(InvalidElement)` naming the first invalid element, else `Ok`.
     ///
     /// ```
     /// use orient::{status::{Status, ZERO_NORM}, Error};
-    /// let s = Status { bits: vec![0, ZERO_NORM] };
+    /// let s = Status::new(vec![0, ZERO_NORM]);
     /// assert!(matches!(s.check(), Err(Error::InvalidElement { index: 1, .. })));
     /// ```
     pub fn check(&self) -> Result<()> {
@@ -114,8 +232,39 @@ impl Status {
             None => Ok(()),
             Some(index) => Err(Error::InvalidElement {
                 index,
-                reason: describe(self.bits[index] & INVALID),
+                reason: describe(self.bits()[index] & INVALID),
             }),
         }
+    }
+}
+
+impl From<Vec<u32>> for Status {
+    fn from(bits: Vec<u32>) -> Status {
+        Status::new(bits)
+    }
+}
+
+/// A copy in ordinary memory.
+impl Clone for Status {
+    fn clone(&self) -> Status {
+        Status::new(self.bits().to_vec())
+    }
+}
+
+/// Equal when the words are, wherever they live.
+impl PartialEq for Status {
+    fn eq(&self, other: &Status) -> bool {
+        self.bits() == other.bits()
+    }
+}
+
+impl Eq for Status {}
+
+impl std::fmt::Debug for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Status")
+            .field("bits", &self.bits())
+            .field("device_memory", &self.is_device_memory())
+            .finish()
     }
 }

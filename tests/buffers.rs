@@ -251,3 +251,69 @@ fn gpu_buffers_with_tables_in_chunks() {
     }
     assert_no_validation_messages(&engine);
 }
+
+/// The status of a GPU `run_buffers` call is the engine's device memory,
+/// written in place; passed back, the next call writes into the same words
+/// when they are enough (else into fresh ones), and the words always equal
+/// the slice path's. Another engine's or backend's call takes it as
+/// ordinary reuse.
+#[test]
+fn gpu_buffers_status_is_device_memory_and_reused() {
+    let a = gpu(EngineConfig::default());
+    let b = gpu(EngineConfig::default());
+    let run = |engine: &Engine, n: usize, seed: u64, reuse: Status| {
+        let ins = kernel_inputs::<f32>(Kernel::Rotate, n, seed);
+        let mut p = engine.alloc::<f32>(3 * n).unwrap();
+        p.copy_from_slice(&ins[0]);
+        let mut q = engine.alloc::<f32>(4 * n).unwrap();
+        q.copy_from_slice(&ins[1]);
+        let mut out = engine.alloc::<f32>(3 * n).unwrap();
+        let info = engine
+            .run_buffers(Kernel::Rotate, 0, &[&p, &q], &[], &mut [&mut out], reuse)
+            .unwrap();
+        let mut want = vec![0.0f32; 3 * n];
+        let slices = engine
+            .run(Kernel::Rotate, &[&ins[0], &ins[1]], &mut [&mut want])
+            .unwrap();
+        assert_eq!(info.status, slices.status, "n={n} seed={seed}");
+        assert_eq!(info.status.len(), n);
+        info.status
+    };
+    let first = run(&a, 1000, 1, Status::default());
+    assert!(first.is_device_memory());
+    // Hard cases are among the inputs, so some words are set.
+    assert!(first.union() != 0, "{:?}", first.union());
+    let ptr = first.bits().as_ptr();
+    let again = run(&a, 1000, 2, first);
+    assert!(again.is_device_memory());
+    assert_eq!(again.bits().as_ptr(), ptr, "the same words are reused");
+    let fewer = run(&a, 500, 3, again);
+    assert_eq!(fewer.bits().as_ptr(), ptr, "a shorter call reuses them too");
+    let more = run(&a, 5000, 4, fewer);
+    assert!(more.is_device_memory());
+    // Another engine allocates its own; the slice path and the CPU give
+    // ordinary memory back.
+    let other = run(&b, 1000, 5, more.clone());
+    assert!(other.is_device_memory());
+    assert_ne!(other.bits().as_ptr(), more.bits().as_ptr());
+    let ins = kernel_inputs::<f32>(Kernel::Rotate, 300, 6);
+    let mut out = vec![0.0f32; 900];
+    let refs: Vec<&[f32]> = ins.iter().map(|v| v.as_slice()).collect();
+    let sliced = a
+        .run_reusing(Kernel::Rotate, 0, &refs, &[], &mut [&mut out], more)
+        .unwrap();
+    assert!(!sliced.status.is_device_memory());
+    let want = reference()
+        .run(Kernel::Rotate, &refs, &mut [&mut out])
+        .unwrap();
+    assert_eq!(sliced.status, want.status);
+    // Device words are writable and copy out as they are.
+    let mut s = run(&a, 10, 7, Status::default());
+    s.bits_mut()[3] |= orient::status::DEGENERATE;
+    let copy = s.clone();
+    assert!(!copy.is_device_memory());
+    assert_eq!(copy, s);
+    assert_eq!(s.into_vec(), copy.bits());
+    assert_no_validation_messages(&a);
+    assert_no_validation_messages(&b);
+}

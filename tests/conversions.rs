@@ -199,7 +199,7 @@ fn gpu_vs_reference<R: Real>(gpu: &Engine) {
             assert_no_validation_messages(gpu);
             let w = to.elem().width();
             let (qa, qb) = (as_quats(to, &a), as_quats(to, &b));
-            for i in 0..sa.bits.len() {
+            for i in 0..sa.bits().len() {
                 let what = || {
                     format!(
                         "{} -> {} {} element {i}: gpu {:?} reference {:?}",
@@ -210,8 +210,8 @@ fn gpu_vs_reference<R: Real>(gpu: &Engine) {
                         &b[i * w..(i + 1) * w]
                     )
                 };
-                assert_eq!(sa.bits[i], sb.bits[i], "status of {}", what());
-                if sa.bits[i] & INVALID != 0 {
+                assert_eq!(sa.bits()[i], sb.bits()[i], "status of {}", what());
+                if sa.bits()[i] & INVALID != 0 {
                     assert!(
                         a[i * w..(i + 1) * w].iter().all(|x| x.to_f64().is_nan()),
                         "{}",
@@ -275,7 +275,7 @@ fn round_trips<R: Real>(engine: &Engine) {
                 // Within the lock threshold of gimbal lock the third angle is
                 // set to 0 (as scipy does), which moves the rotation by up to
                 // about 1.5 times the threshold (1e-7 f64, 1e-6 f32).
-                let locked = (st1.bits[i] | st2.bits[i]) & GIMBAL_LOCK != 0;
+                let locked = (st1.bits()[i] | st2.bits()[i]) & GIMBAL_LOCK != 0;
                 let bound = if locked {
                     bound.max(if R::IS_F64 { 1.5e-7 } else { 1.5e-6 } * 1.5)
                 } else {
@@ -749,7 +749,7 @@ fn scipy_dump() {
         let (ge, st) = e
             .convert_vec(Rep::Euler(seq), Rep::Euler(seq), &opts(), &g)
             .unwrap();
-        assert!(st.bits.iter().all(|b| b & GIMBAL_LOCK != 0));
+        assert!(st.bits().iter().all(|b| b & GIMBAL_LOCK != 0));
         save(&format!("ge_{}", seq.name()), &[20, 3], &ge);
     }
     for (name, rep) in [

@@ -75,7 +75,7 @@ fn hard_pairs() -> Vec<([f64; 4], [f64; 4])> {
 fn interp(engine: &Engine, a: [f64; 4], b: [f64; 4], t: f64, m: Method) -> ([f64; 4], u32) {
     let mut out = [[0.0f64; 4]];
     let st = engine.interpolate(&[a], &[b], &[t], m, &mut out).unwrap();
-    (out[0], st.bits[0])
+    (out[0], st.bits()[0])
 }
 
 #[test]
@@ -128,7 +128,7 @@ fn gpu_slerp_edge_cases_agree_with_the_f64_reference() {
                     &mut g32,
                 )
                 .unwrap();
-            assert_eq!(st.bits[0] & !4, 0);
+            assert_eq!(st.bits()[0] & !4, 0);
             let e = (0..4)
                 .map(|i| (f64::from(g32[0][i]) - r[i]).abs())
                 .fold(0.0, f64::max);
@@ -345,8 +345,8 @@ fn gpu_vs_reference_for<R: Real>(methods: &[Method], n: usize, tol: f64) {
         common::assert_no_validation_messages(&gpu);
         for i in 0..n {
             assert_eq!(
-                sg.bits[i],
-                sr.bits[i],
+                sg.bits()[i],
+                sr.bits()[i],
                 "{m:?} {} status of {i}: a={:?} b={:?} t={:?}",
                 R::NAME,
                 a[i],

@@ -156,7 +156,7 @@ fn run<R: Real>(
         let mut o: Vec<&mut [R]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
         engine.run(kernel, &refs, &mut o).expect("a typed run")
     };
-    (outs, info.status.bits)
+    (outs, info.status.into_vec())
 }
 
 /// Elements whose reference status changes when every input is scaled by

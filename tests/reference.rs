@@ -19,7 +19,7 @@ fn rotation_conventions() {
     let (out, st) = e
         .rotate_vec(&[[1.0f64, 0.0, 0.0]], &[[0.0, 0.0, h, h]])
         .unwrap();
-    assert_eq!(st.bits, vec![0]);
+    assert_eq!(st.bits(), vec![0]);
     assert!(close(&out[0], &[0.0, 1.0, 0.0], 1e-15), "{out:?}");
     // The matrix acts on column vectors, stored row-major: row 1 is (1,0,0)... for Rz(90).
     let mut m = [[0.0f64; 9]];
@@ -58,7 +58,7 @@ fn round_trips_and_inverses() {
     let mut ident = vec![[0.0; 4]; n];
     e.compose(&qs, &inv, &mut ident).unwrap();
     for i in 0..n {
-        if st.bits[i] & status::INVALID != 0 {
+        if st.bits()[i] & status::INVALID != 0 {
             assert!(back[i][0].is_nan() && unit[i][0].is_nan());
             continue;
         }
@@ -87,7 +87,7 @@ fn status_bits_on_bad_input() {
     let q = hard_quats();
     let mut out = vec![[0.0f64; 4]; q.len()];
     let st = e.normalize(&q, &mut out).unwrap();
-    let bits = |i: usize| st.bits[i];
+    let bits = |i: usize| st.bits()[i];
     assert_eq!(bits(0), 0);
     assert_eq!(bits(11), status::NON_UNIT);
     assert_eq!(bits(13), status::ZERO_NORM);
@@ -104,7 +104,7 @@ fn status_bits_on_bad_input() {
     let st = e.matrix_to_quat(&m, &mut mq).unwrap();
     let k = m.len();
     assert_eq!(
-        &st.bits[k - 4..],
+        &st.bits()[k - 4..],
         &[
             status::NON_ORTHOGONAL,
             status::REFLECTION,
@@ -112,7 +112,11 @@ fn status_bits_on_bad_input() {
             status::NONFINITE
         ]
     );
-    assert!(st.bits[..k - 4].iter().all(|&b| b == 0), "{:?}", st.bits);
+    assert!(
+        st.bits()[..k - 4].iter().all(|&b| b == 0),
+        "{:?}",
+        st.bits()
+    );
 }
 
 #[test]
@@ -245,7 +249,7 @@ fn matrix_to_quat_agrees_with_glam() {
     let st = e.quat_to_matrix(&qs, &mut more).unwrap();
     m.extend(
         more.into_iter()
-            .zip(&st.bits)
+            .zip(st.bits())
             .filter(|(_, b)| **b & status::INVALID == 0)
             .map(|(m, _)| m),
     );
@@ -462,7 +466,7 @@ fn cpu_fast_paths_do_not_depend_on_threads() {
                 .map(|&t| {
                     let mut o = vec![0.0f32; 3 * n];
                     let r = cpu(t).run(kernel, &refs, &mut [&mut o]).unwrap();
-                    (o.iter().map(|x| x.to_bits()).collect(), r.status.bits)
+                    (o.iter().map(|x| x.to_bits()).collect(), r.status.into_vec())
                 })
                 .collect();
             assert!(
@@ -485,7 +489,7 @@ fn huge_quaternion_components_normalize() {
     }
     for e in &engines {
         let (out, st) = e.rotate_vec(&p, &q).unwrap();
-        assert_eq!(st.bits, vec![status::NON_UNIT]);
+        assert_eq!(st.bits(), vec![status::NON_UNIT]);
         // 180 degrees about x: (x, y, z) -> (x, -y, -z).
         let want = [-2.37f32, -1.61, 0.36];
         assert!(
@@ -512,7 +516,7 @@ fn cpu_against_reference<R: orient::Real>(
         let info = engine
             .run_with(kernel, flags, &refs, &mut [&mut o])
             .unwrap();
-        (o, info.status.bits)
+        (o, info.status.into_vec())
     };
     let (want, want_st) = run(&reference());
     let runs: Vec<_> = [1, 2, 3].iter().map(|&t| run(&cpu(t))).collect();

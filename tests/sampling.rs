@@ -50,7 +50,7 @@ fn one_track(
     let st = engine
         .sample(&tracks, m, at, &[0, at.len()], &mut out)
         .unwrap();
-    (out, st.bits)
+    (out, st.into_vec())
 }
 
 #[test]
@@ -156,8 +156,8 @@ fn non_increasing_times_name_track_and_key() {
                 &mut out,
             )
             .unwrap();
-        assert_eq!(st.bits[..2], [0, 0]);
-        assert!(st.bits[2..].iter().all(|b| b & KEYS_NOT_INCREASING != 0));
+        assert_eq!(st.bits()[..2], [0, 0]);
+        assert!(st.bits()[2..].iter().all(|b| b & KEYS_NOT_INCREASING != 0));
         assert!(out[2][0].is_nan() && out[3][3].is_nan());
     }
     assert!(
@@ -263,9 +263,9 @@ fn gpu_vs_reference<R: Real>(config: EngineConfig, tol: f64) -> usize {
             .sample_matrix(&tracks, m, &at, &at_offsets, &mut rm)
             .unwrap();
         common::assert_no_validation_messages(&gpu);
-        assert_eq!(sg.bits, sr.bits, "{m:?} {}", R::NAME);
-        assert_eq!(smg.bits, sr.bits, "{m:?} {}", R::NAME);
-        assert!(sr.bits.iter().any(|&b| b & OUT_OF_RANGE != 0));
+        assert_eq!(sg.bits(), sr.bits(), "{m:?} {}", R::NAME);
+        assert_eq!(smg.bits(), sr.bits(), "{m:?} {}", R::NAME);
+        assert!(sr.bits().iter().any(|&b| b & OUT_OF_RANGE != 0));
         for i in 0..at.len() {
             let e = (0..4).fold(0.0f64, |e, c| {
                 e.max((g[i][c].to_f64() - r[i][c].to_f64()).abs())
@@ -316,7 +316,7 @@ fn gpu_vs_reference<R: Real>(config: EngineConfig, tol: f64) -> usize {
         // Malformed offsets on the low-level call: flagged, never a crash.
         assert!(info
             .status
-            .bits
+            .bits()
             .iter()
             .all(|&b| b & KEYS_NOT_INCREASING != 0));
         chunks = info.chunks;
@@ -426,7 +426,7 @@ fn a_million_samples_over_ten_thousand_tracks_in_one_call() {
         .sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut c)
         .unwrap();
     common::assert_no_validation_messages(&gpu);
-    assert_eq!(sg.bits, sc.bits);
+    assert_eq!(sg.bits(), sc.bits());
     let e = g.iter().zip(&c).fold(0.0f32, |e, (a, b)| {
         (0..4).fold(e, |e, i| e.max((a[i] - b[i]).abs()))
     });
@@ -519,7 +519,7 @@ fn first_guesses_never_change_the_segment() {
             let st = e
                 .sample(&tracks, SampleMethod::Slerp, &at, &at_offsets, &mut out)
                 .unwrap();
-            assert!(st.bits.iter().all(|&s| s == 0), "{:?}", e.backend());
+            assert!(st.bits().iter().all(|&s| s == 0), "{:?}", e.backend());
             for i in 0..at.len() {
                 let d = (0..4).fold(0.0f64, |d, c| d.max((out[i][c] - want[i][c]).abs()));
                 assert!(

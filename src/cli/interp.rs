@@ -332,7 +332,7 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
             io::to_scalar_first(&mut out);
         }
         if let Some(sd) = paths.2 {
-            sd.write(shapes.1, &st.bits)?;
+            sd.write(shapes.1, st.bits())?;
         }
         paths.1.write(shapes.0, &out)
     }

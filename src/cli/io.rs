@@ -616,7 +616,7 @@ pub fn culprits<O: std::borrow::Borrow<Operand>>(ops: &[O], i: usize, bits: u32)
 pub fn check_status(status: &Status, ops: &[&Operand], common: &Common) -> Result<(), Failure> {
     if let Some(first) = status.first_invalid() {
         let count = status.count(status::INVALID);
-        let bits = status.bits[first] & status::INVALID;
+        let bits = status.bits()[first] & status::INVALID;
         let whose = culprits(ops, first, bits);
         if !common.lenient {
             return Err(Failure::invalid(format!(
@@ -691,7 +691,7 @@ pub fn write_status(
 /// ORs a stage's status into the job's (`into` has N entries; `other` has
 /// N, or 1 when the stage ran on a broadcast operand).
 pub fn merge(into: &mut [u32], other: &Status) {
-    match other.bits.as_slice() {
+    match other.bits() {
         [one] => into.iter_mut().for_each(|b| *b |= one),
         bits => into.iter_mut().zip(bits).for_each(|(a, b)| *a |= b),
     }

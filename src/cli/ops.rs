@@ -207,13 +207,7 @@ fn finish<R: Real + Element>(
     dest: &Output,
     status_dest: &Option<Output>,
 ) -> Result<(), Failure> {
-    io::check_status(
-        &orient::status::Status {
-            bits: status.clone(),
-        },
-        ops,
-        common,
-    )?;
+    io::check_status(&orient::status::Status::new(status.clone()), ops, common)?;
     if kind == Kind::Quat && common.scalar_first {
         io::to_scalar_first(&mut out);
     }

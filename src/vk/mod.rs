@@ -1446,8 +1446,9 @@ impl Gpu {
     }
 
     /// Runs `kernel` over `n` elements directly on mapped buffers: each
-    /// chunk binds a range of the caller's buffers (no copy in or out;
-    /// only the status words come back through a slot). `tables` are
+    /// chunk binds a range of the caller's buffers and of `status` (`4 n`
+    /// bytes at least, one word per element), so nothing is copied in or
+    /// out. `tables` are
     /// written to slots once and bound whole in every chunk. Chunks are a
     /// multiple of minStorageBufferOffsetAlignment elements, so every
     /// offset is a multiple of it in bytes.
@@ -1460,7 +1461,7 @@ impl Gpu {
         inputs: &[MappedArg<'_>],
         tables: &[&[u8]],
         outputs: &[&MappedBuffer],
-        status: &mut [u32],
+        status: &MappedBuffer,
     ) -> Result<GpuRun> {
         self.usable(R::IS_F64)?;
         let spec = kernel.spec();
@@ -1493,12 +1494,8 @@ impl Gpu {
             chunk
         };
         let chunk = chunk.min(n as u64) as usize;
+        // Tables go to the slots after the one `run` gives the status.
         let status_slot = in_w.len() + out_w.len();
-        self.ensure_slot(
-            &mut state,
-            status_slot,
-            kernel.binding_bytes(chunk as u64, 1, 4),
-        )?;
         let table_ranges = self.write_tables(&mut state, status_slot + 1, tables)?;
         let bcast = bcast_mask(inputs.iter().map(|a| a.broadcast));
         let (mut total, mut timed, mut chunks, mut start) = (Duration::ZERO, true, 0, 0);
@@ -1519,8 +1516,8 @@ impl Gpu {
                 let (off, r) = range(w, size);
                 bindings.push(Span::of(&o.buf, off, r));
             }
-            let st = state.slots[status_slot].as_ref().expect("status slot");
-            bindings.push(Span::of(st, 0, kernel.binding_bytes(len as u64, 1, 4)));
+            let (off, r) = range(1, 4);
+            bindings.push(Span::of(&status.buf, off, r));
             for (t, &r) in table_ranges.iter().enumerate() {
                 let slot = state.slots[status_slot + 1 + t]
                     .as_ref()
@@ -1537,11 +1534,6 @@ impl Gpu {
                 Some(t) => total += t,
                 None => timed = false,
             }
-            read_slot(
-                &state,
-                status_slot,
-                bytemuck::cast_slice_mut(&mut status[start..start + len]),
-            );
             start += len;
             chunks += 1;
         }

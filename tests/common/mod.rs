@@ -208,13 +208,13 @@ pub fn diff_kernel<R: Real>(
     assert_no_validation_messages(gpu);
     for i in 0..n {
         assert_eq!(
-            ra.status.bits[i],
-            rb.status.bits[i],
+            ra.status.bits()[i],
+            rb.status.bits()[i],
             "{} {}: status of element {i} differs (gpu {:#x}, reference {:#x}), inputs {:?}",
             spec.name,
             R::NAME,
-            ra.status.bits[i],
-            rb.status.bits[i],
+            ra.status.bits()[i],
+            rb.status.bits()[i],
             ins.iter()
                 .zip(spec.inputs)
                 .map(|(d, e)| {
