@@ -88,7 +88,7 @@ BlockTrack block_track(uint wt, uint nkeys) {
 }
 
 // Sample g (of the whole job) at time s, `bt` the track of its block.
-VEC4 sample_one(uint g, REAL s, BlockTrack bt, REAL rate, uint tracks, uint nkeys, out uint st) {
+VEC4 sample_one(uint m, uint g, REAL s, BlockTrack bt, REAL rate, uint tracks, uint nkeys, out uint st) {
     st = 0u;
     uvec2 k = bt.span;
     VEC2 times = bt.times;
@@ -182,7 +182,6 @@ VEC4 sample_one(uint g, REAL s, BlockTrack bt, REAL rate, uint tracks, uint nkey
     // Unit keys (the usual case) without quat_check's branches.
     bool u0 = quat_unit(q0), u1 = quat_unit(q1);
     if (!(u0 && u1)) st |= quat_check(q0, q0) | quat_check(q1, q1);
-    uint m = pc.flags & 15u;
     if (m == M_NLERP) return nlerp(q0, q1, h);
     if (m == M_SQUAD) {
         VEC4 qm, qp;
@@ -194,6 +193,33 @@ VEC4 sample_one(uint g, REAL s, BlockTrack bt, REAL rate, uint tracks, uint nkey
     }
     return slerp(q0, q1, h);
 }
+
+// One element's result: its quaternion, or (sample_matrix) its rows.
+void store_sample(uint i, VEC4 q, uint st) {
+#ifdef SAMPLE_MATRIX
+    VEC3 r0, r1, r2;
+    quat_to_rows(q / sqrt(dot(q, q)), r0, r1, r2);
+    STORE_ROWS(result, i, r0, r1, r2)
+#else
+    STORE4(result, i, q);
+#endif
+    status_out[i] = st;
+}
+
+// main's loop over its elements, sampling by method M.
+#define SAMPLE_LOOP(M) \
+    FOR_EACH_ELEMENT(i) \
+        uint st = ST_KEY_ORDER; \
+        VEC4 q = nan4(); \
+        if (tables_ok) { \
+            uint block = pc.first + i - gl_LocalInvocationID.x; \
+            uint wt = track_guess(block, rate, tracks); \
+            if (wt != bt.wt) bt = block_track(wt, nkeys); \
+            q = sample_one(M, pc.first + i, at_times[i].v[0], bt, rate, tracks, nkeys, st); \
+        } \
+        if ((st & ST_INVALID) != 0u) q = nan4(); \
+        store_sample(i, q, st); \
+    END_ELEMENTS
 
 void main() {
     // Per invocation: the tables' shape and the samples per track, read by
@@ -214,23 +240,13 @@ void main() {
         rate = REAL(tracks) / REAL(max(total, 1u));
     }
     BlockTrack bt = BlockTrack(0xFFFFFFFFu, uvec2(0u), uvec2(0u), VEC2(0), REAL(0));
-    FOR_EACH_ELEMENT(i)
-        uint st = ST_KEY_ORDER;
-        VEC4 q = nan4();
-        if (tables_ok) {
-            uint block = pc.first + i - gl_LocalInvocationID.x;
-            uint wt = track_guess(block, rate, tracks);
-            if (wt != bt.wt) bt = block_track(wt, nkeys);
-            q = sample_one(pc.first + i, at_times[i].v[0], bt, rate, tracks, nkeys, st);
-        }
-        if ((st & ST_INVALID) != 0u) q = nan4();
-#ifdef SAMPLE_MATRIX
-        VEC3 r0, r1, r2;
-        quat_to_rows(q / sqrt(dot(q, q)), r0, r1, r2);
-        STORE_ROWS(result, i, r0, r1, r2)
-#else
-        STORE4(result, i, q);
-#endif
-        status_out[i] = st;
-    END_ELEMENTS
+    // Slerp, the usual method, has a loop of its own (a uniform branch):
+    // sample_one inlined with the method a constant holds none of squad's
+    // code, whose registers and spills slowed it.
+    uint method = pc.flags & 15u;
+    if (method == M_SLERP) {
+        SAMPLE_LOOP(M_SLERP)
+    } else {
+        SAMPLE_LOOP(method)
+    }
 }
