@@ -12,27 +12,40 @@ INPUT(2, WORD4, translations)
 OUTPUT(3, WORD4, result)
 STATUS4(4)
 
-void main() {
-    // A broadcast quaternion is checked once per invocation, not per point.
-    bool one_q = ((pc.bcast >> 1) & 1u) != 0u;
-    VEC4 q1;
-    uint st1 = quat_check(LOAD4(quats, 0), q1);
+// This invocation's groups. main passes `one` as a constant where the
+// quaternion and the translation are both broadcast, so that case is a
+// loop of its own: q1 and t1 read and checked once (status st1), no
+// per-point quaternion or translation code.
+void rigid_groups(bool one, VEC4 q1, VEC3 t1, uint st1) {
+    bool one_q = one || ((pc.bcast >> 1) & 1u) != 0u;
     FOR_EACH_GROUP(g)
         VEC3 p[4];
         LOAD_GROUP3(points, 0, g, p)
-        VEC3 t[4];
-        LOAD_GROUP3(translations, 2, g, t)
+        VEC3 t[4] = VEC3[4](t1, t1, t1, t1);
+        if (!one) LOAD_GROUP3(translations, 2, g, t)
         VEC3 r[4];
         uint s[4];
         [[unroll]] for (uint j = 0u; j < 4u; j++) {
             VEC4 q = q1;
             uint st = st1;
             if (!one_q) st = quat_check(LOAD4(quats, element(g, j)), q);
-            if (nonfinite3(p[j]) || nonfinite3(t[j])) st |= ST_NONFINITE;
+            if (nonfinite3(p[j]) || (!one && nonfinite3(t[j]))) st |= ST_NONFINITE;
             r[j] = (st & ST_INVALID) != 0u ? nan3() : quat_rotate(q, p[j]) + t[j];
             s[j] = st;
         }
         STORE_GROUP3(result, g, r)
         STORE_STATUS4(g, uvec4(s[0], s[1], s[2], s[3]))
     END_GROUPS
+}
+
+void main() {
+    VEC4 q1;
+    uint st1 = quat_check(LOAD4(quats, 0), q1);
+    if ((pc.bcast & 6u) == 6u) {
+        VEC3 t1 = LOAD4(translations, 0).xyz;
+        if (nonfinite3(t1)) st1 |= ST_NONFINITE;
+        rigid_groups(true, q1, t1, st1);
+    } else {
+        rigid_groups(false, q1, VEC3(0), st1);
+    }
 }

@@ -10,11 +10,10 @@ INPUT(1, QuatElem, quats)
 OUTPUT(2, WORD4, result)
 STATUS4(3)
 
-void main() {
-    // A broadcast quaternion is checked once per invocation, not per point.
-    bool one_q = ((pc.bcast >> 1) & 1u) != 0u;
-    VEC4 q1;
-    uint st1 = quat_check(LOAD4(quats, 0), q1);
+// This invocation's groups. main passes `one_q` as a constant, so each
+// call is a loop of its own: with one quaternion (q1, checked once, its
+// status st1) the loop holds no per-point quaternion code.
+void rotate_groups(bool one_q, VEC4 q1, uint st1) {
     FOR_EACH_GROUP(g)
         VEC3 p[4];
         LOAD_GROUP3(points, 0, g, p)
@@ -31,4 +30,11 @@ void main() {
         STORE_GROUP3(result, g, r)
         STORE_STATUS4(g, uvec4(s[0], s[1], s[2], s[3]))
     END_GROUPS
+}
+
+void main() {
+    VEC4 q1;
+    uint st1 = quat_check(LOAD4(quats, 0), q1);
+    if (((pc.bcast >> 1) & 1u) != 0u) rotate_groups(true, q1, st1);
+    else rotate_groups(false, q1, st1);
 }

@@ -134,6 +134,47 @@ fn broadcast_across_chunks() {
     diff_kernel::<f32>(&engine, Kernel::RigidQuat, &[pts, q, t], n);
 }
 
+/// Every set of a point kernel's inputs after the points broadcast, with
+/// the broadcast elements ordinary, one of them all zero (an invalid
+/// rotation) or one with a NaN: the kernels run one rotation with one
+/// translation in a loop of their own, and every other set in the general
+/// one.
+fn each_set_of_broadcast_inputs<R: orient::Real>() {
+    let engine = gpu(EngineConfig::default());
+    let n = 2049;
+    for kernel in [Kernel::Rotate, Kernel::RigidQuat, Kernel::RigidMatrix] {
+        let each = kernel_inputs::<R>(kernel, n, 77);
+        let k = each.len();
+        for mask in 1u32..(1 << (k - 1)) {
+            let set: Vec<usize> = (1..k).filter(|j| mask >> (j - 1) & 1 == 1).collect();
+            for case in 0..3 {
+                let mut ins = each.clone();
+                for &j in &set {
+                    ins[j].truncate(kernel.spec().inputs[j].width());
+                }
+                match case {
+                    1 => ins[set[0]].iter_mut().for_each(|x| *x = R::from_f64(0.0)),
+                    2 => ins[*set.last().unwrap()][0] = R::from_f64(f64::NAN),
+                    _ => {}
+                }
+                let run = diff_kernel::<R>(&engine, kernel, &ins, n);
+                if case > 0 {
+                    assert!(
+                        run.status.first_invalid().is_some(),
+                        "{kernel:?} broadcast {set:?} case {case}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn point_kernels_with_each_set_of_broadcast_inputs() {
+    each_set_of_broadcast_inputs::<f32>();
+    each_set_of_broadcast_inputs::<f64>();
+}
+
 /// The packed kernels (4 points in 3 vec4 words, 8 per invocation) at
 /// every size around a group of 4, an invocation of 8 and a workgroup of
 /// 2048 points, per-point and broadcast, in both precisions: the tail
