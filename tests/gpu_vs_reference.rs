@@ -169,6 +169,73 @@ fn each_set_of_broadcast_inputs<R: orient::Real>() {
     }
 }
 
+/// Points that are not finite (each component infinite or NaN in turn,
+/// both signs), signed zeros and huge ones, by every hard rotation (and
+/// hard matrix) and by seeded random ones, shared by all points (with and
+/// without a shared translation): NaN in every component of a non-finite
+/// point's result, NONFINITE, and -0 kept where the reference keeps it.
+fn nonfinite_points_by_one_rotation<R: orient::Real>() {
+    let engine = gpu(EngineConfig::default());
+    let cast = |v: &[f64]| v.iter().map(|&x| R::from_f64(x)).collect::<Vec<R>>();
+    let mut pts = Vec::new();
+    for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+        for c in 0..3 {
+            let mut p = [0.5, -2.0, 3.0];
+            p[c] = bad;
+            pts.extend(p);
+        }
+    }
+    pts.extend([-0.0, -0.0, -0.0, 0.0, -0.0, 0.0, 1e30, -1e30, 1e-30]);
+    let n = pts.len() / 3;
+    let pts = cast(&pts);
+    let mut rots: Vec<Vec<R>> = hard_quats().iter().map(|q| cast(q)).collect();
+    for k in 0..32 {
+        let k = f64::from(k);
+        let axis = [
+            (1.3 * k + 0.2).sin(),
+            (0.7 * k + 1.1).cos(),
+            (2.9 * k).sin(),
+        ];
+        let len = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let (s, c) = (0.225 * k + 0.025).sin_cos();
+        rots.push(cast(&[
+            axis[0] / len * s,
+            axis[1] / len * s,
+            axis[2] / len * s,
+            c,
+        ]));
+    }
+    for q in &rots {
+        let run = diff_kernel::<R>(&engine, Kernel::Rotate, &[pts.clone(), q.clone()], n);
+        assert!(run.status.bits()[..9]
+            .iter()
+            .all(|b| b & orient::status::NONFINITE != 0));
+        diff_kernel::<R>(
+            &engine,
+            Kernel::RigidQuat,
+            &[pts.clone(), q.clone(), cast(&[1.0, -0.0, 2.0])],
+            n,
+        );
+    }
+    for m in hard_matrices() {
+        let run = diff_kernel::<R>(
+            &engine,
+            Kernel::RigidMatrix,
+            &[pts.clone(), cast(&m), cast(&[1.0, -0.0, 2.0])],
+            n,
+        );
+        assert!(run.status.bits()[..9]
+            .iter()
+            .all(|b| b & orient::status::NONFINITE != 0));
+    }
+}
+
+#[test]
+fn gpu_nonfinite_points_by_one_rotation() {
+    nonfinite_points_by_one_rotation::<f32>();
+    nonfinite_points_by_one_rotation::<f64>();
+}
+
 #[test]
 fn point_kernels_with_each_set_of_broadcast_inputs() {
     each_set_of_broadcast_inputs::<f32>();
