@@ -10,8 +10,8 @@ INPUT(2, RealElem, ts)
 OUTPUT(3, QuatElem, result)
 STATUS(4)
 
-// The checks of both ends and of t; `a`, `b` come back unit, `t`
-// clamped; q is NaN when the element is invalid.
+// The checks of both ends and of t: their status; `a` and `b` come back
+// unit (NaN when invalid), `t` clamped to [0, 1].
 uint check_ends(VEC4 ra, VEC4 rb, inout REAL t, out VEC4 a, out VEC4 b) {
     uint st = quat_check(ra, a) | quat_check(rb, b);
     if (nonfinite(t)) st |= ST_NONFINITE;
@@ -20,10 +20,10 @@ uint check_ends(VEC4 ra, VEC4 rb, inout REAL t, out VEC4 a, out VEC4 b) {
 }
 
 void main() {
-    // Slerp has a loop of its own (a uniform branch): the usual case, unit
-    // a and b at t in [0, 1], gives status 0 and the very result of the
-    // general path without a branch, and the loop holds none of the other
-    // methods' code (whose registers and spills cost it 0.6x).
+    // Slerp has a loop of its own (a uniform branch) that holds none of
+    // the other methods' code (1.04-1.2x at 4 M). Its usual case, unit a
+    // and b at t in [0, 1], gives status 0 and the very result of the
+    // general path without a branch.
     if ((pc.flags & 15u) == M_SLERP) {
         FOR_EACH_ELEMENT(i)
             VEC4 ra = LOAD4(starts, at(0, i)), rb = LOAD4(ends, at(1, i));

@@ -206,20 +206,24 @@ void store_sample(uint i, VEC4 q, uint st) {
     status_out[i] = st;
 }
 
-// main's loop over its elements, sampling by method M.
-#define SAMPLE_LOOP(M) \
-    FOR_EACH_ELEMENT(i) \
-        uint st = ST_KEY_ORDER; \
-        VEC4 q = nan4(); \
-        if (tables_ok) { \
-            uint block = pc.first + i - gl_LocalInvocationID.x; \
-            uint wt = track_guess(block, rate, tracks); \
-            if (wt != bt.wt) bt = block_track(wt, nkeys); \
-            q = sample_one(M, pc.first + i, at_times[i].v[0], bt, rate, tracks, nkeys, st); \
-        } \
-        if ((st & ST_INVALID) != 0u) q = nan4(); \
-        store_sample(i, q, st); \
+// This invocation's samples by method m. main passes slerp as a
+// constant, so that call is a loop of its own without the other methods'
+// code (squad's above all): 1.07-1.11x at 4 M.
+void sample_elements(uint m, bool tables_ok, REAL rate, uint tracks, uint nkeys) {
+    BlockTrack bt = BlockTrack(0xFFFFFFFFu, uvec2(0u), uvec2(0u), VEC2(0), REAL(0));
+    FOR_EACH_ELEMENT(i)
+        uint st = ST_KEY_ORDER;
+        VEC4 q = nan4();
+        if (tables_ok) {
+            uint block = pc.first + i - gl_LocalInvocationID.x;
+            uint wt = track_guess(block, rate, tracks);
+            if (wt != bt.wt) bt = block_track(wt, nkeys);
+            q = sample_one(m, pc.first + i, at_times[i].v[0], bt, rate, tracks, nkeys, st);
+        }
+        if ((st & ST_INVALID) != 0u) q = nan4();
+        store_sample(i, q, st);
     END_ELEMENTS
+}
 
 void main() {
     // Per invocation: the tables' shape and the samples per track, read by
@@ -239,14 +243,7 @@ void main() {
         total = subgroupBroadcastFirst(total);
         rate = REAL(tracks) / REAL(max(total, 1u));
     }
-    BlockTrack bt = BlockTrack(0xFFFFFFFFu, uvec2(0u), uvec2(0u), VEC2(0), REAL(0));
-    // Slerp, the usual method, has a loop of its own (a uniform branch):
-    // sample_one inlined with the method a constant holds none of squad's
-    // code, whose registers and spills slowed it.
-    uint method = pc.flags & 15u;
-    if (method == M_SLERP) {
-        SAMPLE_LOOP(M_SLERP)
-    } else {
-        SAMPLE_LOOP(method)
-    }
+    uint m = pc.flags & 15u;
+    if (m == M_SLERP) sample_elements(M_SLERP, tables_ok, rate, tracks, nkeys);
+    else sample_elements(m, tables_ok, rate, tracks, nkeys);
 }
