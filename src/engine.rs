@@ -501,7 +501,7 @@ impl Engine {
         reuse: Status,
     ) -> Result<RunInfo> {
         let spec = kernel.spec();
-        // Every backend writes every word: keep the old ones, only add.
+        // Every backend writes every word, so reused words need no clearing.
         let mut status = reuse.into_words(n);
         match backend {
             #[cfg(feature = "gpu")]

@@ -207,11 +207,12 @@ fn finish<R: Real + Element>(
     dest: &Output,
     status_dest: &Option<Output>,
 ) -> Result<(), Failure> {
-    io::check_status(&orient::status::Status::new(status.clone()), ops, common)?;
+    let status = orient::status::Status::new(status);
+    io::check_status(&status, ops, common)?;
     if kind == Kind::Quat && common.scalar_first {
         io::to_scalar_first(&mut out);
     }
-    io::write_status(&status, n, bare, status_dest)?;
+    io::write_status(status.bits(), n, bare, status_dest)?;
     dest.write(&io::out_shape(n, bare, kind.elem_shape()), &out)
 }
 

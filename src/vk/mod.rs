@@ -1730,10 +1730,14 @@ fn copy_bytes(src: &[u8], dst: &mut [u8], threads: usize) {
         return;
     }
     let per = src.len().div_ceil(threads).next_multiple_of(64);
+    let mut parts = dst.chunks_mut(per).zip(src.chunks(per));
+    let (d0, c0) = parts.next().expect("src is not empty");
     std::thread::scope(|s| {
-        for (d, c) in dst.chunks_mut(per).zip(src.chunks(per)) {
+        for (d, c) in parts {
             s.spawn(move || d.copy_from_slice(c));
         }
+        // The calling thread copies the first part itself.
+        d0.copy_from_slice(c0);
     });
 }
 
