@@ -141,10 +141,6 @@ fn inputs(rep: Rep, n: usize, seed: u64) -> Vec<f64> {
     v
 }
 
-fn cast<R: Real>(v: &[f64]) -> Vec<R> {
-    v.iter().map(|&x| R::from_f64(x)).collect()
-}
-
 /// The angle of the rotation between two unit quaternions (f64).
 fn angle_between(a: &[f64], b: &[f64]) -> f64 {
     let d = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3])

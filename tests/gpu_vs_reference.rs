@@ -176,7 +176,7 @@ fn each_set_of_broadcast_inputs<R: orient::Real>() {
 /// point's result, NONFINITE, and -0 kept where the reference keeps it.
 fn nonfinite_points_by_one_rotation<R: orient::Real>() {
     let engine = gpu(EngineConfig::default());
-    let cast = |v: &[f64]| v.iter().map(|&x| R::from_f64(x)).collect::<Vec<R>>();
+    let cast = cast::<R>;
     let mut pts = Vec::new();
     for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
         for c in 0..3 {

@@ -345,7 +345,7 @@ fn cpu(threads: usize) -> Engine {
 fn fast_paths_with_broadcast<R: orient::Real>() {
     let cpu = cpu(2);
     let n = 9001;
-    let cast = |v: &[f64]| v.iter().map(|&x| R::from_f64(x)).collect::<Vec<R>>();
+    let cast = cast::<R>;
     let mut pts = kernel_inputs::<R>(Kernel::Rotate, n, 5).swap_remove(0);
     // Negative zeros (a result of -0 must stay -0, bit for bit) and an
     // infinite coordinate, in the first block and in the tail.

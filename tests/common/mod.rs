@@ -75,6 +75,11 @@ pub fn hard_matrices() -> Vec<[f64; 9]> {
     m
 }
 
+/// `v` converted to `R`.
+pub fn cast<R: Real>(v: &[f64]) -> Vec<R> {
+    v.iter().map(|&x| R::from_f64(x)).collect()
+}
+
 pub fn hard_points() -> Vec<[f64; 3]> {
     vec![
         [1.0, 0.0, 0.0],
