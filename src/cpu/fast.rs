@@ -2,11 +2,12 @@
 //! [`Backend::Cpu`](crate::Backend::Cpu) instead of the generic twin loop.
 //!
 //! The loops work on blocks of [`LANES`] points written as fixed-length
-//! loops over plain arrays, which the compiler vectorizes (safe code, no
-//! intrinsics; the point loops are compiled for AVX2 too and pick it at
-//! run time where the CPU has it); the tail runs the very same function
-//! with one lane, so the result of a point never depends on where a
-//! thread's range starts.
+//! loops over plain arrays, which the compiler vectorizes (safe code; the
+//! point loops are compiled for AVX2 too and pick it at run time where the
+//! CPU has it, and then move their f32 blocks between memory and lanes by
+//! pulp's safe shuffle intrinsics, module `cpu::aos`); the tail
+//! runs the very same function with one lane, so the result of a point
+//! never depends on where a thread's range starts.
 //!
 //! - `rotate` and `rigid_quat`, with one quaternion or one per point:
 //!   `t = 2 b × v`, then `v + w t + b × t` (the shaders' `quat_rotate`),
@@ -47,6 +48,7 @@ crate::cpu::twin! {
     use crate::kernel::KernelSpec;
     use crate::status::{INVALID, NONFINITE, NON_UNIT, OUT_OF_RANGE};
     use super::LANES;
+    use crate::cpu::aos::{simd, Aos, Io};
     use crate::status::{NON_ORTHOGONAL, SINGULAR_TOL, ZERO_NORM2};
 
     /// A kernel's block function that runs a lane function (option word 0)
@@ -59,21 +61,6 @@ crate::cpu::twin! {
                 all(crate::Kernel::$kernel, 0, $lanes::<LANES>, $lanes::<1>, ins, outs[0], st, first)
             }
         };
-    }
-
-    /// Runs a lane loop (an `#[inline(always)]` closure) compiled for the
-    /// widest instruction set pulp finds on this CPU at run time (x86-64-v3:
-    /// AVX2 and FMA; else the baseline, SSE2 on x86-64): safe code, and the
-    /// same results bit for bit (Rust never contracts a multiply and an
-    /// add into an FMA). What the loop calls per block is
-    /// `#[inline(always)]`, so it is compiled for that set too; the rare
-    /// redo through the twin is not. Used by the point loops
-    /// ([`quat_range`], [`affine_all`]): 1.07-1.29x at 1 M back to back.
-    /// The other lane loops measured 0.37-1.07x under it (power 0.37x,
-    /// compose 0.77x), so they keep the baseline.
-    #[inline(always)]
-    fn simd<T>(f: impl FnOnce() -> T) -> T {
-        pulp::Arch::new().dispatch(f)
     }
 
     /// +0 for a finite `x`, NaN for an infinite or NaN one: summed over an
@@ -90,8 +77,14 @@ crate::cpu::twin! {
     /// is scalar k of element j): the shape the compiler vectorizes.
     #[inline(always)]
     fn gather<const N: usize, const K: usize>(s: &[R]) -> [[R; N]; K] {
-        let s = &s[..K * N];
-        std::array::from_fn(|k| std::array::from_fn(|j| s[K * j + k]))
+        crate::cpu::aos::gather::<R, N, K>(s)
+    }
+
+    /// [`gather`] of 3 scalars each (through `io`'s shuffles where it
+    /// has them), or `N` copies of one shared element (`one`).
+    #[inline(always)]
+    fn lanes3<const N: usize>(io: Io, s: &[R], one: bool) -> [[R; N]; 3] {
+        if one { std::array::from_fn(|k| [s[k]; N]) } else { R::gather3::<N>(io, s) }
     }
 
     /// `N` points (3 scalars each) by the row-major matrix `m`, plus their
@@ -102,6 +95,7 @@ crate::cpu::twin! {
     /// rotation's own bits, never invalid here).
     #[inline(always)]
     fn affine<const N: usize, const TS: bool>(
+        io: Io,
         m: &[R; 9],
         p: &[R],
         ts: &[R],
@@ -109,21 +103,22 @@ crate::cpu::twin! {
         st: &mut [u32],
         st_base: u32,
     ) {
-        let [x, y, z] = gather::<N, 3>(p);
-        let t = lanes::<N, 3>(ts, TS);
-        let o = &mut o[..3 * N];
+        let [x, y, z] = R::gather3::<N>(io, p);
+        let t = lanes3::<N>(io, ts, TS);
         let st = &mut st[..N];
+        let mut r = [[0.0; N]; 3];
         for j in 0..N {
             let pr = probe(x[j]) + probe(y[j]) + probe(z[j]) + (probe(t[0][j]) + probe(t[1][j]) + probe(t[2][j]));
             let bad = pr != 0.0;
             for c in 0..3 {
                 // Left to right, as glam's Mat3 * Vec3: bit for bit the
                 // twin's; `- pr` leaves it as it is, or makes it NaN.
-                let r = m[3 * c] * x[j] + m[3 * c + 1] * y[j] + m[3 * c + 2] * z[j];
-                o[3 * j + c] = (r + t[c][j]) - pr;
+                let v = m[3 * c] * x[j] + m[3 * c + 1] * y[j] + m[3 * c + 2] * z[j];
+                r[c][j] = (v + t[c][j]) - pr;
             }
             st[j] = st_base | (u32::from(bad) * NONFINITE);
         }
+        R::scatter3::<N>(io, o, &r);
     }
 
     /// The translations of elements `first..first + n`: a shared one
@@ -156,16 +151,16 @@ crate::cpu::twin! {
         let (one, each) = translations(Some(trans), first, n);
         let w = 3 * LANES;
         let blocks = n / LANES;
-        simd(#[inline(always)] || {
+        simd(#[inline(always)] |io| {
             for b in 0..blocks {
                 let r = b * w..(b + 1) * w;
                 let t = each.map_or(&one[..], |e| &e[r.clone()]);
-                affine::<LANES, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[b * LANES..(b + 1) * LANES], st_base);
+                affine::<LANES, TS>(io, m, &pts[r.clone()], t, &mut out[r], &mut status[b * LANES..(b + 1) * LANES], st_base);
             }
             for i in blocks * LANES..n {
                 let r = 3 * i..3 * i + 3;
                 let t = each.map_or(&one[..], |e| &e[r.clone()]);
-                affine::<1, TS>(m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
+                affine::<1, TS>(io, m, &pts[r.clone()], t, &mut out[r], &mut status[i..i + 1], st_base);
             }
         })
     }
@@ -236,6 +231,7 @@ crate::cpu::twin! {
     /// and which.
     #[inline(always)]
     fn quat_lanes<const N: usize, const ADD: bool, const SHARED: bool, const TS: bool>(
+        io: Io,
         p: &[R],
         qs: &[R],
         shared_n2: R,
@@ -243,16 +239,16 @@ crate::cpu::twin! {
         o: &mut [R],
         st: &mut [u32],
     ) -> (bool, [bool; N]) {
-        let [x, y, z] = gather::<N, 3>(p);
+        let [x, y, z] = R::gather3::<N>(io, p);
         let (q, n2): ([[R; N]; 4], [R; N]) = if SHARED {
             (std::array::from_fn(|c| [qs[c]; N]), [shared_n2; N])
         } else {
-            normalize_lanes(gather::<N, 4>(qs))
+            normalize_lanes(R::gather4::<N>(io, qs))
         };
         let [bx, by, bz, w] = q;
-        let t = if ADD { lanes::<N, 3>(ts, TS) } else { [[0.0; N]; 3] };
-        let o = &mut o[..3 * N];
+        let t = if ADD { lanes3::<N>(io, ts, TS) } else { [[0.0; N]; 3] };
         let st = &mut st[..N];
+        let mut out = [[0.0; N]; 3];
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
@@ -275,7 +271,7 @@ crate::cpu::twin! {
             // `- pr` leaves a result as it is (pr is +0) or makes it NaN:
             // no select, so the stores stay vector stores.
             for c in 0..3 {
-                o[3 * j + c] = r[c] - pr;
+                out[c][j] = r[c] - pr;
             }
             st[j] = (u32::from(pr != 0.0) * NONFINITE) | (u32::from(non_unit(n2[j])) * NON_UNIT);
             if !SHARED {
@@ -283,6 +279,7 @@ crate::cpu::twin! {
                 any |= redo[j];
             }
         }
+        R::scatter3::<N>(io, o, &out);
         (any, redo)
     }
 
@@ -349,13 +346,13 @@ crate::cpu::twin! {
         let q_at = |a: usize, b: usize| if SHARED { qs } else { &qs[4 * a..4 * b] };
         let w = 3 * LANES;
         let blocks = n / LANES;
-        simd(#[inline(always)] || {
+        simd(#[inline(always)] |io| {
             for b in 0..blocks {
                 let r = b * w..(b + 1) * w;
                 let lanes = b * LANES..(b + 1) * LANES;
                 let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
                 let q = q_at(lanes.start, lanes.end);
-                let (any, lane) = quat_lanes::<LANES, ADD, SHARED, TS>(&pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
+                let (any, lane) = quat_lanes::<LANES, ADD, SHARED, TS>(io, &pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
                 if any {
                     for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
                         let local = lanes.start + j;
@@ -366,7 +363,7 @@ crate::cpu::twin! {
             for i in blocks * LANES..n {
                 let r = 3 * i..3 * i + 3;
                 let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
-                if quat_lanes::<1, ADD, SHARED, TS>(&pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
+                if quat_lanes::<1, ADD, SHARED, TS>(io, &pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
                     redo(kernel, 0, ins, out, status, first + i, i);
                 }
             }

@@ -73,6 +73,7 @@ macro_rules! twin {
 }
 pub(crate) use twin;
 
+pub(crate) mod aos;
 pub mod common;
 pub mod fast;
 pub mod trig;

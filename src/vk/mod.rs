@@ -14,7 +14,7 @@
 //!
 //! Jobs are split into chunks that respect maxStorageBufferRange,
 //! `maxComputeWorkGroupCount[0]` and a memory budget derived from the heap
-//! (each lowerable through [`EngineConfig`](crate::EngineConfig)).
+//! (each lowerable through [`crate::EngineConfig`]).
 
 use std::collections::HashMap;
 use std::ffi::{c_void, CStr, CString};
