@@ -411,9 +411,13 @@ impl Calls {
 /// after one warm-up call each (whose status must show no invalid
 /// element: a benchmark of the error path would mislead). The backends
 /// take turns, about 25 ms (at most 100 calls) each and each round in a
-/// rotated order, until every one has enough ([`Calls::enough`]): a
-/// machine whose speed drifts then slows every backend alike, and their
-/// ratios stay true.
+/// fresh seeded random order, until every one has enough
+/// ([`Calls::enough`]): a machine whose speed drifts then slows every
+/// backend alike, and their ratios stay true. The order is shuffled, not
+/// rotated, because a rotation keeps each backend after the same one
+/// (nearly always: `auto` followed the one-thread reference in 4 of 5
+/// rounds, and measured 0.82-0.87x of `cpu` while running the very same
+/// code).
 fn time_interleaved<R: Real>(
     job: &mut Job<R>,
     vias: &[Via<'_>],
@@ -426,13 +430,15 @@ fn time_interleaved<R: Real>(
             .map_err(|e| Failure::runtime(format!("bench inputs: {e}")))?;
     }
     let mut calls: Vec<Calls> = vias.iter().map(|_| Calls::default()).collect();
-    let mut round = 0;
+    let mut rng = super::rng::Rng::new(0x0DE5);
+    let mut order: Vec<usize> = (0..vias.len()).collect();
     while !calls.iter().all(|c| c.enough(reps)) {
-        // Each round starts one backend later, so that none always follows
-        // the same one (the slow one-thread reference, say).
-        round += 1;
-        for k in 0..vias.len() {
-            let i = (k + round) % vias.len();
+        // Fisher-Yates: every order alike, so that none follows the same
+        // one each round (the slow one-thread reference, say).
+        for k in (1..order.len()).rev() {
+            order.swap(k, (rng.next_u64() % (k as u64 + 1)) as usize);
+        }
+        for &i in &order {
             let (via, c) = (vias[i], &mut calls[i]);
             if c.walls.len() >= Calls::MAX {
                 continue;
