@@ -30,10 +30,11 @@ pub(crate) enum Io {
 /// telling it which [`Io`] it may use. `f` and what it calls per block must
 /// be `#[inline(always)]` to be compiled for that set. Results are the same
 /// bit for bit either way: Rust never contracts a multiply and an add into
-/// an FMA. Used by the point loops: AVX2 alone (before these moves) gave
-/// them 1.07-1.29x at 1 M back to back. The other lane loops measured
-/// 0.37-1.07x under it (power 0.37x, compose 0.77x), so they keep the
-/// baseline.
+/// an FMA. Every lane loop of `cpu::fast` runs under it. AVX2 alone (before
+/// these moves) gave the point loops 1.07-1.29x at 1 M back to back; the
+/// other lane loops then ran slower under it (power 0.37x), because they
+/// were handed over as function items, whose call shim was not inlined
+/// into the AVX2 function: as inlined closures they gain 1.1-1.9x.
 #[inline(always)]
 pub(crate) fn simd<T>(f: impl FnOnce(Io) -> T) -> T {
     #[cfg(target_arch = "x86_64")]
@@ -58,14 +59,14 @@ pub(crate) fn gather<R: Copy, const N: usize, const K: usize>(s: &[R]) -> [[R; N
     std::array::from_fn(|k| std::array::from_fn(|j| s[K * j + k]))
 }
 
-/// Lane arrays of 3 scalars back to their interleaved places, one scalar at
-/// a time.
+/// Lane arrays of `K` scalars back to their interleaved places, one scalar
+/// at a time.
 #[inline(always)]
-pub(crate) fn scatter<R: Copy, const N: usize>(o: &mut [R], v: &[[R; N]; 3]) {
-    let o = &mut o[..3 * N];
+pub(crate) fn scatter<R: Copy, const N: usize, const K: usize>(o: &mut [R], v: &[[R; N]; K]) {
+    let o = &mut o[..K * N];
     for j in 0..N {
-        for c in 0..3 {
-            o[3 * j + c] = v[c][j];
+        for c in 0..K {
+            o[K * j + c] = v[c][j];
         }
     }
 }
@@ -80,6 +81,8 @@ pub(crate) trait Aos: Copy {
     fn gather4<const N: usize>(io: Io, s: &[Self]) -> [[Self; N]; 4];
     /// `N` elements of 3 scalars from lanes into the first `3 N` of `o`.
     fn scatter3<const N: usize>(io: Io, o: &mut [Self], v: &[[Self; N]; 3]);
+    /// `N` elements of 4 scalars from lanes into the first `4 N` of `o`.
+    fn scatter4<const N: usize>(io: Io, o: &mut [Self], v: &[[Self; N]; 4]);
 }
 
 impl Aos for f64 {
@@ -95,13 +98,18 @@ impl Aos for f64 {
     fn scatter3<const N: usize>(_io: Io, o: &mut [f64], v: &[[f64; N]; 3]) {
         scatter(o, v)
     }
+    #[inline(always)]
+    fn scatter4<const N: usize>(_io: Io, o: &mut [f64], v: &[[f64; N]; 4]) {
+        scatter(o, v)
+    }
 }
 
-/// Lane arrays of another length `N` that is 8 (the identity, which the
-/// compiler removes; only called where `N == 8`).
+/// Lane arrays of length `M` as arrays of length `N`, where the two are
+/// equal (the identity, which the compiler removes; only called where they
+/// are).
 #[inline(always)]
 #[cfg(target_arch = "x86_64")]
-fn resize<const K: usize, const N: usize>(a: [[f32; 8]; K]) -> [[f32; N]; K] {
+fn resize<const K: usize, const M: usize, const N: usize>(a: &[[f32; M]; K]) -> [[f32; N]; K] {
     std::array::from_fn(|k| std::array::from_fn(|j| a[k][j]))
 }
 
@@ -110,7 +118,7 @@ impl Aos for f32 {
     fn gather3<const N: usize>(io: Io, s: &[f32]) -> [[f32; N]; 3] {
         match io {
             #[cfg(target_arch = "x86_64")]
-            Io::Avx2(v3) if N == 8 => resize(avx2::gather3(v3, s)),
+            Io::Avx2(v3) if N == 8 => resize(&avx2::gather3(v3, s)),
             _ => gather::<f32, N, 3>(s),
         }
     }
@@ -118,7 +126,7 @@ impl Aos for f32 {
     fn gather4<const N: usize>(io: Io, s: &[f32]) -> [[f32; N]; 4] {
         match io {
             #[cfg(target_arch = "x86_64")]
-            Io::Avx2(v3) if N == 8 => resize(avx2::gather4(v3, s)),
+            Io::Avx2(v3) if N == 8 => resize(&avx2::gather4(v3, s)),
             _ => gather::<f32, N, 4>(s),
         }
     }
@@ -126,11 +134,15 @@ impl Aos for f32 {
     fn scatter3<const N: usize>(io: Io, o: &mut [f32], v: &[[f32; N]; 3]) {
         match io {
             #[cfg(target_arch = "x86_64")]
-            Io::Avx2(v3) if N == 8 => avx2::scatter3(
-                v3,
-                o,
-                &std::array::from_fn(|k| std::array::from_fn(|j| v[k][j])),
-            ),
+            Io::Avx2(v3) if N == 8 => avx2::scatter3(v3, o, &resize(v)),
+            _ => scatter(o, v),
+        }
+    }
+    #[inline(always)]
+    fn scatter4<const N: usize>(io: Io, o: &mut [f32], v: &[[f32; N]; 4]) {
+        match io {
+            #[cfg(target_arch = "x86_64")]
+            Io::Avx2(v3) if N == 8 => avx2::scatter4(v3, o, &resize(v)),
             _ => scatter(o, v),
         }
     }
@@ -247,6 +259,31 @@ mod avx2 {
             cast(avx._mm256_shuffle_ps::<0xEE>(zw01, zw23)),
         ]
     }
+
+    /// 8 quaternions from lanes into the first 32 of `o`: [`gather4`]
+    /// backwards (quaternions j and j + 4 come out in the halves of one
+    /// vector).
+    #[inline(always)]
+    pub(super) fn scatter4(v3: V3, o: &mut [f32], v: &[[f32; 8]; 4]) {
+        let avx = v3.avx;
+        let [x, y, z, w]: [__m256; 4] = v.map(cast);
+        // x0 y0 x1 y1 | x4 y4 x5 y5, and so on.
+        let xy01 = avx._mm256_unpacklo_ps(x, y);
+        let xy23 = avx._mm256_unpackhi_ps(x, y);
+        let zw01 = avx._mm256_unpacklo_ps(z, w);
+        let zw23 = avx._mm256_unpackhi_ps(z, w);
+        let pairs: [[f32; 8]; 4] = [
+            cast(avx._mm256_shuffle_ps::<0x44>(xy01, zw01)),
+            cast(avx._mm256_shuffle_ps::<0xEE>(xy01, zw01)),
+            cast(avx._mm256_shuffle_ps::<0x44>(xy23, zw23)),
+            cast(avx._mm256_shuffle_ps::<0xEE>(xy23, zw23)),
+        ];
+        let o = &mut o[..32];
+        for (j, p) in pairs.iter().enumerate() {
+            o[4 * j..4 * j + 4].copy_from_slice(&p[..4]);
+            o[4 * j + 16..4 * j + 20].copy_from_slice(&p[4..]);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -274,10 +311,13 @@ mod tests {
                     assert_eq!(g4[c][j], s[4 * j + c]);
                 }
             }
-            let mut o = vec![-1.0f32; 25];
+            let mut o = vec![-1.0f32; 33];
             f32::scatter3::<8>(io, &mut o, &g3);
             assert_eq!(&o[..24], &s[..24]);
             assert_eq!(o[24], -1.0, "wrote past the block");
+            f32::scatter4::<8>(io, &mut o, &g4);
+            assert_eq!(&o[..32], &s[..32]);
+            assert_eq!(o[32], -1.0, "wrote past the block");
             let one = f32::gather3::<1>(io, &s[3..]);
             assert_eq!(one, [[3.5], [4.5], [5.5]]);
         }

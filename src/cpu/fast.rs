@@ -2,10 +2,10 @@
 //! [`Backend::Cpu`](crate::Backend::Cpu) instead of the generic twin loop.
 //!
 //! The loops work on blocks of [`LANES`] points written as fixed-length
-//! loops over plain arrays, which the compiler vectorizes (safe code; the
-//! point loops are compiled for AVX2 too and pick it at run time where the
-//! CPU has it, and then move their f32 blocks between memory and lanes by
-//! pulp's safe shuffle intrinsics, module `cpu::aos`); the tail
+//! loops over plain arrays, which the compiler vectorizes (safe code; every
+//! loop is compiled for AVX2 too and picks it at run time where the CPU has
+//! it, and then moves its f32 blocks between memory and lanes by pulp's
+//! safe shuffle intrinsics, module `cpu::aos`); the tail
 //! runs the very same function with one lane, so the result of a point
 //! never depends on where a thread's range starts.
 //!
@@ -53,12 +53,24 @@ crate::cpu::twin! {
 
     /// A kernel's block function that runs a lane function (option word 0)
     /// over the range through [`all`]: `lane_kernel!(doc, name, Kernel
-    /// variant, lane function)`.
+    /// variant, lane function)`. The lane functions are passed as closures marked to
+    /// inline, not as function items: a fn item's call shim is not inlined
+    /// into the AVX2 function, and the lanes then ran outside it (slerp 2.5x
+    /// slower than the baseline).
     macro_rules! lane_kernel {
         ($(#[$doc:meta])* $name:ident, $kernel:ident, $lanes:ident) => {
             $(#[$doc])*
             pub fn $name(_f: u32, _s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-                all(crate::Kernel::$kernel, 0, $lanes::<LANES>, $lanes::<1>, ins, outs[0], st, first)
+                all(
+                    crate::Kernel::$kernel,
+                    0,
+                    #[inline(always)] |io, a, o, s| $lanes::<LANES>(io, a, o, s),
+                    #[inline(always)] |io, a, o, s| $lanes::<1>(io, a, o, s),
+                    ins,
+                    outs[0],
+                    st,
+                    first,
+                )
             }
         };
     }
@@ -415,6 +427,13 @@ crate::cpu::twin! {
         if one { std::array::from_fn(|k| [s[k]; N]) } else { gather::<N, K>(s) }
     }
 
+    /// [`lanes`] of 4 scalars each, through `io`'s shuffles where it has
+    /// them.
+    #[inline(always)]
+    fn lanes4<const N: usize>(io: Io, s: &[R], one: bool) -> [[R; N]; 4] {
+        if one { std::array::from_fn(|k| [s[k]; N]) } else { R::gather4::<N>(io, s) }
+    }
+
     /// `N` powers q^t, the power twin per lane (q on its w ≥ 0 branch, the
     /// angle scaled by t). `ins` is q (4 raw scalars per element) and t
     /// (one), each with whether it is one shared element (see [`block`]). A lane is left
@@ -422,10 +441,9 @@ crate::cpu::twin! {
     /// on q or when t is not finite; every other lane's status is NON_UNIT
     /// or 0, as the twin's.
     #[inline(always)]
-    fn power_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let rq = lanes::<N, 4>(ins[0].0, ins[0].1);
+    fn power_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let rq = lanes4::<N>(io, ins[0].0, ins[0].1);
         let [t] = lanes::<N, 1>(ins[1].0, ins[1].1);
-        let o = &mut o[..4 * N];
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 4];
         let mut redo = [false; N];
@@ -446,11 +464,7 @@ crate::cpu::twin! {
             redo[j] = undecided(n2) || !t[j].is_finite();
             any |= redo[j];
         }
-        for j in 0..N {
-            for k in 0..4 {
-                o[4 * j + k] = r[k][j];
-            }
-        }
+        R::scatter4::<N>(io, o, &r);
         (any, redo)
     }
 
@@ -469,10 +483,9 @@ crate::cpu::twin! {
     /// that the order of its sum could pick the other hemisphere, or when t
     /// is not finite.
     #[inline(always)]
-    fn slerp_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let (ra, rb) = (lanes::<N, 4>(ins[0].0, ins[0].1), lanes::<N, 4>(ins[1].0, ins[1].1));
+    fn slerp_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let (ra, rb) = (lanes4::<N>(io, ins[0].0, ins[0].1), lanes4::<N>(io, ins[1].0, ins[1].1));
         let [t] = lanes::<N, 1>(ins[2].0, ins[2].1);
-        let o = &mut o[..4 * N];
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 4];
         let mut ends = [[0.0; N]; 4];
@@ -521,12 +534,9 @@ crate::cpu::twin! {
             redo[j] = undecided(na2) || undecided(nb2) || hemisphere_tie || !t[j].is_finite();
             any |= redo[j];
         }
-        for j in 0..N {
-            // Exactly a at t = 0 and b at t = 1, as the twin.
-            for k in 0..4 {
-                o[4 * j + k] = if at_end[j] { ends[k][j] } else { r[k][j] };
-            }
-        }
+        // Exactly a at t = 0 and b at t = 1, as the twin.
+        let r: [[R; N]; 4] = std::array::from_fn(|k| std::array::from_fn(|j| if at_end[j] { ends[k][j] } else { r[k][j] }));
+        R::scatter4::<N>(io, o, &r);
         (any, redo)
     }
 
@@ -536,8 +546,8 @@ crate::cpu::twin! {
     /// quaternions). Lanes quat_check would be [`undecided`] on (non-finite,
     /// zero, overflowing, at the non-unit threshold) are left to the twin.
     #[inline(always)]
-    fn matrix_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let ([x, y, z, w], n2) = normalize_lanes(lanes::<N, 4>(ins[0].0, ins[0].1));
+    fn matrix_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let ([x, y, z, w], n2) = normalize_lanes(lanes4::<N>(io, ins[0].0, ins[0].1));
         let o = &mut o[..9 * N];
         let st = &mut st[..N];
         let mut redo = [false; N];
@@ -576,10 +586,10 @@ crate::cpu::twin! {
     /// Lanes quat_check would be [`undecided`] on, for a or b, are left to
     /// the twin.
     #[inline(always)]
-    fn compose_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let ([x0, y0, z0, w0], na2) = normalize_lanes(lanes::<N, 4>(ins[0].0, ins[0].1));
-        let ([x1, y1, z1, w1], nb2) = normalize_lanes(lanes::<N, 4>(ins[1].0, ins[1].1));
-        let o = &mut o[..4 * N];
+    fn compose_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let ([x0, y0, z0, w0], na2) = normalize_lanes(lanes4::<N>(io, ins[0].0, ins[0].1));
+        let ([x1, y1, z1, w1], nb2) = normalize_lanes(lanes4::<N>(io, ins[1].0, ins[1].1));
+        let mut r = [[0.0; N]; 4];
         let st = &mut st[..N];
         let mut redo = [false; N];
         let mut any = false;
@@ -594,11 +604,14 @@ crate::cpu::twin! {
                 (w0 * z1 + x0 * y1) + (z0 * w1 - y0 * x1),
                 (w0 * w1 - x0 * x1) - (y0 * y1 + z0 * z1),
             ];
-            o[4 * j..4 * j + 4].copy_from_slice(&q);
+            for k in 0..4 {
+                r[k][j] = q[k];
+            }
             st[j] = u32::from(non_unit(na2[j]) | non_unit(nb2[j])) * NON_UNIT;
             redo[j] = undecided(na2[j]) | undecided(nb2[j]);
             any |= redo[j];
         }
+        R::scatter4::<N>(io, o, &r);
         (any, redo)
     }
 
@@ -615,9 +628,9 @@ crate::cpu::twin! {
     /// (singular matrices and reflections among them), or whose
     /// orthogonality error is within a hair of ORTHO_TOL.
     #[inline(always)]
-    fn matrix_quat_lanes<const N: usize>(ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+    fn matrix_quat_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
         let m = lanes::<N, 9>(ins[0].0, ins[0].1);
-        let o = &mut o[..4 * N];
+        let mut r = [[0.0; N]; 4];
         let st = &mut st[..N];
         let mut redo = [false; N];
         let mut any = false;
@@ -664,8 +677,11 @@ crate::cpu::twin! {
             // canonical: w > 0, or at w = 0 the first nonzero of x, y, z.
             let flip = (qw < 0.0) | ((qw == 0.0) & ((qx < 0.0) | ((qx == 0.0) & ((qy < 0.0) | ((qy == 0.0) & (qz < 0.0))))));
             let sign = if flip { -1.0 } else { 1.0 };
-            o[4 * j..4 * j + 4].copy_from_slice(&[qx * sign, qy * sign, qz * sign, qw * sign]);
+            for (k, c) in [qx, qy, qz, qw].into_iter().enumerate() {
+                r[k][j] = c * sign;
+            }
         }
+        R::scatter4::<N>(io, o, &r);
         (any, redo)
     }
 
@@ -690,7 +706,8 @@ crate::cpu::twin! {
     fn block<const N: usize>(
         kernel: crate::Kernel,
         flags: u32,
-        lanes: impl FnOnce(&[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; N]),
+        io: Io,
+        lanes: &impl Fn(Io, &[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; N]),
         ins: &[Arg<'_, R>],
         out: &mut [R],
         status: &mut [u32],
@@ -704,7 +721,7 @@ crate::cpu::twin! {
             args[k] = (span(*a, e.width(), first, lo, hi), a.broadcast);
         }
         let w = spec.outputs[0].width();
-        let (any, lane) = lanes(&args[..ins.len()], &mut out[w * lo..w * hi], &mut status[lo..hi]);
+        let (any, lane) = lanes(io, &args[..ins.len()], &mut out[w * lo..w * hi], &mut status[lo..hi]);
         if any {
             for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
                 redo(kernel, flags, ins, out, status, first + lo + j, lo + j);
@@ -714,14 +731,33 @@ crate::cpu::twin! {
 
     /// A lane loop over `status`'s range: [`block`]s of [`LANES`] (`wide`),
     /// then the tail one lane at a time (`one`, the very same arithmetic, so
-    /// a result does not depend on where a range starts).
+    /// a result does not depend on where a range starts), compiled for AVX2
+    /// where the CPU has it (see `cpu::aos::simd`; `wide` and `one` must be
+    /// closures marked `#[inline(always)]`).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn all(
         kernel: crate::Kernel,
         flags: u32,
-        wide: impl Fn(&[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; LANES]),
-        one: impl Fn(&[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; 1]),
+        wide: impl Fn(Io, &[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; LANES]),
+        one: impl Fn(Io, &[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; 1]),
+        ins: &[Arg<'_, R>],
+        out: &mut [R],
+        status: &mut [u32],
+        first: usize,
+    ) {
+        simd(#[inline(always)] |io| blocks(io, kernel, flags, &wide, &one, ins, out, status, first))
+    }
+
+    /// [`all`]'s loop, moving blocks by `io`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn blocks(
+        io: Io,
+        kernel: crate::Kernel,
+        flags: u32,
+        wide: &impl Fn(Io, &[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; LANES]),
+        one: &impl Fn(Io, &[(&[R], bool)], &mut [R], &mut [u32]) -> (bool, [bool; 1]),
         ins: &[Arg<'_, R>],
         out: &mut [R],
         status: &mut [u32],
@@ -730,10 +766,10 @@ crate::cpu::twin! {
         let n = status.len();
         let blocks = n / LANES;
         for b in 0..blocks {
-            block::<LANES>(kernel, flags, &wide, ins, out, status, first, b * LANES);
+            block::<LANES>(kernel, flags, io, wide, ins, out, status, first, b * LANES);
         }
         for i in blocks * LANES..n {
-            block::<1>(kernel, flags, &one, ins, out, status, first, i);
+            block::<1>(kernel, flags, io, one, ins, out, status, first, i);
         }
     }
 
@@ -741,7 +777,17 @@ crate::cpu::twin! {
     /// `slerp_lanes`, every other method through the twin loop.
     pub fn interpolate(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
         if flags == interp::SLERP {
-            all(crate::Kernel::Interpolate, flags, slerp_lanes::<LANES>, slerp_lanes::<1>, ins, outs[0], st, first)
+            // Closures marked to inline, as in `lane_kernel!`.
+            all(
+                crate::Kernel::Interpolate,
+                flags,
+                #[inline(always)] |io, a, o, s| slerp_lanes::<LANES>(io, a, o, s),
+                #[inline(always)] |io, a, o, s| slerp_lanes::<1>(io, a, o, s),
+                ins,
+                outs[0],
+                st,
+                first,
+            )
         } else {
             crate::cpu::run_range::<R, _, 3, 1>(flags, <R as crate::Real>::twin(crate::Kernel::Interpolate), spec, ins, outs, st, first)
         }
