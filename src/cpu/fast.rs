@@ -775,6 +775,7 @@ crate::cpu::twin! {
 
     /// Block function of `interpolate`: shortest-arc slerp through
     /// `slerp_lanes`, every other method through the twin loop.
+    #[allow(clippy::redundant_closure)] // the closures are inlined, fn items are not
     pub fn interpolate(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
         if flags == interp::SLERP {
             // Closures marked to inline, as in `lane_kernel!`.
