@@ -174,11 +174,12 @@ fn polynomial_atan2_accuracy() {
 
 /// The kernels with a fast CPU path for their default option word (see
 /// `orient::cpu::fast`; `interpolate`'s is for slerp only).
-const FAST: [Kernel; 7] = [
+const FAST: [Kernel; 8] = [
     Kernel::Rotate,
     Kernel::RigidQuat,
     Kernel::RigidMatrix,
     Kernel::Power,
+    Kernel::Magnitude,
     Kernel::QuatToMatrix,
     Kernel::Compose,
     Kernel::MatrixToQuat,
@@ -783,6 +784,12 @@ fn matrix_to_quat_fast_path<R: orient::Real>() {
 fn cpu_matrix_to_quat_fast_path_agrees_with_reference() {
     matrix_to_quat_fast_path::<f32>();
     matrix_to_quat_fast_path::<f64>();
+}
+
+#[test]
+fn cpu_magnitude_fast_path_agrees_with_reference() {
+    quat_fast_path::<f32>(Kernel::Magnitude, true, |_, _| {});
+    quat_fast_path::<f64>(Kernel::Magnitude, true, |_, _| {});
 }
 
 #[test]

@@ -21,7 +21,8 @@
 //!   of branches), ends exact, t outside [0, 1] clamped and flagged as the
 //!   twin does.
 //! - `power`: the twin's q^t per lane, in the twin's order of operations
-//!   (bit for bit the twin's for unit quaternions).
+//!   (bit for bit the twin's for unit quaternions); `magnitude`: the
+//!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit).
 //! - `quat_to_matrix`: glam's `Mat3::from_quat` per lane (bit for bit the
 //!   twin's for unit quaternions); `compose`: the Hamilton product per
 //!   lane, its products summed in pairs; `matrix_to_quat`: Shepperd's
@@ -473,6 +474,33 @@ crate::cpu::twin! {
         power, Power, power_lanes
     );
 
+    /// `N` rotation angles 2 atan2(|v|, |w|) of quaternions (4 raw scalars
+    /// each, see [`block`]): the magnitude twin's arithmetic per lane (bit
+    /// for bit its result for unit quaternions). Lanes quat_check would be
+    /// [`undecided`] on are left to the twin.
+    #[inline(always)]
+    fn magnitude_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let ([x, y, z, w], n2) = normalize_lanes(lanes4::<N>(io, ins[0].0, ins[0].1));
+        let o = &mut o[..N];
+        let st = &mut st[..N];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            // |v| summed as glam's Vec3 length.
+            let len = (x[j] * x[j] + y[j] * y[j] + z[j] * z[j]).sqrt();
+            o[j] = 2.0 * trig::atan2_poly(len, w[j].abs());
+            st[j] = u32::from(non_unit(n2[j])) * NON_UNIT;
+            redo[j] = undecided(n2[j]);
+            any |= redo[j];
+        }
+        (any, redo)
+    }
+
+    lane_kernel!(
+        /// Block function of `magnitude`: `magnitude_lanes` over the range.
+        magnitude, Magnitude, magnitude_lanes
+    );
+
     /// `N` shortest-arc slerps: the interpolate twin's `slerp`, per lane,
     /// without its rare branches. `ins` is a and b (4 raw scalars per
     /// element) and t (one), each with whether it is one shared element
@@ -818,6 +846,7 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::RigidMatrix => Some(f32::rigid_matrix),
         Kernel::Interpolate => Some(f32::interpolate),
         Kernel::Power => Some(f32::power),
+        Kernel::Magnitude => Some(f32::magnitude),
         Kernel::QuatToMatrix => Some(f32::quat_to_matrix),
         Kernel::Compose => Some(f32::compose),
         Kernel::MatrixToQuat => Some(f32::matrix_to_quat),
@@ -833,6 +862,7 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::RigidMatrix => Some(f64::rigid_matrix),
         Kernel::Interpolate => Some(f64::interpolate),
         Kernel::Power => Some(f64::power),
+        Kernel::Magnitude => Some(f64::magnitude),
         Kernel::QuatToMatrix => Some(f64::quat_to_matrix),
         Kernel::Compose => Some(f64::compose),
         Kernel::MatrixToQuat => Some(f64::matrix_to_quat),
