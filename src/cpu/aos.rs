@@ -71,78 +71,53 @@ pub(crate) fn scatter<R: Copy, const N: usize, const K: usize>(o: &mut [R], v: &
     }
 }
 
-/// Moves blocks of `N` interleaved elements to lane arrays and back: with
-/// [`Io::Avx2`], blocks of 8 f32 by shuffles, else [`gather`] and
-/// [`scatter`].
+/// Moves blocks of `N` interleaved elements of `K` scalars to lane arrays
+/// and back: with [`Io::Avx2`], blocks of 8 f32 of 3 or 4 scalars by
+/// shuffles, else (and by default) [`gather`] and [`scatter`].
 pub(crate) trait Aos: Copy {
-    /// `N` elements of 3 scalars (the first `3 N` of `s`) as lanes.
-    fn gather3<const N: usize>(io: Io, s: &[Self]) -> [[Self; N]; 3];
-    /// `N` elements of 4 scalars (the first `4 N` of `s`) as lanes.
-    fn gather4<const N: usize>(io: Io, s: &[Self]) -> [[Self; N]; 4];
-    /// `N` elements of 3 scalars from lanes into the first `3 N` of `o`.
-    fn scatter3<const N: usize>(io: Io, o: &mut [Self], v: &[[Self; N]; 3]);
-    /// `N` elements of 4 scalars from lanes into the first `4 N` of `o`.
-    fn scatter4<const N: usize>(io: Io, o: &mut [Self], v: &[[Self; N]; 4]);
-}
-
-impl Aos for f64 {
+    /// `N` elements of `K` scalars (the first `K N` of `s`) as lanes.
     #[inline(always)]
-    fn gather3<const N: usize>(_io: Io, s: &[f64]) -> [[f64; N]; 3] {
-        gather::<f64, N, 3>(s)
+    fn load<const N: usize, const K: usize>(_io: Io, s: &[Self]) -> [[Self; N]; K] {
+        gather(s)
     }
+    /// `N` elements of `K` scalars from lanes into the first `K N` of `o`.
     #[inline(always)]
-    fn gather4<const N: usize>(_io: Io, s: &[f64]) -> [[f64; N]; 4] {
-        gather::<f64, N, 4>(s)
-    }
-    #[inline(always)]
-    fn scatter3<const N: usize>(_io: Io, o: &mut [f64], v: &[[f64; N]; 3]) {
-        scatter(o, v)
-    }
-    #[inline(always)]
-    fn scatter4<const N: usize>(_io: Io, o: &mut [f64], v: &[[f64; N]; 4]) {
+    fn store<const N: usize, const K: usize>(_io: Io, o: &mut [Self], v: &[[Self; N]; K]) {
         scatter(o, v)
     }
 }
 
-/// Lane arrays of length `M` as arrays of length `N`, where the two are
+impl Aos for f64 {}
+
+/// Lane arrays `[[f32; M]; J]` as `[[f32; N]; K]`, where the shapes are
 /// equal (the identity, which the compiler removes; only called where they
 /// are).
 #[inline(always)]
 #[cfg(target_arch = "x86_64")]
-fn resize<const K: usize, const M: usize, const N: usize>(a: &[[f32; M]; K]) -> [[f32; N]; K] {
+fn resize<const J: usize, const M: usize, const K: usize, const N: usize>(
+    a: &[[f32; M]; J],
+) -> [[f32; N]; K] {
     std::array::from_fn(|k| std::array::from_fn(|j| a[k][j]))
 }
 
 impl Aos for f32 {
     #[inline(always)]
-    fn gather3<const N: usize>(io: Io, s: &[f32]) -> [[f32; N]; 3] {
+    fn load<const N: usize, const K: usize>(io: Io, s: &[f32]) -> [[f32; N]; K] {
         match io {
             #[cfg(target_arch = "x86_64")]
-            Io::Avx2(v3) if N == 8 => resize(&avx2::gather3(v3, s)),
-            _ => gather::<f32, N, 3>(s),
+            Io::Avx2(v3) if N == 8 && K == 3 => resize(&avx2::gather3(v3, s)),
+            #[cfg(target_arch = "x86_64")]
+            Io::Avx2(v3) if N == 8 && K == 4 => resize(&avx2::gather4(v3, s)),
+            _ => gather(s),
         }
     }
     #[inline(always)]
-    fn gather4<const N: usize>(io: Io, s: &[f32]) -> [[f32; N]; 4] {
+    fn store<const N: usize, const K: usize>(io: Io, o: &mut [f32], v: &[[f32; N]; K]) {
         match io {
             #[cfg(target_arch = "x86_64")]
-            Io::Avx2(v3) if N == 8 => resize(&avx2::gather4(v3, s)),
-            _ => gather::<f32, N, 4>(s),
-        }
-    }
-    #[inline(always)]
-    fn scatter3<const N: usize>(io: Io, o: &mut [f32], v: &[[f32; N]; 3]) {
-        match io {
+            Io::Avx2(v3) if N == 8 && K == 3 => avx2::scatter3(v3, o, &resize(v)),
             #[cfg(target_arch = "x86_64")]
-            Io::Avx2(v3) if N == 8 => avx2::scatter3(v3, o, &resize(v)),
-            _ => scatter(o, v),
-        }
-    }
-    #[inline(always)]
-    fn scatter4<const N: usize>(io: Io, o: &mut [f32], v: &[[f32; N]; 4]) {
-        match io {
-            #[cfg(target_arch = "x86_64")]
-            Io::Avx2(v3) if N == 8 => avx2::scatter4(v3, o, &resize(v)),
+            Io::Avx2(v3) if N == 8 && K == 4 => avx2::scatter4(v3, o, &resize(v)),
             _ => scatter(o, v),
         }
     }
@@ -301,8 +276,8 @@ mod tests {
             ios.push(Io::Avx2(v3));
         }
         for io in ios {
-            let g3 = f32::gather3::<8>(io, &s);
-            let g4 = f32::gather4::<8>(io, &s);
+            let g3 = f32::load::<8, 3>(io, &s);
+            let g4 = f32::load::<8, 4>(io, &s);
             for j in 0..8 {
                 for c in 0..3 {
                     assert_eq!(g3[c][j], s[3 * j + c]);
@@ -312,20 +287,20 @@ mod tests {
                 }
             }
             let mut o = vec![-1.0f32; 33];
-            f32::scatter3::<8>(io, &mut o, &g3);
+            f32::store(io, &mut o, &g3);
             assert_eq!(&o[..24], &s[..24]);
             assert_eq!(o[24], -1.0, "wrote past the block");
-            f32::scatter4::<8>(io, &mut o, &g4);
+            f32::store(io, &mut o, &g4);
             assert_eq!(&o[..32], &s[..32]);
             assert_eq!(o[32], -1.0, "wrote past the block");
-            let one = f32::gather3::<1>(io, &s[3..]);
+            let one = f32::load::<1, 3>(io, &s[3..]);
             assert_eq!(one, [[3.5], [4.5], [5.5]]);
         }
         let d: Vec<f64> = (0..32).map(|i| i as f64).collect();
-        let g = f64::gather4::<8>(Io::Plain, &d);
+        let g = f64::load::<8, 4>(Io::Plain, &d);
         assert_eq!(g[3][7], 31.0);
         let mut o = vec![0.0; 24];
-        f64::scatter3::<8>(Io::Plain, &mut o, &f64::gather3::<8>(Io::Plain, &d));
+        f64::store(Io::Plain, &mut o, &f64::load::<8, 3>(Io::Plain, &d));
         assert_eq!(o, d[..24]);
     }
 }

@@ -86,20 +86,6 @@ crate::cpu::twin! {
         x - x
     }
 
-    /// `N` elements of `K` scalars, back to back, as lane arrays (`a[k][j]`
-    /// is scalar k of element j): the shape the compiler vectorizes.
-    #[inline(always)]
-    fn gather<const N: usize, const K: usize>(s: &[R]) -> [[R; N]; K] {
-        crate::cpu::aos::gather::<R, N, K>(s)
-    }
-
-    /// [`gather`] of 3 scalars each (through `io`'s shuffles where it
-    /// has them), or `N` copies of one shared element (`one`).
-    #[inline(always)]
-    fn lanes3<const N: usize>(io: Io, s: &[R], one: bool) -> [[R; N]; 3] {
-        if one { std::array::from_fn(|k| [s[k]; N]) } else { R::gather3::<N>(io, s) }
-    }
-
     /// `N` points (3 scalars each) by the row-major matrix `m`, plus their
     /// translations `ts` (with `TS` one shared, 3 scalars, else 3 per
     /// point; a compile-time choice: the shared case 1.1-1.2x):
@@ -116,8 +102,8 @@ crate::cpu::twin! {
         st: &mut [u32],
         st_base: u32,
     ) {
-        let [x, y, z] = R::gather3::<N>(io, p);
-        let t = lanes3::<N>(io, ts, TS);
+        let [x, y, z] = R::load::<N, 3>(io, p);
+        let t = lanes::<N, 3>(io, ts, TS);
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 3];
         for j in 0..N {
@@ -131,7 +117,7 @@ crate::cpu::twin! {
             }
             st[j] = st_base | (u32::from(bad) * NONFINITE);
         }
-        R::scatter3::<N>(io, o, &r);
+        R::store(io, o, &r);
     }
 
     /// The translations of elements `first..first + n`: a shared one
@@ -252,14 +238,14 @@ crate::cpu::twin! {
         o: &mut [R],
         st: &mut [u32],
     ) -> (bool, [bool; N]) {
-        let [x, y, z] = R::gather3::<N>(io, p);
+        let [x, y, z] = R::load::<N, 3>(io, p);
         let (q, n2): ([[R; N]; 4], [R; N]) = if SHARED {
             (std::array::from_fn(|c| [qs[c]; N]), [shared_n2; N])
         } else {
-            normalize_lanes(R::gather4::<N>(io, qs))
+            normalize_lanes(R::load::<N, 4>(io, qs))
         };
         let [bx, by, bz, w] = q;
-        let t = if ADD { lanes3::<N>(io, ts, TS) } else { [[0.0; N]; 3] };
+        let t = if ADD { lanes::<N, 3>(io, ts, TS) } else { [[0.0; N]; 3] };
         let st = &mut st[..N];
         let mut out = [[0.0; N]; 3];
         let mut redo = [false; N];
@@ -292,7 +278,7 @@ crate::cpu::twin! {
                 any |= redo[j];
             }
         }
-        R::scatter3::<N>(io, o, &out);
+        R::store(io, o, &out);
         (any, redo)
     }
 
@@ -422,17 +408,11 @@ crate::cpu::twin! {
         }
     }
 
-    /// [`gather`], or `N` copies of one shared element.
+    /// `N` elements of `K` scalars as lanes (see [`Aos::load`]), or `N`
+    /// copies of one shared element (`one`).
     #[inline(always)]
-    fn lanes<const N: usize, const K: usize>(s: &[R], one: bool) -> [[R; N]; K] {
-        if one { std::array::from_fn(|k| [s[k]; N]) } else { gather::<N, K>(s) }
-    }
-
-    /// [`lanes`] of 4 scalars each, through `io`'s shuffles where it has
-    /// them.
-    #[inline(always)]
-    fn lanes4<const N: usize>(io: Io, s: &[R], one: bool) -> [[R; N]; 4] {
-        if one { std::array::from_fn(|k| [s[k]; N]) } else { R::gather4::<N>(io, s) }
+    fn lanes<const N: usize, const K: usize>(io: Io, s: &[R], one: bool) -> [[R; N]; K] {
+        if one { std::array::from_fn(|k| [s[k]; N]) } else { R::load::<N, K>(io, s) }
     }
 
     /// `N` powers q^t, the power twin per lane (q on its w ≥ 0 branch, the
@@ -443,8 +423,8 @@ crate::cpu::twin! {
     /// or 0, as the twin's.
     #[inline(always)]
     fn power_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let rq = lanes4::<N>(io, ins[0].0, ins[0].1);
-        let [t] = lanes::<N, 1>(ins[1].0, ins[1].1);
+        let rq = lanes::<N, 4>(io, ins[0].0, ins[0].1);
+        let [t] = lanes::<N, 1>(io, ins[1].0, ins[1].1);
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 4];
         let mut redo = [false; N];
@@ -465,7 +445,7 @@ crate::cpu::twin! {
             redo[j] = undecided(n2) || !t[j].is_finite();
             any |= redo[j];
         }
-        R::scatter4::<N>(io, o, &r);
+        R::store(io, o, &r);
         (any, redo)
     }
 
@@ -480,7 +460,7 @@ crate::cpu::twin! {
     /// [`undecided`] on are left to the twin.
     #[inline(always)]
     fn magnitude_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let ([x, y, z, w], n2) = normalize_lanes(lanes4::<N>(io, ins[0].0, ins[0].1));
+        let ([x, y, z, w], n2) = normalize_lanes(lanes::<N, 4>(io, ins[0].0, ins[0].1));
         let o = &mut o[..N];
         let st = &mut st[..N];
         let mut redo = [false; N];
@@ -512,8 +492,8 @@ crate::cpu::twin! {
     /// is not finite.
     #[inline(always)]
     fn slerp_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let (ra, rb) = (lanes4::<N>(io, ins[0].0, ins[0].1), lanes4::<N>(io, ins[1].0, ins[1].1));
-        let [t] = lanes::<N, 1>(ins[2].0, ins[2].1);
+        let (ra, rb) = (lanes::<N, 4>(io, ins[0].0, ins[0].1), lanes::<N, 4>(io, ins[1].0, ins[1].1));
+        let [t] = lanes::<N, 1>(io, ins[2].0, ins[2].1);
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 4];
         let mut ends = [[0.0; N]; 4];
@@ -564,7 +544,7 @@ crate::cpu::twin! {
         }
         // Exactly a at t = 0 and b at t = 1, as the twin.
         let r: [[R; N]; 4] = std::array::from_fn(|k| std::array::from_fn(|j| if at_end[j] { ends[k][j] } else { r[k][j] }));
-        R::scatter4::<N>(io, o, &r);
+        R::store(io, o, &r);
         (any, redo)
     }
 
@@ -575,7 +555,7 @@ crate::cpu::twin! {
     /// zero, overflowing, at the non-unit threshold) are left to the twin.
     #[inline(always)]
     fn matrix_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let ([x, y, z, w], n2) = normalize_lanes(lanes4::<N>(io, ins[0].0, ins[0].1));
+        let ([x, y, z, w], n2) = normalize_lanes(lanes::<N, 4>(io, ins[0].0, ins[0].1));
         let o = &mut o[..9 * N];
         let st = &mut st[..N];
         let mut redo = [false; N];
@@ -615,8 +595,8 @@ crate::cpu::twin! {
     /// the twin.
     #[inline(always)]
     fn compose_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let ([x0, y0, z0, w0], na2) = normalize_lanes(lanes4::<N>(io, ins[0].0, ins[0].1));
-        let ([x1, y1, z1, w1], nb2) = normalize_lanes(lanes4::<N>(io, ins[1].0, ins[1].1));
+        let ([x0, y0, z0, w0], na2) = normalize_lanes(lanes::<N, 4>(io, ins[0].0, ins[0].1));
+        let ([x1, y1, z1, w1], nb2) = normalize_lanes(lanes::<N, 4>(io, ins[1].0, ins[1].1));
         let mut r = [[0.0; N]; 4];
         let st = &mut st[..N];
         let mut redo = [false; N];
@@ -639,7 +619,7 @@ crate::cpu::twin! {
             redo[j] = undecided(na2[j]) | undecided(nb2[j]);
             any |= redo[j];
         }
-        R::scatter4::<N>(io, o, &r);
+        R::store(io, o, &r);
         (any, redo)
     }
 
@@ -657,7 +637,7 @@ crate::cpu::twin! {
     /// orthogonality error is within a hair of ORTHO_TOL.
     #[inline(always)]
     fn matrix_quat_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let m = lanes::<N, 9>(ins[0].0, ins[0].1);
+        let m = lanes::<N, 9>(io, ins[0].0, ins[0].1);
         let mut r = [[0.0; N]; 4];
         let st = &mut st[..N];
         let mut redo = [false; N];
@@ -709,7 +689,7 @@ crate::cpu::twin! {
                 r[k][j] = c * sign;
             }
         }
-        R::scatter4::<N>(io, o, &r);
+        R::store(io, o, &r);
         (any, redo)
     }
 
