@@ -192,26 +192,24 @@ impl Op {
     }
 }
 
-/// One op's inputs and outputs, allocated once; the status words are
-/// reused from call to call (`Engine::run_reusing`), as the outputs are.
+/// One op's inputs and outputs, allocated once. The status words are the
+/// caller's to reuse (`Engine::run_reusing`): each backend keeps its own
+/// (see [`time_interleaved`]).
 struct Job<R: Real> {
     kernel: Kernel,
     flags: u32,
     ins: Vec<Vec<R>>,
     tables: Option<Tracks<R>>,
     outs: Vec<Vec<R>>,
-    status: orient::Status,
     /// The inputs and outputs again in buffers the GPU engine allocated
     /// (`gpu-e2e`), once [`Job::alloc_buffers`] made them.
     bufs: Option<Buffers<R>>,
 }
 
-/// A job's inputs (filled once) and outputs in `Engine::alloc` buffers,
-/// with their own reused status words.
+/// A job's inputs (filled once) and outputs in `Engine::alloc` buffers.
 struct Buffers<R: Real> {
     ins: Vec<orient::HostBuffer<R>>,
     outs: Vec<orient::HostBuffer<R>>,
-    status: orient::Status,
 }
 
 /// How one bench backend calls the engine: on the job's slices, or on its
@@ -318,20 +316,17 @@ impl<R: Real> Job<R> {
             ins,
             tables,
             outs,
-            status: orient::Status::default(),
             bufs: None,
         })
     }
 
-    fn run(&mut self, engine: &Engine) -> Result<orient::RunInfo, Failure> {
+    /// One call on the job's slices, writing the status into `reuse`'s
+    /// words (they come back in the result's status).
+    fn run(&mut self, engine: &Engine, reuse: orient::Status) -> Result<orient::RunInfo, Failure> {
         let tables = Tracks::all(self.tables.as_ref());
         let ins: Vec<&[R]> = self.ins.iter().map(|v| v.as_slice()).collect();
         let mut outs: Vec<&mut [R]> = self.outs.iter_mut().map(|v| v.as_mut_slice()).collect();
-        let status = std::mem::take(&mut self.status);
-        let mut info =
-            engine.run_reusing(self.kernel, self.flags, &ins, &tables, &mut outs, status)?;
-        self.status = std::mem::take(&mut info.status);
-        Ok(info)
+        Ok(engine.run_reusing(self.kernel, self.flags, &ins, &tables, &mut outs, reuse)?)
     }
 
     /// Copies the job into buffers `engine` allocated, for
@@ -347,20 +342,16 @@ impl<R: Real> Job<R> {
         for v in &self.outs {
             outs.push(engine.alloc::<R>(v.len())?);
         }
-        self.bufs = Some(Buffers {
-            ins,
-            outs,
-            status: orient::Status::default(),
-        });
+        self.bufs = Some(Buffers { ins, outs });
         Ok(())
     }
 
     /// One call: [`Job::run`], or `Engine::run_buffers` on the
     /// [`Buffers`] (the `gpu-e2e` backend, the whole call with nothing to
-    /// copy).
-    fn call(&mut self, via: Via<'_>) -> Result<orient::RunInfo, Failure> {
+    /// copy); the status goes into `reuse`'s words as in [`Job::run`].
+    fn call(&mut self, via: Via<'_>, reuse: orient::Status) -> Result<orient::RunInfo, Failure> {
         let engine = match via {
-            Via::Slices(e) => return self.run(e),
+            Via::Slices(e) => return self.run(e, reuse),
             Via::Buffers(e) => e,
         };
         let tables = Tracks::all(self.tables.as_ref());
@@ -370,17 +361,14 @@ impl<R: Real> Job<R> {
             .ok_or_else(|| Failure::runtime("bench: buffers not allocated".to_string()))?;
         let in_refs: Vec<&orient::HostBuffer<R>> = bufs.ins.iter().collect();
         let mut out_refs: Vec<&mut orient::HostBuffer<R>> = bufs.outs.iter_mut().collect();
-        let reuse = std::mem::take(&mut bufs.status);
-        let mut info = engine.run_buffers(
+        Ok(engine.run_buffers(
             self.kernel,
             self.flags,
             &in_refs,
             &tables,
             &mut out_refs,
             reuse,
-        )?;
-        bufs.status = std::mem::take(&mut info.status);
-        Ok(info)
+        )?)
     }
 }
 
@@ -390,6 +378,11 @@ struct Calls {
     walls: Vec<Duration>,
     kernels: Vec<Duration>,
     spent: Duration,
+    /// This backend's status words, reused from call to call as a caller
+    /// would. One set shared by all backends handed the CPU ones fresh
+    /// pages whenever the GPU's mapped words came before them (its first
+    /// touch of 64 MB cost as much as the kernel: `cpu` 0.8-0.9x at 16 M).
+    status: orient::Status,
 }
 
 impl Calls {
@@ -417,19 +410,20 @@ impl Calls {
 /// rotated, because a rotation keeps each backend after the same one
 /// (nearly always: `auto` followed the one-thread reference in 4 of 5
 /// rounds, and measured 0.82-0.87x of `cpu` while running the very same
-/// code).
+/// code). Each backend reuses its own status words ([`Calls::status`]).
 fn time_interleaved<R: Real>(
     job: &mut Job<R>,
     vias: &[Via<'_>],
     reps: usize,
 ) -> Result<Vec<(Duration, Option<Duration>)>, Failure> {
-    for &via in vias {
-        job.call(via)?
-            .status
+    let mut calls: Vec<Calls> = vias.iter().map(|_| Calls::default()).collect();
+    for (&via, c) in vias.iter().zip(&mut calls) {
+        let info = job.call(via, orient::Status::default())?;
+        info.status
             .check()
             .map_err(|e| Failure::runtime(format!("bench inputs: {e}")))?;
+        c.status = info.status;
     }
-    let mut calls: Vec<Calls> = vias.iter().map(|_| Calls::default()).collect();
     let mut rng = super::rng::Rng::new(0x0DE5);
     let mut order: Vec<usize> = (0..vias.len()).collect();
     while !calls.iter().all(|c| c.enough(reps)) {
@@ -445,9 +439,11 @@ fn time_interleaved<R: Real>(
             }
             let (turn, before) = (Instant::now(), c.walls.len());
             loop {
+                let reuse = std::mem::take(&mut c.status);
                 let t = Instant::now();
-                let info = job.call(via)?;
+                let mut info = job.call(via, reuse)?;
                 let wall = t.elapsed();
+                c.status = std::mem::take(&mut info.status);
                 c.walls.push(wall);
                 c.spent += wall;
                 c.kernels.extend(info.kernel_time);
@@ -652,12 +648,13 @@ fn bench<R: Real>(
             engines.insert(0, ("gpu", g));
         }
         for (name, e) in engines {
-            job.run(e)?;
+            let mut status = job.run(e, orient::Status::default())?.status;
             let mut t = Vec::new();
             for _ in 0..51 {
                 let s = Instant::now();
-                job.run(e)?;
+                let mut info = job.run(e, std::mem::take(&mut status))?;
                 t.push(s.elapsed());
+                status = std::mem::take(&mut info.status);
             }
             latency.push((n, name, median(t)));
         }
@@ -684,10 +681,10 @@ fn bench<R: Real>(
             };
             let mut job = Job::<R>::new(op, 1, &reference)?;
             let t = Instant::now();
-            job.run(&fresh)?;
+            job.run(&fresh, orient::Status::default())?;
             let first = t.elapsed();
             let t = Instant::now();
-            job.run(&fresh)?;
+            job.run(&fresh, orient::Status::default())?;
             let second = t.elapsed();
             compile.push((kernel.spec().name, create, first, second));
         }
