@@ -174,7 +174,7 @@ fn polynomial_atan2_accuracy() {
 
 /// The kernels with a fast CPU path for their default option word (see
 /// `orient::cpu::fast`; `interpolate`'s is for slerp only).
-const FAST: [Kernel; 8] = [
+const FAST: [Kernel; 9] = [
     Kernel::Rotate,
     Kernel::RigidQuat,
     Kernel::RigidMatrix,
@@ -183,6 +183,7 @@ const FAST: [Kernel; 8] = [
     Kernel::QuatToMatrix,
     Kernel::Compose,
     Kernel::MatrixToQuat,
+    Kernel::ConvertQuatVec3,
 ];
 
 #[test]
@@ -692,7 +693,23 @@ fn quat_fast_path<R: orient::Real>(
     exact_unit: bool,
     adjust: impl Fn(&mut [Vec<R>], usize),
 ) {
-    let tol = tolerance::<R>(kernel);
+    quat_fast_path_with::<R>(kernel, 0, exact_unit, adjust)
+}
+
+/// [`quat_fast_path`] with the option word `flags`.
+fn quat_fast_path_with<R: orient::Real>(
+    kernel: Kernel,
+    flags: u32,
+    exact_unit: bool,
+    adjust: impl Fn(&mut [Vec<R>], usize),
+) {
+    // Angles in degrees: the tolerance in radians, in degrees.
+    let deg = if flags & orient::rep::flags::DEGREES != 0 {
+        180.0 / std::f64::consts::PI
+    } else {
+        1.0
+    };
+    let tol = tolerance::<R>(kernel) * deg;
     let spec = kernel.spec();
     let w = spec.outputs[0].width();
     for n in [0usize, 1, 7, 8, 9, 17, 4097] {
@@ -709,7 +726,7 @@ fn quat_fast_path<R: orient::Real>(
             }
         }
         for ins in &cases {
-            let (got, want, want_st) = cpu_against_reference(kernel, 0, ins, n);
+            let (got, want, want_st) = cpu_against_reference(kernel, flags, ins, n);
             for i in 0..n {
                 let (g, w) = (&got[w * i..w * i + w], &want[w * i..w * i + w]);
                 let unit = want_st[i] & (status::INVALID | status::NON_UNIT) == 0;
@@ -723,9 +740,10 @@ fn quat_fast_path<R: orient::Real>(
                 });
                 assert!(
                     ok,
-                    "{} {} n={n} element {i}: {g:?} vs {w:?}",
+                    "{} {} flags {flags:#x} n={n} element {i}: {g:?} vs {w:?} (status {})",
                     spec.name,
-                    R::NAME
+                    R::NAME,
+                    want_st[i]
                 );
             }
         }
@@ -790,6 +808,63 @@ fn cpu_matrix_to_quat_fast_path_agrees_with_reference() {
 fn cpu_magnitude_fast_path_agrees_with_reference() {
     quat_fast_path::<f32>(Kernel::Magnitude, true, |_, _| {});
     quat_fast_path::<f64>(Kernel::Magnitude, true, |_, _| {});
+}
+
+/// `convert_quat_vec3` on the CPU backend (lane loops for the rotation
+/// vector and the 24 Euler sequences, in radians and degrees) against the
+/// reference twin: the hard quaternions, random ones and, for Euler
+/// angles, quaternions at each sequence's gimbal lock and a hair to either
+/// side of its threshold, so the GIMBAL_LOCK bit is checked where it
+/// flips. Axis-angle input (the twin loop) is covered as well.
+fn convert_fast_path<R: orient::Real>() {
+    use orient::rep::{convert_flags, ConvertOptions, EulerSeq, Rep};
+    use std::f64::consts::{FRAC_PI_2, PI};
+    // rep's GIMBAL_TOL on the middle angle.
+    let lock_tol = if R::IS_F64 { 1e-7 } else { 1e-6 };
+    for degrees in [false, true] {
+        let opts = ConvertOptions {
+            degrees,
+            ..Default::default()
+        };
+        let tos = std::iter::once(Rep::Rotvec).chain(EulerSeq::all().map(Rep::Euler));
+        for to in tos {
+            let mut near_lock: Vec<R> = Vec::new();
+            if let Rep::Euler(seq) = to {
+                let mids = if seq.proper() {
+                    [0.0, PI]
+                } else {
+                    [FRAC_PI_2, -FRAC_PI_2]
+                };
+                let mut angles = Vec::new();
+                for mid in mids {
+                    for off in [0.0, 0.5, -0.5, 2.0, -2.0, 1e3] {
+                        for (a, c) in [(0.4, -0.9), (2.9, 1.3)] {
+                            angles.extend([a, mid + off * lock_tol, c]);
+                        }
+                    }
+                }
+                let (q, _) = reference()
+                    .convert_vec(to, Rep::Quat, &ConvertOptions::default(), &angles)
+                    .unwrap();
+                near_lock = q.iter().map(|&x: &f64| R::from_f64(x)).collect();
+            }
+            let flags = convert_flags(Rep::Quat, to, &opts);
+            quat_fast_path_with::<R>(Kernel::ConvertQuatVec3, flags, true, |each, n| {
+                // The last elements (up to all of them) near the lock.
+                let k = (near_lock.len() / 4).min(n);
+                let tail = each[0].len() - 4 * k;
+                each[0][tail..].copy_from_slice(&near_lock[..4 * k]);
+            });
+        }
+        let flags = convert_flags(Rep::AxisAngle, Rep::Rotvec, &opts);
+        quat_fast_path_with::<R>(Kernel::ConvertQuatVec3, flags, true, |_, _| ());
+    }
+}
+
+#[test]
+fn cpu_convert_quat_vec3_fast_path_agrees_with_reference() {
+    convert_fast_path::<f32>();
+    convert_fast_path::<f64>();
 }
 
 #[test]

@@ -48,9 +48,14 @@ crate::cpu::twin! { @base
 
     /// Canonical sign: w > 0, or at w = 0 the first nonzero of x, y, z positive.
     pub fn canonical(q: Q) -> Q {
-        let flip = q.w < 0.0
-            || (q.w == 0.0 && (q.x < 0.0 || (q.x == 0.0 && (q.y < 0.0 || (q.y == 0.0 && q.z < 0.0)))));
-        if flip { -q } else { q }
+        if flips(q.x, q.y, q.z, q.w) { -q } else { q }
+    }
+
+    /// Whether [`canonical`] negates the quaternion x, y, z, w (bitwise
+    /// operators, not short-circuits, so that a lane loop vectorizes it).
+    #[inline(always)]
+    pub fn flips(x: R, y: R, z: R, w: R) -> bool {
+        (w < 0.0) | ((w == 0.0) & ((x < 0.0) | ((x == 0.0) & ((y < 0.0) | ((y == 0.0) & (z < 0.0))))))
     }
 
     /// The one place a row-major `[R; 9]` becomes a glam (column-major) matrix.

@@ -22,7 +22,11 @@
 //!   twin does.
 //! - `power`: the twin's q^t per lane, in the twin's order of operations
 //!   (bit for bit the twin's for unit quaternions); `magnitude`: the
-//!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit).
+//!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit);
+//!   `convert_quat_vec3` to rotation vectors and to Euler angles (all 24
+//!   sequences, radians or degrees): the twin's own `rep::rotvec_of` and
+//!   `rep::euler_of`, written with selects, per lane (bit for bit for
+//!   unit quaternions, GIMBAL_LOCK included).
 //! - `quat_to_matrix`: glam's `Mat3::from_quat` per lane (bit for bit the
 //!   twin's for unit quaternions); `compose`: the Hamilton product per
 //!   lane, its products summed in pairs; `matrix_to_quat`: Shepperd's
@@ -481,6 +485,106 @@ crate::cpu::twin! {
         magnitude, Magnitude, magnitude_lanes
     );
 
+    /// `N` quaternions (4 raw scalars each, see [`block`]) through the
+    /// convert twin's quat_check and canonical sign, as lanes x, y, z, w,
+    /// with quat_check's status per lane (NON_UNIT or 0) in `st`; returns
+    /// the lanes quat_check would be [`undecided`] on (the twin redoes
+    /// them) as [`block`] takes them.
+    #[inline(always)]
+    fn canonical_lanes<const N: usize>(io: Io, q: (&[R], bool), st: &mut [u32]) -> ([[R; N]; 4], (bool, [bool; N])) {
+        let ([x, y, z, w], n2) = normalize_lanes(lanes::<N, 4>(io, q.0, q.1));
+        let st = &mut st[..N];
+        let mut c = [[0.0; N]; 4];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            // Times -1 is negation, bit for bit (NaN lanes are redone).
+            let s = if flips(x[j], y[j], z[j], w[j]) { -1.0 } else { 1.0 };
+            c[0][j] = s * x[j];
+            c[1][j] = s * y[j];
+            c[2][j] = s * z[j];
+            c[3][j] = s * w[j];
+            st[j] = u32::from(non_unit(n2[j])) * NON_UNIT;
+            redo[j] = undecided(n2[j]);
+            any |= redo[j];
+        }
+        (c, (any, redo))
+    }
+
+    /// `N` rotation vectors times `scale` (1, or degrees per radian) of
+    /// quaternions: the `convert_quat_vec3` twin per lane (its
+    /// `rep::rotvec_of` itself; bit for bit for unit quaternions).
+    #[inline(always)]
+    fn rotvec_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32], scale: R) -> (bool, [bool; N]) {
+        let ([x, y, z, w], redo) = canonical_lanes::<N>(io, ins[0], st);
+        let mut r = [[0.0; N]; 3];
+        for j in 0..N {
+            let [a, b, c] = rep::rotvec_of(x[j], y[j], z[j], w[j]);
+            r[0][j] = scale * a;
+            r[1][j] = scale * b;
+            r[2][j] = scale * c;
+        }
+        R::store(io, o, &r);
+        redo
+    }
+
+    /// `N` Euler angles of sequence `ax` times `scale` of quaternions: the
+    /// `convert_quat_vec3` twin per lane (its `rep::euler_of` itself; bit
+    /// for bit for unit quaternions), GIMBAL_LOCK as the twin sets it.
+    #[inline(always)]
+    fn euler_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32], ax: rep::EulerAxes, scale: R) -> (bool, [bool; N]) {
+        let (c, redo) = canonical_lanes::<N>(io, ins[0], st);
+        let (qw, qi, qj, qk) = (&c[3], &c[ax.i], &c[ax.j], &c[ax.k]);
+        let st = &mut st[..N];
+        let mut r = [[0.0; N]; 3];
+        for j in 0..N {
+            let ([a, b, c], lock) = rep::euler_of(ax, qw[j], qi[j], qj[j], qk[j]);
+            r[0][j] = scale * a;
+            r[1][j] = scale * b;
+            r[2][j] = scale * c;
+            st[j] |= lock;
+        }
+        R::store(io, o, &r);
+        redo
+    }
+
+    /// Block function of `convert_quat_vec3`: quaternions to rotation
+    /// vectors through `rotvec_lanes` and to Euler angles through
+    /// `euler_lanes` (radians or degrees); axis-angle input (IN_ALT)
+    /// through the twin loop.
+    #[allow(clippy::redundant_closure)] // the closures are inlined, fn items are not
+    pub fn convert_quat_vec3(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        use crate::rep::flags::{DEGREES, IN_ALT, OUT_ALT};
+        let kernel = crate::Kernel::ConvertQuatVec3;
+        let scale = if flags & DEGREES != 0 { rep::RAD_TO_DEG } else { 1.0 };
+        if flags & IN_ALT != 0 {
+            crate::cpu::run_range::<R, _, 1, 1>(flags, <R as crate::Real>::twin(kernel), spec, ins, outs, st, first)
+        } else if flags & OUT_ALT != 0 {
+            let ax = rep::euler_axes((flags >> 5) & 31);
+            all(
+                kernel,
+                flags,
+                #[inline(always)] |io, a, o, s| euler_lanes::<LANES>(io, a, o, s, ax, scale),
+                #[inline(always)] |io, a, o, s| euler_lanes::<1>(io, a, o, s, ax, scale),
+                ins,
+                outs[0],
+                st,
+                first,
+            )
+        } else {
+            all(
+                kernel,
+                flags,
+                #[inline(always)] |io, a, o, s| rotvec_lanes::<LANES>(io, a, o, s, scale),
+                #[inline(always)] |io, a, o, s| rotvec_lanes::<1>(io, a, o, s, scale),
+                ins,
+                outs[0],
+                st,
+                first,
+            )
+        }
+    }
+
     /// `N` shortest-arc slerps: the interpolate twin's `slerp`, per lane,
     /// without its rare branches. `ins` is a and b (4 raw scalars per
     /// element) and t (one), each with whether it is one shared element
@@ -830,6 +934,7 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::QuatToMatrix => Some(f32::quat_to_matrix),
         Kernel::Compose => Some(f32::compose),
         Kernel::MatrixToQuat => Some(f32::matrix_to_quat),
+        Kernel::ConvertQuatVec3 => Some(f32::convert_quat_vec3),
         _ => None,
     }
 }
@@ -846,6 +951,7 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::QuatToMatrix => Some(f64::quat_to_matrix),
         Kernel::Compose => Some(f64::compose),
         Kernel::MatrixToQuat => Some(f64::matrix_to_quat),
+        Kernel::ConvertQuatVec3 => Some(f64::convert_quat_vec3),
         _ => None,
     }
 }

@@ -13,9 +13,11 @@ crate::cpu::twin! {
     const SEQ_THIRD: u32 = 0xa50126;
     /// Gimbal-lock threshold on the middle angle (scipy's 1e-7 in f64).
     pub const GIMBAL_TOL: R = if <R as crate::Real>::IS_F64 { 1e-7 as R } else { 1e-6 as R };
-    const SMALL_ANGLE: R = 1e-3;
+    /// Angle below which the rotation-vector scale factors take their series.
+    pub const SMALL_ANGLE: R = 1e-3;
     const DEG: R = (core::f64::consts::PI / 180.0) as R;
-    const RAD_TO_DEG: R = (180.0 / core::f64::consts::PI) as R;
+    /// Degrees per radian.
+    pub const RAD_TO_DEG: R = (180.0 / core::f64::consts::PI) as R;
 
     fn seq_axis(packed: u32, seq: u32) -> usize {
         ((packed >> (2 * (seq & 15).min(11))) & 3) as usize
@@ -46,6 +48,8 @@ crate::cpu::twin! {
         if seq & 16 != 0 { qmul(qmul(qa, qb), qc) } else { qmul(qc, qmul(qb, qa)) }
     }
 
+    /// `x` in [-π, π] for an `x` in [-3π, 3π] (one turn added or taken).
+    #[inline(always)]
     fn wrap_pi(x: R) -> R {
         if x < -PI {
             x + 2.0 * PI
@@ -56,9 +60,24 @@ crate::cpu::twin! {
         }
     }
 
-    /// A unit quaternion to Euler angles, Bernardes and Viollet (2022), with
-    /// scipy's ranges and gimbal-lock rule (see `quat_to_euler` in rep.glsl).
-    pub fn quat_to_euler(seq: u32, q: V4) -> (V3, u32) {
+    /// An Euler sequence's axes as [`euler_of`] takes them (see
+    /// `quat_to_euler` in rep.glsl): the same for every element of a job.
+    #[derive(Clone, Copy)]
+    pub struct EulerAxes {
+        /// Quaternion components (0-2 for x, y, z) read as q_i, q_j, q_k.
+        pub i: usize,
+        /// See `i`.
+        pub j: usize,
+        /// See `i`.
+        pub k: usize,
+        proper: bool,
+        extrinsic: bool,
+        sgn: R,
+    }
+
+    /// The axes of sequence `seq` (`rep`'s encoding: bits 0-3 the order,
+    /// bit 4 intrinsic).
+    pub fn euler_axes(seq: u32) -> EulerAxes {
         let extrinsic = seq & 16 == 0;
         let mut i = seq_axis(SEQ_FIRST, seq);
         let j = seq_axis(SEQ_SECOND, seq);
@@ -72,11 +91,22 @@ crate::cpu::twin! {
         }
         let (ii, jj, kk) = (i as i32, j as i32, k as i32);
         let sgn = ((ii - jj) * (jj - kk) * (kk - ii) / 2) as R;
-        let (qi, qj, qk) = (q[i], q[j], q[k] * sgn);
-        let (a, b, c, d) = if proper {
-            (q.w, qi, qj, qk)
+        EulerAxes { i, j, k, proper, extrinsic, sgn }
+    }
+
+    /// The Euler angles of a canonical unit quaternion whose components
+    /// `ax.i`, `ax.j`, `ax.k` are `qi`, `qj`, `qk` and whose w is `w`,
+    /// with the gimbal-lock bit: Bernardes and Viollet (2022), scipy's
+    /// ranges and gimbal-lock rule. Every branch but the sequence's picks
+    /// a value (no early exit), so the CPU's lane loop vectorizes this very
+    /// function.
+    #[inline(always)]
+    pub fn euler_of(ax: EulerAxes, w: R, qi: R, qj: R, qk: R) -> ([R; 3], u32) {
+        let qk = qk * ax.sgn;
+        let (a, b, c, d) = if ax.proper {
+            (w, qi, qj, qk)
         } else {
-            (q.w - qj, qi + qk, qj + q.w, qk - qi)
+            (w - qj, qi + qk, qj + w, qk - qi)
         };
         let mut e1 = 2.0 * trig::atan2_poly((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
         let lock = if e1.abs() <= GIMBAL_TOL {
@@ -94,7 +124,7 @@ crate::cpu::twin! {
             e2 = hs + hd;
         } else {
             let v = if lock == 1 { 2.0 * hs } else { 2.0 * hd };
-            if extrinsic {
+            if ax.extrinsic {
                 e0 = if lock == 1 { v } else { -v };
                 e2 = 0.0;
             } else {
@@ -102,15 +132,23 @@ crate::cpu::twin! {
                 e2 = v;
             }
         }
-        if !proper {
-            e2 *= sgn;
+        if !ax.proper {
+            e2 *= ax.sgn;
             e1 -= HALF_PI;
         }
-        if !extrinsic {
+        if !ax.extrinsic {
             std::mem::swap(&mut e0, &mut e2);
         }
         let st = if lock != 0 { GIMBAL_LOCK } else { 0 };
-        (V3::new(wrap_pi(e0), e1, wrap_pi(e2)), st)
+        ([wrap_pi(e0), e1, wrap_pi(e2)], st)
+    }
+
+    /// A unit quaternion to Euler angles, Bernardes and Viollet (2022), with
+    /// scipy's ranges and gimbal-lock rule (see `quat_to_euler` in rep.glsl).
+    pub fn quat_to_euler(seq: u32, q: V4) -> (V3, u32) {
+        let ax = euler_axes(seq);
+        let (e, st) = euler_of(ax, q.w, q[ax.i], q[ax.j], q[ax.k]);
+        (V3::from(e), st)
     }
 
     /// A rotation vector (any length) to a unit quaternion.
@@ -130,14 +168,23 @@ crate::cpu::twin! {
 
     /// A canonical unit quaternion to its rotation vector, |r| ≤ π.
     pub fn quat_to_rotvec(q: V4) -> V3 {
-        let angle = quat_angle(q);
+        V3::from(rotvec_of(q.x, q.y, q.z, q.w))
+    }
+
+    /// [`quat_to_rotvec`] on the components x, y, z, w, as scalars (the
+    /// CPU's lane loop vectorizes this very function).
+    #[inline(always)]
+    pub fn rotvec_of(x: R, y: R, z: R, w: R) -> [R; 3] {
+        // |v| summed as glam's Vec3 length, the angle as quat_angle.
+        let len = (x * x + y * y + z * z).sqrt();
+        let angle = 2.0 * trig::atan2_poly(len, w);
         let a2 = angle * angle;
         let k = if angle < SMALL_ANGLE {
             2.0 + a2 / 12.0 + 7.0 * a2 * a2 / 2880.0
         } else {
-            angle / xyz(q).length()
+            angle / len
         };
-        k * xyz(q)
+        [k * x, k * y, k * z]
     }
 
     fn rows_flat(r: &[V3; 3]) -> [R; 9] {
