@@ -539,6 +539,10 @@ impl Engine {
                     })
                     .collect();
                 let twin = match spec.table_twins {
+                    Some(_) if backend == Backend::Cpu => match R::fast_table(kernel) {
+                        Some(f) => cpu::Twin::TableBlock(f, tables),
+                        None => cpu::Twin::Table(R::table_twin(kernel), tables),
+                    },
                     Some(_) => cpu::Twin::Table(R::table_twin(kernel), tables),
                     None if backend == Backend::Cpu => {
                         cpu::Twin::Block(R::fast(kernel).unwrap_or(R::block(kernel)))

@@ -103,6 +103,18 @@ pub type TableFn<R> = fn(
     outputs: &mut [&mut [R]],
 ) -> u32;
 
+/// A table kernel's twin run over a block of elements with the job's
+/// tables (the CPU backend's fast paths of such kernels).
+pub type TableBlockFn<R> = fn(
+    flags: u32,
+    spec: &KernelSpec,
+    tables: &[Table<'_, R>],
+    inputs: &[crate::cpu::Arg<'_, R>],
+    outputs: &mut [&mut [R]],
+    status: &mut [u32],
+    first: usize,
+);
+
 /// A CPU twin for one element: `flags` is the kernel-specific option word
 /// (the shader's `pc.flags`), `inputs[k]` holds input k's element (`width`
 /// scalars), `outputs[k]` receives output k's; returns the status bits.

@@ -34,6 +34,9 @@ pub trait Real:
     /// The fast CPU path of `kernel`, if it has one.
     #[doc(hidden)]
     fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>>;
+    /// The fast CPU path of `kernel` with tables, if it has one.
+    #[doc(hidden)]
+    fn fast_table(kernel: crate::Kernel) -> Option<crate::kernel::TableBlockFn<Self>>;
     /// The table twin of `kernel` in this precision (a placeholder that
     /// flags every element invalid for kernels without tables).
     #[doc(hidden)]
@@ -65,6 +68,9 @@ impl Real for f32 {
     fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>> {
         crate::cpu::fast::block_f32(kernel)
     }
+    fn fast_table(kernel: crate::Kernel) -> Option<crate::kernel::TableBlockFn<Self>> {
+        crate::cpu::fast::table_block_f32(kernel)
+    }
     fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self> {
         kernel
             .spec()
@@ -91,6 +97,9 @@ impl Real for f64 {
     }
     fn fast(kernel: crate::Kernel) -> Option<crate::kernel::BlockFn<Self>> {
         crate::cpu::fast::block_f64(kernel)
+    }
+    fn fast_table(kernel: crate::Kernel) -> Option<crate::kernel::TableBlockFn<Self>> {
+        crate::cpu::fast::table_block_f64(kernel)
     }
     fn table_twin(kernel: crate::Kernel) -> crate::kernel::TableFn<Self> {
         kernel

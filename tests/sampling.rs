@@ -3,20 +3,21 @@
 //! (an error naming track and key; bit 256), sign alignment along a track,
 //! slerp sampling = interpolate on the segment, squad through its keys,
 //! GPU = CPU for every method over unequal tracks and across chunks, the
-//! table limits, and 1,000,000 samples over 10,000 tracks in one call.
+//! CPU backend's lane loop = the reference twin, the table limits, and
+//! 1,000,000 samples over 10,000 tracks in one call.
 
 mod common;
 
 use orient::interp::{Method, SampleMethod, Tracks};
-use orient::status::{KEYS_NOT_INCREASING, OUT_OF_RANGE};
-#[cfg(feature = "gpu")]
+use orient::status::{KEYS_NOT_INCREASING, NONFINITE, OUT_OF_RANGE};
 use orient::{Backend, EngineConfig, Real};
 use orient::{Engine, Error};
 
-/// The reference, and the GPU when built with it.
+/// The reference, the CPU backend (slerp by its lane loop), and the GPU
+/// when built with it.
 #[allow(unused_mut)]
 fn engines() -> Vec<Engine> {
-    let mut e = vec![common::reference()];
+    let mut e = vec![common::reference(), Engine::new(Backend::Cpu).unwrap()];
     #[cfg(feature = "gpu")]
     e.push(common::gpu(Default::default()));
     e
@@ -198,7 +199,6 @@ fn squad_passes_through_its_keys_and_is_smooth_at_them() {
     }
 }
 
-#[cfg(feature = "gpu")]
 /// Unequal tracks (1, 2, 3 and 40 keys, one with no samples), times in and
 /// out of range and on keys, non-unit keys.
 fn random_tracks<R: Real>(seed: u64) -> (Tracks<R>, Vec<R>, Vec<usize>) {
@@ -239,6 +239,110 @@ fn random_tracks<R: Real>(seed: u64) -> (Tracks<R>, Vec<R>, Vec<usize>) {
         at,
         at_offsets,
     )
+}
+
+/// The CPU backend (slerp by its lane loop, nlerp and squad by the twin)
+/// against the reference twin at 1, 2 and 3 threads: identical status
+/// bits, values within `tol`, and the same bits at every thread count, on
+/// the unequal tracks of [`random_tracks`] (444 samples: blocks of 8, their
+/// tails, ranges that start mid-block) with NaN and infinite times mixed
+/// in; then the low-level call with non-increasing key times and with
+/// malformed offsets (flagged alike).
+fn cpu_vs_reference<R: Real>(tol: f64) {
+    let reference = common::reference();
+    let (tracks, mut at, at_offsets) = random_tracks::<R>(7);
+    for (i, s) in at.iter_mut().enumerate().skip(3).step_by(37) {
+        *s = R::from_f64([f64::NAN, f64::INFINITY, f64::NEG_INFINITY][i % 3]);
+    }
+    let bits =
+        |v: &[[R; 4]]| -> Vec<u64> { v.iter().flatten().map(|x| x.to_f64().to_bits()).collect() };
+    for m in METHODS {
+        let mut want = vec![[R::default(); 4]; at.len()];
+        let sr = reference
+            .sample(&tracks, m, &at, &at_offsets, &mut want)
+            .unwrap();
+        assert!(sr.bits().iter().any(|&b| b & NONFINITE != 0));
+        let mut first: Option<Vec<u64>> = None;
+        for threads in [1, 2, 3] {
+            let cpu = Engine::with_config(
+                Backend::Cpu,
+                EngineConfig {
+                    threads: Some(threads),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let mut got = vec![[R::default(); 4]; at.len()];
+            let sc = cpu.sample(&tracks, m, &at, &at_offsets, &mut got).unwrap();
+            assert_eq!(sc.bits(), sr.bits(), "{m:?} {} threads {threads}", R::NAME);
+            for i in 0..at.len() {
+                let ok = (0..4).all(|c| {
+                    let (g, w) = (got[i][c].to_f64(), want[i][c].to_f64());
+                    (g.is_nan() && w.is_nan()) || (g - w).abs() <= tol
+                });
+                assert!(
+                    ok,
+                    "{m:?} {} sample {i}: {:?} vs {:?}",
+                    R::NAME,
+                    got[i],
+                    want[i]
+                );
+            }
+            match &first {
+                None => first = Some(bits(&got)),
+                Some(f) => assert!(
+                    f == &bits(&got),
+                    "{m:?} {}: threads change the result",
+                    R::NAME
+                ),
+            }
+        }
+        // Key times that are not increasing (a NaN one), and offsets that
+        // hold no track, through the low-level call (Tracks refuses both).
+        let times: Vec<R> = [0.0, f64::NAN, 2.0, 3.0].map(R::from_f64).to_vec();
+        let keys: Vec<R> = tracks.keys()[..16].to_vec();
+        let s: Vec<R> = [0.5, 1.0, 1.5, 1.0, 0.25, 2.0, 1.7, 0.9, 1.2]
+            .map(R::from_f64)
+            .to_vec();
+        for offsets in [[0u32, 4], [0, 0]] {
+            let tables = [
+                orient::kernel::Table::Real(&times),
+                orient::kernel::Table::Real(&keys),
+                orient::kernel::Table::Index(&offsets),
+                orient::kernel::Table::Index(&[0, s.len() as u32]),
+            ];
+            let run = |e: &Engine| {
+                let mut o = vec![R::default(); 4 * s.len()];
+                let info = e
+                    .run_tables(
+                        orient::Kernel::Sample,
+                        m.flags(),
+                        &[&s],
+                        &tables,
+                        &mut [&mut o],
+                    )
+                    .unwrap();
+                (o, info.status.into_vec())
+            };
+            let (o_ref, st_ref) = run(&reference);
+            let (o_cpu, st_cpu) = run(&Engine::new(Backend::Cpu).unwrap());
+            assert!(st_ref.iter().any(|&b| b & KEYS_NOT_INCREASING != 0));
+            assert_eq!(st_cpu, st_ref, "{m:?} {} offsets {offsets:?}", R::NAME);
+            for (g, w) in o_cpu.iter().zip(&o_ref) {
+                let (g, w) = (g.to_f64(), w.to_f64());
+                assert!(
+                    (g.is_nan() && w.is_nan()) || (g - w).abs() <= tol,
+                    "{m:?}: {g} vs {w}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn cpu_vs_reference_every_method() {
+    cpu_vs_reference::<f32>(2e-6);
+    cpu_vs_reference::<f64>(1e-12);
 }
 
 #[cfg(feature = "gpu")]

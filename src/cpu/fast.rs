@@ -43,13 +43,14 @@
 //! |q|² and a · b round differently from glam's), and for `rigid_matrix`
 //! bit for bit; tests hold them to that (tests/reference.rs).
 
-use crate::kernel::{BlockFn, Kernel};
+use crate::kernel::{BlockFn, Kernel, TableBlockFn};
 
 /// Points per block of the lane loops (two 256-bit vectors of f32).
 pub const LANES: usize = 8;
 
 crate::cpu::twin! {
     use crate::cpu::Arg;
+    use crate::kernel::Table;
     use crate::kernel::KernelSpec;
     use crate::status::{INVALID, NONFINITE, NON_UNIT, OUT_OF_RANGE};
     use super::LANES;
@@ -906,6 +907,126 @@ crate::cpu::twin! {
         }
     }
 
+    /// The spans of `N` samples from element `g0` of the job (times `s`)
+    /// on track `track`, which holds them all, where each one falls in the
+    /// usual case: inside the track's time range (of two or more keys),
+    /// between the keys its guess from evenly spaced keys names. There the
+    /// twin's search (`interp::sample_span`) ends at that guess, without
+    /// a branch of its binary search or a status bit, so this is its very
+    /// arithmetic, written without branches; a lane outside the usual case
+    /// is `None`, for the twin's search.
+    #[inline(always)]
+    fn usual_spans<const N: usize>(tables: &[Table<'_, R>], track: usize, s: &[R; N]) -> [Option<interp::Span>; N] {
+        let times = tables[0].reals();
+        let (k0, k1) = interp::track_keys(tables, track);
+        if k1 - k0 < 2 {
+            return [None; N];
+        }
+        let (t0, tl, b) = (times[k0], times[k1 - 1], k1 - 1);
+        std::array::from_fn(|j| {
+            let s = s[j];
+            let r = (s - t0) / (tl - t0);
+            let jg = k0 + ((r * (b - k0) as R) as usize).min(b - k0 - 1);
+            let (ta, tb) = (times[jg], times[jg + 1]);
+            let usual = s.is_finite() & (s >= t0) & (s <= tl) & (0.0..=1.0).contains(&r) & (ta <= s) & (tb > s);
+            let h = ((s - ta) / (tb - ta)).clamp(0.0, 1.0);
+            usual.then_some(interp::Span { j: jg, j1: jg + 1, h, k0, k1, st: 0 })
+        })
+    }
+
+    /// `N` samples of `sample` by slerp from element `lo` of this call's
+    /// range, whose track search starts from `track` (a track at or before
+    /// the first one's; it comes back as the first one's): each sample's
+    /// span on its track ([`usual_spans`] when all `N` are on one track,
+    /// else, and for the lanes that leaves, the twin's own search
+    /// `interp::sample_span`), its two keys gathered, then [`slerp_lanes`]
+    /// on them. A sample whose track has no keys, and a lane slerp_lanes
+    /// leaves to the twin, is redone by the twin's `interp::sample_one`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn sample_block<const N: usize>(
+        io: Io,
+        flags: u32,
+        tables: &[Table<'_, R>],
+        times: Arg<'_, R>,
+        out: &mut [R],
+        status: &mut [u32],
+        first: usize,
+        lo: usize,
+        track: &mut usize,
+    ) {
+        let (keys, soff) = (tables[1].reals(), tables[3].indices());
+        let s: [R; N] = std::array::from_fn(|j| if times.broadcast { times.data[0] } else { times.data[first + lo + j] });
+        // The track of the first sample: the last whose first sample is at
+        // most g0 (as interp::sample_track finds it; offsets never
+        // decrease), walking on from the previous block's.
+        let g0 = first + lo;
+        let last = soff.len() - 2;
+        while *track < last && soff[*track + 1] as usize <= g0 {
+            *track += 1;
+        }
+        let one_track = *track == last || soff[*track + 1] as usize >= g0 + N;
+        let mut spans = if one_track { usual_spans::<N>(tables, *track, &s) } else { [None; N] };
+        let mut a = [[0.0; 4]; N];
+        let mut b = [[0.0; 4]; N];
+        let mut h = [0.0; N];
+        for j in 0..N {
+            if spans[j].is_none() {
+                spans[j] = interp::sample_span(g0 + j, tables, s[j]);
+            }
+            if let Some(sp) = spans[j] {
+                a[j] = interp::key(keys, sp.j).to_array();
+                b[j] = interp::key(keys, sp.j1).to_array();
+                h[j] = sp.h;
+            }
+        }
+        let mut st = [0u32; N];
+        let ins = [(a.as_flattened(), false), (b.as_flattened(), false), (&h[..], false)];
+        let (_, redo) = slerp_lanes::<N>(io, &ins, &mut out[4 * lo..4 * (lo + N)], &mut st);
+        for j in 0..N {
+            let o = &mut out[4 * (lo + j)..4 * (lo + j + 1)];
+            let bits = match spans[j] {
+                Some(sp) if !redo[j] => sp.st | st[j],
+                _ => {
+                    let (q, bits) = interp::sample_one(flags, g0 + j, tables, s[j]);
+                    o.copy_from_slice(&q.to_array());
+                    bits
+                }
+            };
+            // As the table loop does (a non-finite time on a track of one
+            // key, say, has a finite slerp).
+            if bits & INVALID != 0 {
+                o.fill(R::NAN);
+            }
+            status[lo + j] = bits;
+        }
+    }
+
+    /// Block function of `sample` on the CPU backend: by slerp through
+    /// [`sample_block`]s of [`LANES`], then the tail one sample at a time
+    /// through the same function; nlerp and squad, and malformed offset
+    /// tables, through the table twin.
+    pub fn sample(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        let method = flags & 15;
+        let (koff, soff) = (tables[2].indices(), tables[3].indices());
+        if method == interp::NLERP || method == interp::SQUAD || soff.len() < 2 || koff.len() < soff.len() {
+            let twin = <R as crate::Real>::table_twin(crate::Kernel::Sample);
+            return crate::cpu::run_table_range(flags, twin, tables, spec, ins, outs, st, first);
+        }
+        let n = st.len();
+        let out = &mut *outs[0];
+        let mut track = interp::sample_track(first, soff);
+        simd(#[inline(always)] |io| {
+            let blocks = n / LANES;
+            for b in 0..blocks {
+                sample_block::<LANES>(io, flags, tables, ins[0], out, st, first, b * LANES, &mut track);
+            }
+            for i in blocks * LANES..n {
+                sample_block::<1>(io, flags, tables, ins[0], out, st, first, i, &mut track);
+            }
+        })
+    }
+
     /// Block function of `rotate`.
     pub fn rotate(_f: u32, s: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
         points(crate::Kernel::Rotate, s, ins, outs, st, first)
@@ -937,6 +1058,16 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::ConvertQuatVec3 => Some(f32::convert_quat_vec3),
         _ => None,
     }
+}
+
+/// The fast block function of table kernel `kernel` in f32, if it has one.
+pub fn table_block_f32(kernel: Kernel) -> Option<TableBlockFn<f32>> {
+    (kernel == Kernel::Sample).then_some(f32::sample as TableBlockFn<f32>)
+}
+
+/// The fast block function of table kernel `kernel` in f64, if it has one.
+pub fn table_block_f64(kernel: Kernel) -> Option<TableBlockFn<f64>> {
+    (kernel == Kernel::Sample).then_some(f64::sample as TableBlockFn<f64>)
 }
 
 /// The fast block function of `kernel` in f64, if it has one.

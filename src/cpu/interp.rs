@@ -325,52 +325,39 @@ crate::cpu::twin! {
         v4(q4(q) * q4(qexp(l * -0.25)))
     }
 
-    fn key(keys: &[R], k: usize) -> V4 {
-        match keys.get(k * 4..k * 4 + 4) {
-            Some(s) => load4(s),
-            None => V4::splat(R::NAN),
-        }
+    /// Where sample `g` at time `s` falls on its track (see
+    /// shaders/lib/sample.glsl): between keys `j` and `j1` at weight `h`,
+    /// on the track whose keys are `k0..k1`, with the search's status bits
+    /// `st` (NONFINITE, OUT_OF_RANGE, KEYS_NOT_INCREASING).
+    #[derive(Clone, Copy)]
+    pub struct Span {
+        /// The key before the sample.
+        pub j: usize,
+        /// The key after it (`j` itself on a track of one key).
+        pub j1: usize,
+        /// The weight of key `j1`, in [0, 1] (NaN for a NaN time).
+        pub h: R,
+        /// The track's first key.
+        pub k0: usize,
+        /// The track's end (one past its last key).
+        pub k1: usize,
+        /// The search's status bits.
+        pub st: u32,
     }
 
-    /// Element `g` of `sample` (see shaders/lib/sample.glsl), as a unit
-    /// quaternion with its status.
-    pub fn sample_one(flags: u32, g: usize, tables: &[Table<'_, R>], s: R) -> (V4, u32) {
-        let (times, keys) = (tables[0].reals(), tables[1].reals());
+    /// The [`Span`] of sample `g` at time `s`, or `None` when its track has
+    /// no keys or the tables are malformed (the sample is then NaN with
+    /// KEYS_NOT_INCREASING).
+    pub fn sample_span(g: usize, tables: &[Table<'_, R>], s: R) -> Option<Span> {
+        let times = tables[0].reals();
         let (koff, soff) = (tables[2].indices(), tables[3].indices());
-        let nan = V4::splat(R::NAN);
         if soff.len() < 2 || koff.len() < soff.len() {
-            return (nan, KEYS_NOT_INCREASING);
+            return None;
         }
-        // The shader first tries the track of its workgroup's first sample,
-        // which gives the same track when the offsets do not decrease (the
-        // engine checks that); then it searches as here: a guess from equal
-        // sample counts, checked with its neighbours, then binary search.
-        let tracks = soff.len() - 1;
-        let rate = tracks as R / soff[tracks].max(1) as R;
-        let tg = (g as R * rate).min((tracks - 1) as R) as usize;
-        let (mut lo, mut hi) = (0usize, tracks);
-        let at = |k: usize| soff[k] as usize;
-        if at(tg) <= g {
-            lo = tg;
-            if at(tg + 1) > g {
-                hi = tg + 1;
-            } else if tg + 2 <= tracks && at(tg + 2) > g {
-                (lo, hi) = (tg + 1, tg + 2);
-            }
-        } else {
-            hi = tg;
-            if tg > 0 && at(tg - 1) <= g { lo = tg - 1; }
-        }
-        while hi - lo > 1 {
-            let mid = (lo + hi) / 2;
-            if at(mid) <= g { lo = mid; } else { hi = mid; }
-        }
-        let nkeys = times.len().min(keys.len() / 4);
-        let k1 = (koff[lo + 1] as usize).min(nkeys);
-        let k0 = (koff[lo] as usize).min(k1);
+        let (k0, k1) = track_keys(tables, sample_track(g, soff));
         let mut st = 0;
         if k1 == k0 {
-            return (nan, KEYS_NOT_INCREASING);
+            return None;
         }
         if !s.is_finite() { st |= NONFINITE; }
         let (t0, tl) = (times[k0], times[k1 - 1]);
@@ -416,7 +403,63 @@ crate::cpu::twin! {
             }
             h = ((s - ta) / dt).clamp(0.0, 1.0);
         }
-        let j1 = (j + 1).min(k1 - 1);
+        Some(Span { j, j1: (j + 1).min(k1 - 1), h, k0, k1, st })
+    }
+
+    /// The track of sample `g`: the last one whose first sample is at most
+    /// `g` (track 0 if none), from the sample offsets `soff` (at least two,
+    /// not decreasing: the engine checks that). The shader first tries the
+    /// track of its workgroup's first sample, which gives the same track;
+    /// then it searches as here: a guess from equal sample counts, checked
+    /// with its neighbours, then binary search.
+    pub fn sample_track(g: usize, soff: &[u32]) -> usize {
+        let tracks = soff.len() - 1;
+        let rate = tracks as R / soff[tracks].max(1) as R;
+        let tg = (g as R * rate).min((tracks - 1) as R) as usize;
+        let (mut lo, mut hi) = (0usize, tracks);
+        let at = |k: usize| soff[k] as usize;
+        if at(tg) <= g {
+            lo = tg;
+            if at(tg + 1) > g {
+                hi = tg + 1;
+            } else if tg + 2 <= tracks && at(tg + 2) > g {
+                (lo, hi) = (tg + 1, tg + 2);
+            }
+        } else {
+            hi = tg;
+            if tg > 0 && at(tg - 1) <= g { lo = tg - 1; }
+        }
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if at(mid) <= g { lo = mid; } else { hi = mid; }
+        }
+        lo
+    }
+
+    /// The keys `k0..k1` of track `track`, clamped into the keys and
+    /// times tables.
+    pub fn track_keys(tables: &[Table<'_, R>], track: usize) -> (usize, usize) {
+        let koff = tables[2].indices();
+        let nkeys = tables[0].reals().len().min(tables[1].reals().len() / 4);
+        let k1 = (koff[track + 1] as usize).min(nkeys);
+        (((koff[track] as usize).min(k1)), k1)
+    }
+
+    /// Key `k` of the keys table: 4 scalars, NaN past its end.
+    pub fn key(keys: &[R], k: usize) -> V4 {
+        match keys.get(k * 4..k * 4 + 4) {
+            Some(s) => load4(s),
+            None => V4::splat(R::NAN),
+        }
+    }
+
+    /// Element `g` of `sample` (see shaders/lib/sample.glsl), as a unit
+    /// quaternion with its status.
+    pub fn sample_one(flags: u32, g: usize, tables: &[Table<'_, R>], s: R) -> (V4, u32) {
+        let Some(Span { j, j1, h, k0, k1, mut st }) = sample_span(g, tables, s) else {
+            return (V4::splat(R::NAN), KEYS_NOT_INCREASING);
+        };
+        let keys = tables[1].reals();
         let (q0, s0) = quat_check(key(keys, j));
         let (q1, s1) = quat_check(key(keys, j1));
         st |= s0 | s1;

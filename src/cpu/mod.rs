@@ -7,7 +7,7 @@
 //! backend runs the twins on one thread; [`Cpu`](crate::Backend::Cpu) runs the
 //! same twins on every core.
 
-use crate::kernel::{BlockFn, KernelSpec, Table, TableFn, MAX_IO};
+use crate::kernel::{BlockFn, KernelSpec, Table, TableBlockFn, TableFn, MAX_IO};
 use crate::real::Real;
 use crate::status::INVALID;
 
@@ -129,6 +129,8 @@ pub fn no_table_twin<R>(
 pub(crate) enum Twin<'a, R> {
     Block(BlockFn<R>),
     Table(TableFn<R>, &'a [Table<'a, R>]),
+    /// A table kernel's block function (its fast path) with the tables.
+    TableBlock(TableBlockFn<R>, &'a [Table<'a, R>]),
 }
 
 /// One argument of a call: its scalars and whether it is broadcast (one
@@ -197,7 +199,7 @@ pub fn run_range<
 /// Runs a table twin over the elements `first..first + status.len()`:
 /// each element also sees its global index and the job's whole tables.
 #[allow(clippy::too_many_arguments)]
-fn run_table_range<R: Real>(
+pub(crate) fn run_table_range<R: Real>(
     flags: u32,
     f: TableFn<R>,
     tables: &[Table<'_, R>],
@@ -248,6 +250,7 @@ fn run_twin<R: Real>(
         Twin::Table(f, tables) => {
             run_table_range(flags, f, tables, spec, inputs, outputs, status, first)
         }
+        Twin::TableBlock(f, tables) => f(flags, spec, tables, inputs, outputs, status, first),
     }
 }
 
