@@ -1003,7 +1003,7 @@ crate::cpu::twin! {
     }
 
     /// Block function of `sample` on the CPU backend: by slerp through
-    /// [`sample_block`]s of [`LANES`], then the tail one sample at a time
+    /// `sample_block`s of [`LANES`], then the tail one sample at a time
     /// through the same function; nlerp and squad, and malformed offset
     /// tables, through the table twin.
     pub fn sample(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
