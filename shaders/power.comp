@@ -18,10 +18,8 @@ void main() {
         VEC4 r = nan4();
         if ((st & ST_INVALID) == 0u) {
             VEC4 c = q.w < REAL(0) ? -q : q;
-            REAL h = atan2_poly(length(c.xyz), c.w);
-            REAL f = t * sinc(t * h) / sinc(h);
-            REAL s, ch;
-            sincos_poly(t * h, s, ch);
+            REAL f, ch;
+            power_weights(length(c.xyz), c.w, t, f, ch);
             r = VEC4(c.xyz * f, ch);
         }
         STORE4(result, i, r);

@@ -38,12 +38,31 @@ const REAL ARC_TOL = REAL(1e-3);
 const REAL AXIS_TOL = REAL(1e-3);
 #endif
 
-REAL sinc(REAL x) {
+// sinc's series, 1 - x^2/6 + x^4/120 (for |x| below SINC_SERIES).
+REAL sinc_series(REAL x) {
     REAL x2 = x * x;
-    if (abs(x) < SINC_SERIES) return REAL(1) - x2 * (REAL(1.0 / 6.0) - x2 * REAL(1.0 / 120.0));
+    return REAL(1) - x2 * (REAL(1.0 / 6.0) - x2 * REAL(1.0 / 120.0));
+}
+
+REAL sinc(REAL x) {
+    if (abs(x) < SINC_SERIES) return sinc_series(x);
     REAL s, c;
     sincos_poly(x, s, c);
     return s / x;
+}
+
+// The weights of q^t for q = (v, w), w >= 0, |v| = len: q^t = (v f, c)
+// with h = atan2(len, w), f = sin(t h) / sin h and c = cos(t h), from one
+// sine and cosine of t h: f is sin(t h) / len, or below SINC_SERIES
+// t sinc(t h) / sinc h by the series (exactly t at h = 0). Selects, no
+// branch. Twin: power_weights in src/cpu/interp.rs.
+void power_weights(REAL len, REAL w, REAL t, out REAL f, out REAL c) {
+    REAL h = atan2_poly(len, w);
+    REAL th = t * h;
+    REAL s;
+    sincos_poly(th, s, c);
+    REAL sinc_th = abs(th) < SINC_SERIES ? sinc_series(th) : s / th;
+    f = h < SINC_SERIES ? t * sinc_th / sinc_series(h) : s / len;
 }
 
 // The angle between unit 4-vectors, 2 atan2(|a - b|, |a + b|), in [0, pi]:

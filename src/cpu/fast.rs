@@ -439,9 +439,7 @@ crate::cpu::twin! {
             let c = if u[3] < 0.0 { u.map(|x| -x) } else { u };
             // |v| summed as glam's Vec3 length.
             let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-            let h = trig::atan2_poly(len, c[3]);
-            let f = t[j] * interp::sinc(t[j] * h) / interp::sinc(h);
-            let (_, ch) = trig::sincos_poly(t[j] * h);
+            let (f, ch) = interp::power_weights(len, c[3], t[j]);
             for k in 0..3 {
                 r[k][j] = c[k] * f;
             }

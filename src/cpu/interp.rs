@@ -47,10 +47,32 @@ crate::cpu::twin! {
     /// selected, so a loop over lanes (`cpu::fast`) vectorizes it.
     #[inline(always)]
     pub fn sinc(x: R) -> R {
-        let x2 = x * x;
-        let series = 1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0));
         let full = trig::sincos_poly(x).0 / x;
-        if x.abs() < SINC_SERIES { series } else { full }
+        if x.abs() < SINC_SERIES { sinc_series(x) } else { full }
+    }
+
+    /// sinc's series, 1 - x²/6 + x⁴/120 (for |x| below SINC_SERIES).
+    #[inline(always)]
+    pub fn sinc_series(x: R) -> R {
+        let x2 = x * x;
+        1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0))
+    }
+
+    /// The weights of q^t for q = (v, w) with w ≥ 0 and |v| = `len`:
+    /// q^t = (v f, c) with h = atan2(len, w) (half the angle), f = sin(t h)
+    /// / sin h and c = cos(t h), from one sine and cosine of t h: f is
+    /// sin(t h) / len, or below SINC_SERIES t sinc(t h) / sinc h by the
+    /// series (exactly t at h = 0). Both sides of each choice are computed
+    /// and one is selected, so the CPU's lane loop vectorizes this very
+    /// function (see `power` in interp.glsl).
+    #[inline(always)]
+    pub fn power_weights(len: R, w: R, t: R) -> (R, R) {
+        let h = trig::atan2_poly(len, w);
+        let th = t * h;
+        let (s, c) = trig::sincos_poly(th);
+        let sinc_th = if th.abs() < SINC_SERIES { sinc_series(th) } else { s / th };
+        let f = if h < SINC_SERIES { t * sinc_th / sinc_series(h) } else { s / len };
+        (f, c)
     }
 
     /// The angle between unit 4-vectors, 2 atan2(|a − b|, |a + b|), in [0, π].
@@ -295,9 +317,7 @@ crate::cpu::twin! {
         let q = v4(q);
         let c = if q.w < 0.0 { -q } else { q };
         let v = c.truncate();
-        let h = trig::atan2_poly(v.length(), c.w);
-        let f = t * sinc(t * h) / sinc(h);
-        let (_, ch) = trig::sincos_poly(t * h);
+        let (f, ch) = power_weights(v.length(), c.w, t);
         store(o[0], &[v.x * f, v.y * f, v.z * f, ch]);
         st
     }
