@@ -13,7 +13,9 @@
 //! crossover near 2^16, where both take about as long and two points'
 //! lines went wrong by 30x, from being extrapolated across the sizes
 //! people run. This costs 0.3 to 1.2 s per kernel (and option word) on
-//! lavapipe, once.
+//! lavapipe, once. The sampling kernels are measured on tracks of 32
+//! evenly spaced keys with 1600 samples each at random times (their cost
+//! depends on the tables; this is `orient bench`'s shape).
 //!
 //! Cache: `$ORIENT_CACHE_DIR`, else `$XDG_CACHE_HOME/orient`, else
 //! `$HOME/.cache/orient`, file `calibration-v2.txt`, one line per kernel,
@@ -30,7 +32,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use crate::kernel::{Elem, Kernel};
+use crate::kernel::{Elem, Kernel, Table};
 use crate::{Backend, Engine, Real};
 
 /// Below this many elements `Auto` always uses the CPU: one GPU submit
@@ -216,12 +218,14 @@ fn inputs<R: Real>(elem: Elem, n: usize, seed: u64) -> Vec<R> {
 }
 
 /// Best of five after a warm-up.
+#[allow(clippy::too_many_arguments)]
 fn time<R: Real>(
     engine: &Engine,
     backend: Backend,
     kernel: Kernel,
     flags: u32,
     ins: &[Vec<R>],
+    tables: &[Table<'_, R>],
     bcast: &[bool],
     n: usize,
 ) -> Option<Duration> {
@@ -244,7 +248,7 @@ fn time<R: Real>(
                 n,
                 &refs,
                 bcast,
-                &[],
+                tables,
                 &mut o,
                 Default::default(),
             )
@@ -254,6 +258,54 @@ fn time<R: Real>(
         }
     }
     Some(best)
+}
+
+/// Keyframe tracks for the sampling kernels' calibration: tracks of 32
+/// evenly spaced keys (seeded random rotations) and 1600 samples each at
+/// seeded random times over the track, as `orient bench` samples them.
+struct Tracks<R> {
+    times: Vec<R>,
+    keys: Vec<R>,
+    key_offsets: Vec<u32>,
+    sample_offsets: Vec<u32>,
+    at: Vec<R>,
+}
+
+impl<R: Real> Tracks<R> {
+    const KEYS: usize = 32;
+    const SAMPLES: usize = 1600;
+
+    fn new(n: usize) -> Tracks<R> {
+        let tracks = n.div_ceil(Self::SAMPLES).max(1);
+        let times = (0..tracks * Self::KEYS)
+            .map(|k| R::from_f64((k % Self::KEYS) as f64))
+            .collect();
+        let keys = inputs::<R>(Elem::Quat, tracks * Self::KEYS, 7);
+        let key_offsets = (0..=tracks).map(|t| (t * Self::KEYS) as u32).collect();
+        let sample_offsets = (0..=tracks).map(|t| (t * n / tracks) as u32).collect();
+        let span = (Self::KEYS - 1) as f64;
+        let at = inputs::<R>(Elem::Real, n, 9)
+            .into_iter()
+            .map(|x| R::from_f64((x.to_f64() + 1.0) / 2.0 * span))
+            .collect();
+        Tracks {
+            times,
+            keys,
+            key_offsets,
+            sample_offsets,
+            at,
+        }
+    }
+
+    /// The tables in the sampling kernels' order.
+    fn tables(&self) -> Vec<Table<'_, R>> {
+        vec![
+            Table::Real(&self.times),
+            Table::Real(&self.keys),
+            Table::Index(&self.key_offsets),
+            Table::Index(&self.sample_offsets),
+        ]
+    }
 }
 
 /// Measures the element count from which the GPU is faster (u64::MAX:
@@ -275,7 +327,13 @@ pub(crate) fn measure<R: Real>(
                 .enumerate()
                 .map(|(k, &e)| inputs::<R>(e, if broadcast[k] { 1 } else { n }, k as u64 + 1))
                 .collect();
-            t[i] = time(engine, backend, kernel, flags, &ins, broadcast, n)?.as_secs_f64();
+            let tracks = (!spec.tables.is_empty()).then(|| Tracks::<R>::new(n));
+            let ins = match &tracks {
+                Some(tr) => vec![tr.at.clone()],
+                None => ins,
+            };
+            let tables = tracks.as_ref().map_or(Vec::new(), Tracks::tables);
+            t[i] = time(engine, backend, kernel, flags, &ins, &tables, broadcast, n)?.as_secs_f64();
         }
         Some(t)
     };

@@ -575,16 +575,6 @@ impl Engine {
             if n < crate::calibrate::MIN_GPU_N {
                 return Backend::Cpu;
             }
-            // Kernels with tables are not calibrated (their cost depends on
-            // the tables): the GPU from 16 x MIN_GPU_N elements on.
-            if !kernel.spec().tables.is_empty() {
-                let big = n >= 16 * crate::calibrate::MIN_GPU_N;
-                return if big && self.gpu().is_some() {
-                    Backend::Gpu
-                } else {
-                    Backend::Cpu
-                };
-            }
             let calibration = self
                 .calibration
                 .get_or_init(crate::calibrate::Calibration::load);

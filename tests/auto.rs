@@ -105,5 +105,34 @@ fn auto_calibrates_once_and_caches() {
         "slerp has its own entry:\n{text}"
     );
     assert!((qs[2] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-6);
+
+    // Keyframe sampling (a kernel with tables) is calibrated too, on
+    // tracks of its own, and the decision follows that entry.
+    let method = orient::interp::SampleMethod::Slerp;
+    let tracks = orient::interp::Tracks::equal(
+        &[0.0f32, 1.0],
+        &[[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]],
+        1,
+    )
+    .unwrap();
+    let at: Vec<f32> = (0..n).map(|i| i as f32 / n as f32).collect();
+    let mut sampled = vec![[0.0f32; 4]; n];
+    again
+        .sample(&tracks, method, &at, &[0, n], &mut sampled)
+        .unwrap()
+        .check()
+        .unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.contains(&format!(" sample:{} f32 ", method.flags())))
+        .unwrap_or_else(|| panic!("sample has its own entry:\n{text}"));
+    let threshold: u64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!(threshold >= 4096, "{line}");
+    let half = sampled[n / 2];
+    assert!(
+        (half[2] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-6,
+        "{half:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
