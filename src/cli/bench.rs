@@ -151,8 +151,10 @@ impl Op {
     }
 
     /// Every op `--ops` accepts: each kernel (`interpolate` with its
-    /// default method, lerp), `slerp` (interpolate by slerp), `sample`
-    /// (keyframe sampling by slerp, see [`Tracks`]), then the `_one`
+    /// default method, lerp; `convert_quat_vec3` to rotation vectors),
+    /// `slerp` (interpolate by slerp), `sample` (keyframe sampling by
+    /// slerp, see [`Tracks`]), `quat_to_euler` (`convert_quat_vec3` to
+    /// intrinsic ZYX Euler angles, yaw-pitch-roll), then the `_one`
     /// variants.
     pub fn all() -> Vec<Op> {
         let each = Kernel::ALL.iter().map(|&kernel| Op {
@@ -183,7 +185,20 @@ impl Op {
                 one: true,
                 flags: None,
             });
-        each.chain([slerp, sample]).chain(one).collect()
+        let zyx: orient::rep::EulerSeq = "ZYX".parse().expect("a sequence");
+        let euler = Op {
+            kernel: Kernel::ConvertQuatVec3,
+            one: false,
+            flags: Some((
+                orient::rep::convert_flags(
+                    orient::rep::Rep::Quat,
+                    orient::rep::Rep::Euler(zyx),
+                    &Default::default(),
+                ),
+                "quat_to_euler",
+            )),
+        };
+        each.chain([slerp, sample, euler]).chain(one).collect()
     }
 
     /// Whether input `k` is one shared element.
