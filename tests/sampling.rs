@@ -254,15 +254,23 @@ fn cpu_vs_reference<R: Real>(tol: f64) {
     for (i, s) in at.iter_mut().enumerate().skip(3).step_by(37) {
         *s = R::from_f64([f64::NAN, f64::INFINITY, f64::NEG_INFINITY][i % 3]);
     }
-    let bits =
-        |v: &[[R; 4]]| -> Vec<u64> { v.iter().flatten().map(|x| x.to_f64().to_bits()).collect() };
+    let bits = |v: &[R]| -> Vec<u64> { v.iter().map(|x| x.to_f64().to_bits()).collect() };
+    let close = |g: R, w: R, tol: f64| {
+        let (g, w) = (g.to_f64(), w.to_f64());
+        (g.is_nan() && w.is_nan()) || (g - w).abs() <= tol
+    };
     for m in METHODS {
         let mut want = vec![[R::default(); 4]; at.len()];
         let sr = reference
             .sample(&tracks, m, &at, &at_offsets, &mut want)
             .unwrap();
         assert!(sr.bits().iter().any(|&b| b & NONFINITE != 0));
-        let mut first: Option<Vec<u64>> = None;
+        let mut want_m = vec![[R::default(); 9]; at.len()];
+        let srm = reference
+            .sample_matrix(&tracks, m, &at, &at_offsets, &mut want_m)
+            .unwrap();
+        assert_eq!(srm.bits(), sr.bits());
+        let mut first: Option<(Vec<u64>, Vec<u64>)> = None;
         for threads in [1, 2, 3] {
             let cpu = Engine::with_config(
                 Backend::Cpu,
@@ -275,11 +283,13 @@ fn cpu_vs_reference<R: Real>(tol: f64) {
             let mut got = vec![[R::default(); 4]; at.len()];
             let sc = cpu.sample(&tracks, m, &at, &at_offsets, &mut got).unwrap();
             assert_eq!(sc.bits(), sr.bits(), "{m:?} {} threads {threads}", R::NAME);
+            let mut got_m = vec![[R::default(); 9]; at.len()];
+            let scm = cpu
+                .sample_matrix(&tracks, m, &at, &at_offsets, &mut got_m)
+                .unwrap();
+            assert_eq!(scm.bits(), sr.bits(), "{m:?} {} matrices", R::NAME);
             for i in 0..at.len() {
-                let ok = (0..4).all(|c| {
-                    let (g, w) = (got[i][c].to_f64(), want[i][c].to_f64());
-                    (g.is_nan() && w.is_nan()) || (g - w).abs() <= tol
-                });
+                let ok = (0..4).all(|c| close(got[i][c], want[i][c], tol));
                 assert!(
                     ok,
                     "{m:?} {} sample {i}: {:?} vs {:?}",
@@ -287,14 +297,19 @@ fn cpu_vs_reference<R: Real>(tol: f64) {
                     got[i],
                     want[i]
                 );
+                let ok = (0..9).all(|c| close(got_m[i][c], want_m[i][c], 2.0 * tol));
+                assert!(
+                    ok,
+                    "{m:?} {} matrix {i}: {:?} vs {:?}",
+                    R::NAME,
+                    got_m[i],
+                    want_m[i]
+                );
             }
+            let these = (bits(got.as_flattened()), bits(got_m.as_flattened()));
             match &first {
-                None => first = Some(bits(&got)),
-                Some(f) => assert!(
-                    f == &bits(&got),
-                    "{m:?} {}: threads change the result",
-                    R::NAME
-                ),
+                None => first = Some(these),
+                Some(f) => assert!(f == &these, "{m:?} {}: threads change the result", R::NAME),
             }
         }
         // Key times that are not increasing (a NaN one), and offsets that

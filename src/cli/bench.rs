@@ -152,8 +152,9 @@ impl Op {
 
     /// Every op `--ops` accepts: each kernel (`interpolate` with its
     /// default method, lerp; `convert_quat_vec3` to rotation vectors),
-    /// `slerp` (interpolate by slerp), `sample` (keyframe sampling by
-    /// slerp, see [`Tracks`]), `quat_to_euler` (`convert_quat_vec3` to
+    /// `slerp` (interpolate by slerp), `sample` and `sample_matrix`
+    /// (keyframe sampling by slerp to quaternions and to matrices, see
+    /// [`Tracks`]), `quat_to_euler` (`convert_quat_vec3` to
     /// intrinsic ZYX Euler angles, yaw-pitch-roll), then the `_one`
     /// variants.
     pub fn all() -> Vec<Op> {
@@ -171,6 +172,11 @@ impl Op {
             kernel: Kernel::Sample,
             one: false,
             flags: Some((orient::interp::SampleMethod::Slerp.flags(), "sample")),
+        };
+        let sample_matrix = Op {
+            kernel: Kernel::SampleMatrix,
+            flags: Some((orient::interp::SampleMethod::Slerp.flags(), "sample_matrix")),
+            ..sample
         };
         let one = Kernel::ALL
             .iter()
@@ -198,7 +204,9 @@ impl Op {
                 "quat_to_euler",
             )),
         };
-        each.chain([slerp, sample, euler]).chain(one).collect()
+        each.chain([slerp, sample, sample_matrix, euler])
+            .chain(one)
+            .collect()
     }
 
     /// Whether input `k` is one shared element.

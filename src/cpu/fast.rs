@@ -664,22 +664,7 @@ crate::cpu::twin! {
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
-            let (x2, y2, z2) = (x[j] + x[j], y[j] + y[j], z[j] + z[j]);
-            let (xx, xy, xz) = (x[j] * x2, x[j] * y2, x[j] * z2);
-            let (yy, yz, zz) = (y[j] * y2, y[j] * z2, z[j] * z2);
-            let (wx, wy, wz) = (w[j] * x2, w[j] * y2, w[j] * z2);
-            let rows = [
-                1.0 - (yy + zz),
-                xy - wz,
-                xz + wy,
-                xy + wz,
-                1.0 - (xx + zz),
-                yz - wx,
-                xz - wy,
-                yz + wx,
-                1.0 - (xx + yy),
-            ];
-            o[9 * j..9 * j + 9].copy_from_slice(&rows);
+            o[9 * j..9 * j + 9].copy_from_slice(&rows9(x[j], y[j], z[j], w[j]));
             st[j] = u32::from(non_unit(n2[j])) * NON_UNIT;
             redo[j] = undecided(n2[j]);
             any |= redo[j];
@@ -905,6 +890,27 @@ crate::cpu::twin! {
         }
     }
 
+    /// The row-major matrix of the unit quaternion x, y, z, w, in glam's
+    /// `Mat3::from_quat` order of operations (as `interp::rows`).
+    #[inline(always)]
+    fn rows9(x: R, y: R, z: R, w: R) -> [R; 9] {
+        let (x2, y2, z2) = (x + x, y + y, z + z);
+        let (xx, xy, xz) = (x * x2, x * y2, x * z2);
+        let (yy, yz, zz) = (y * y2, y * z2, z * z2);
+        let (wx, wy, wz) = (w * x2, w * y2, w * z2);
+        [
+            1.0 - (yy + zz),
+            xy - wz,
+            xz + wy,
+            xy + wz,
+            1.0 - (xx + zz),
+            yz - wx,
+            xz - wy,
+            yz + wx,
+            1.0 - (xx + yy),
+        ]
+    }
+
     /// The spans of `N` samples from element `g0` of the job (times `s`)
     /// on track `track`, which holds them all, where each one falls in the
     /// usual case: inside the track's time range (of two or more keys),
@@ -932,9 +938,10 @@ crate::cpu::twin! {
         })
     }
 
-    /// `N` samples of `sample` by slerp from element `lo` of this call's
-    /// range, whose track search starts from `track` (a track at or before
-    /// the first one's; it comes back as the first one's): each sample's
+    /// `N` samples of `sample` by slerp from element `g0` of the job, into
+    /// `out` (4 N scalars) and `status` (N words); the track search starts
+    /// from `track` (a track at or before the first one's; it comes back as
+    /// the first one's): each sample's
     /// span on its track ([`usual_spans`] when all `N` are on one track,
     /// else, and for the lanes that leaves, the twin's own search
     /// `interp::sample_span`), its two keys gathered, then [`slerp_lanes`]
@@ -949,16 +956,14 @@ crate::cpu::twin! {
         times: Arg<'_, R>,
         out: &mut [R],
         status: &mut [u32],
-        first: usize,
-        lo: usize,
+        g0: usize,
         track: &mut usize,
     ) {
         let (keys, soff) = (tables[1].reals(), tables[3].indices());
-        let s: [R; N] = std::array::from_fn(|j| if times.broadcast { times.data[0] } else { times.data[first + lo + j] });
+        let s: [R; N] = std::array::from_fn(|j| if times.broadcast { times.data[0] } else { times.data[g0 + j] });
         // The track of the first sample: the last whose first sample is at
         // most g0 (as interp::sample_track finds it; offsets never
         // decrease), walking on from the previous block's.
-        let g0 = first + lo;
         let last = soff.len() - 2;
         while *track < last && soff[*track + 1] as usize <= g0 {
             *track += 1;
@@ -980,9 +985,9 @@ crate::cpu::twin! {
         }
         let mut st = [0u32; N];
         let ins = [(a.as_flattened(), false), (b.as_flattened(), false), (&h[..], false)];
-        let (_, redo) = slerp_lanes::<N>(io, &ins, &mut out[4 * lo..4 * (lo + N)], &mut st);
+        let (_, redo) = slerp_lanes::<N>(io, &ins, &mut out[..4 * N], &mut st);
         for j in 0..N {
-            let o = &mut out[4 * (lo + j)..4 * (lo + j + 1)];
+            let o = &mut out[4 * j..4 * (j + 1)];
             let bits = match spans[j] {
                 Some(sp) if !redo[j] => sp.st | st[j],
                 _ => {
@@ -996,8 +1001,17 @@ crate::cpu::twin! {
             if bits & INVALID != 0 {
                 o.fill(R::NAN);
             }
-            status[lo + j] = bits;
+            status[j] = bits;
         }
+    }
+
+    /// Whether `sample`'s or `sample_matrix`'s option word and tables take
+    /// the lane loop: slerp (not nlerp or squad), offsets tables that hold
+    /// a track.
+    fn sample_lanes(flags: u32, tables: &[Table<'_, R>]) -> bool {
+        let method = flags & 15;
+        let (koff, soff) = (tables[2].indices(), tables[3].indices());
+        method != interp::NLERP && method != interp::SQUAD && soff.len() >= 2 && koff.len() >= soff.len()
     }
 
     /// Block function of `sample` on the CPU backend: by slerp through
@@ -1005,22 +1019,59 @@ crate::cpu::twin! {
     /// through the same function; nlerp and squad, and malformed offset
     /// tables, through the table twin.
     pub fn sample(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        let method = flags & 15;
-        let (koff, soff) = (tables[2].indices(), tables[3].indices());
-        if method == interp::NLERP || method == interp::SQUAD || soff.len() < 2 || koff.len() < soff.len() {
+        if !sample_lanes(flags, tables) {
             let twin = <R as crate::Real>::table_twin(crate::Kernel::Sample);
             return crate::cpu::run_table_range(flags, twin, tables, spec, ins, outs, st, first);
         }
         let n = st.len();
         let out = &mut *outs[0];
-        let mut track = interp::sample_track(first, soff);
+        let mut track = interp::sample_track(first, tables[3].indices());
         simd(#[inline(always)] |io| {
             let blocks = n / LANES;
             for b in 0..blocks {
-                sample_block::<LANES>(io, flags, tables, ins[0], out, st, first, b * LANES, &mut track);
+                let lo = b * LANES;
+                sample_block::<LANES>(io, flags, tables, ins[0], &mut out[4 * lo..], &mut st[lo..], first + lo, &mut track);
             }
             for i in blocks * LANES..n {
-                sample_block::<1>(io, flags, tables, ins[0], out, st, first, i, &mut track);
+                sample_block::<1>(io, flags, tables, ins[0], &mut out[4 * i..], &mut st[i..], first + i, &mut track);
+            }
+        })
+    }
+
+    /// The matrices of `N` sampled quaternions `q` (4 N scalars, NaN for an
+    /// invalid sample), each normalized, as the `sample_matrix` twin does,
+    /// then made a matrix by [`rows9`].
+    #[inline(always)]
+    fn unit_rows<const N: usize>(q: &[R], o: &mut [R]) {
+        for j in 0..N {
+            let v = [q[4 * j], q[4 * j + 1], q[4 * j + 2], q[4 * j + 3]];
+            let s = norm2(v).sqrt();
+            o[9 * j..9 * j + 9].copy_from_slice(&rows9(v[0] / s, v[1] / s, v[2] / s, v[3] / s));
+        }
+    }
+
+    /// Block function of `sample_matrix` on the CPU backend: `sample`'s
+    /// blocks into quaternions, then their matrices (`unit_rows`); nlerp
+    /// and squad through the table twin.
+    pub fn sample_matrix(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        if !sample_lanes(flags, tables) {
+            let twin = <R as crate::Real>::table_twin(crate::Kernel::SampleMatrix);
+            return crate::cpu::run_table_range(flags, twin, tables, spec, ins, outs, st, first);
+        }
+        let n = st.len();
+        let out = &mut *outs[0];
+        let mut track = interp::sample_track(first, tables[3].indices());
+        simd(#[inline(always)] |io| {
+            let mut q = [0.0; 4 * LANES];
+            let blocks = n / LANES;
+            for b in 0..blocks {
+                let lo = b * LANES;
+                sample_block::<LANES>(io, flags, tables, ins[0], &mut q, &mut st[lo..], first + lo, &mut track);
+                unit_rows::<LANES>(&q, &mut out[9 * lo..9 * (lo + LANES)]);
+            }
+            for i in blocks * LANES..n {
+                sample_block::<1>(io, flags, tables, ins[0], &mut q, &mut st[i..], first + i, &mut track);
+                unit_rows::<1>(&q, &mut out[9 * i..9 * (i + 1)]);
             }
         })
     }
@@ -1060,12 +1111,20 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
 
 /// The fast block function of table kernel `kernel` in f32, if it has one.
 pub fn table_block_f32(kernel: Kernel) -> Option<TableBlockFn<f32>> {
-    (kernel == Kernel::Sample).then_some(f32::sample as TableBlockFn<f32>)
+    match kernel {
+        Kernel::Sample => Some(f32::sample),
+        Kernel::SampleMatrix => Some(f32::sample_matrix),
+        _ => None,
+    }
 }
 
 /// The fast block function of table kernel `kernel` in f64, if it has one.
 pub fn table_block_f64(kernel: Kernel) -> Option<TableBlockFn<f64>> {
-    (kernel == Kernel::Sample).then_some(f64::sample as TableBlockFn<f64>)
+    match kernel {
+        Kernel::Sample => Some(f64::sample),
+        Kernel::SampleMatrix => Some(f64::sample_matrix),
+        _ => None,
+    }
 }
 
 /// The fast block function of `kernel` in f64, if it has one.
