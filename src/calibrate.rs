@@ -32,6 +32,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use crate::interp::SyntheticTracks;
 use crate::kernel::{Elem, Kernel, Table};
 use crate::{Backend, Engine, Real};
 
@@ -172,15 +173,22 @@ fn entry_name(kernel: Kernel, flags: u32, broadcast: &[bool]) -> String {
     name
 }
 
-/// Seeded valid inputs for one element layout.
-fn inputs<R: Real>(elem: Elem, n: usize, seed: u64) -> Vec<R> {
+/// A seeded generator of numbers uniform in [0, 1) (a 64-bit LCG's top
+/// 53 bits).
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed;
-    let mut next = move || {
+    move || {
         s = s
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Seeded valid inputs for one element layout.
+fn inputs<R: Real>(elem: Elem, n: usize, seed: u64) -> Vec<R> {
+    let mut unit = uniform(seed);
+    let mut next = move || unit() * 2.0 - 1.0;
     let mut v = Vec::with_capacity(n * elem.width());
     for _ in 0..n {
         match elem {
@@ -260,54 +268,6 @@ fn time<R: Real>(
     Some(best)
 }
 
-/// Keyframe tracks for the sampling kernels' calibration: tracks of 32
-/// evenly spaced keys (seeded random rotations) and 1600 samples each at
-/// seeded random times over the track, as `orient bench` samples them.
-struct Tracks<R> {
-    times: Vec<R>,
-    keys: Vec<R>,
-    key_offsets: Vec<u32>,
-    sample_offsets: Vec<u32>,
-    at: Vec<R>,
-}
-
-impl<R: Real> Tracks<R> {
-    const KEYS: usize = 32;
-    const SAMPLES: usize = 1600;
-
-    fn new(n: usize) -> Tracks<R> {
-        let tracks = n.div_ceil(Self::SAMPLES).max(1);
-        let times = (0..tracks * Self::KEYS)
-            .map(|k| R::from_f64((k % Self::KEYS) as f64))
-            .collect();
-        let keys = inputs::<R>(Elem::Quat, tracks * Self::KEYS, 7);
-        let key_offsets = (0..=tracks).map(|t| (t * Self::KEYS) as u32).collect();
-        let sample_offsets = (0..=tracks).map(|t| (t * n / tracks) as u32).collect();
-        let span = (Self::KEYS - 1) as f64;
-        let at = inputs::<R>(Elem::Real, n, 9)
-            .into_iter()
-            .map(|x| R::from_f64((x.to_f64() + 1.0) / 2.0 * span))
-            .collect();
-        Tracks {
-            times,
-            keys,
-            key_offsets,
-            sample_offsets,
-            at,
-        }
-    }
-
-    /// The tables in the sampling kernels' order.
-    fn tables(&self) -> Vec<Table<'_, R>> {
-        vec![
-            Table::Real(&self.times),
-            Table::Real(&self.keys),
-            Table::Index(&self.key_offsets),
-            Table::Index(&self.sample_offsets),
-        ]
-    }
-}
-
 /// Measures the element count from which the GPU is faster (u64::MAX:
 /// never), with the inputs `broadcast` marks as one shared element. See
 /// the module documentation.
@@ -327,12 +287,16 @@ pub(crate) fn measure<R: Real>(
                 .enumerate()
                 .map(|(k, &e)| inputs::<R>(e, if broadcast[k] { 1 } else { n }, k as u64 + 1))
                 .collect();
-            let tracks = (!spec.tables.is_empty()).then(|| Tracks::<R>::new(n));
+            let tracks = if spec.tables.is_empty() {
+                None
+            } else {
+                Some(SyntheticTracks::<R>::new(n, uniform(9)).ok()?)
+            };
             let ins = match &tracks {
                 Some(tr) => vec![tr.at.clone()],
                 None => ins,
             };
-            let tables = tracks.as_ref().map_or(Vec::new(), Tracks::tables);
+            let tables = tracks.as_ref().map_or(Vec::new(), SyntheticTracks::tables);
             t[i] = time(engine, backend, kernel, flags, &ins, &tables, broadcast, n)?.as_secs_f64();
         }
         Some(t)

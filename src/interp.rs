@@ -262,6 +262,85 @@ impl<R: Real> Tracks<R> {
     }
 }
 
+/// Keyframe tracks of the shape `orient bench` and `Backend::Auto`'s
+/// calibration time sampling on: [`SyntheticTracks::KEYS`] keys one time
+/// unit apart per track (uniform random rotations, sign-aligned along each
+/// track), [`SyntheticTracks::SAMPLES`] samples per track (fewer tracks
+/// for small `n`) at uniform random times over the track, so neighbouring
+/// samples rarely share a segment.
+#[doc(hidden)]
+pub struct SyntheticTracks<R> {
+    /// The key times, track by track.
+    pub times: Vec<R>,
+    /// The keys, 4 scalars each (x, y, z, w).
+    pub keys: Vec<R>,
+    /// Each track's first key, and the end.
+    pub key_offsets: Vec<u32>,
+    /// Each track's first sample, and the end.
+    pub sample_offsets: Vec<u32>,
+    /// The sample times.
+    pub at: Vec<R>,
+}
+
+impl<R: Real> SyntheticTracks<R> {
+    /// Keys per track.
+    pub const KEYS: usize = 32;
+    /// Samples per track.
+    pub const SAMPLES: usize = 1600;
+
+    /// `n` samples, every random number drawn from `unit` (uniform in
+    /// [0, 1)): first three per key (Shoemake, "Uniform random rotations",
+    /// Graphics Gems III, 1992), then one per sample time.
+    pub fn new(n: usize, mut unit: impl FnMut() -> f64) -> Result<SyntheticTracks<R>> {
+        let tracks = n.div_ceil(Self::SAMPLES).max(1);
+        let big = || Error::Config("synthetic tracks: at most 2^32 samples".into());
+        let tau = std::f64::consts::TAU;
+        let raw: Vec<[R; 4]> = (0..tracks * Self::KEYS)
+            .map(|_| {
+                let (u1, u2, u3) = (unit(), unit(), unit());
+                let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+                [
+                    a * (tau * u2).sin(),
+                    a * (tau * u2).cos(),
+                    b * (tau * u3).sin(),
+                    b * (tau * u3).cos(),
+                ]
+                .map(R::from_f64)
+            })
+            .collect();
+        let times: Vec<R> = (0..tracks * Self::KEYS)
+            .map(|k| R::from_f64((k % Self::KEYS) as f64))
+            .collect();
+        let keys = Tracks::equal(&times, &raw, tracks)?.keys().to_vec();
+        let offsets = |per: &dyn Fn(usize) -> usize| {
+            (0..=tracks)
+                .map(|t| u32::try_from(per(t)).map_err(|_| big()))
+                .collect::<Result<Vec<u32>>>()
+        };
+        let key_offsets = offsets(&|t| t * Self::KEYS)?;
+        let sample_offsets = offsets(&|t| t * n / tracks)?;
+        let span = (Self::KEYS - 1) as f64;
+        let at = (0..n).map(|_| R::from_f64(unit() * span)).collect();
+        Ok(SyntheticTracks {
+            times,
+            keys,
+            key_offsets,
+            sample_offsets,
+            at,
+        })
+    }
+
+    /// The tables in the sampling kernels' order.
+    pub fn tables(&self) -> Vec<Table<'_, R>> {
+        vec![
+            Table::Real(&self.times),
+            Table::Real(&self.keys),
+            Table::Index(&self.key_offsets),
+            Table::Index(&self.sample_offsets),
+        ]
+    }
+}
+
 fn flat<const W: usize, R>(s: &[[R; W]]) -> &[R] {
     s.as_flattened()
 }

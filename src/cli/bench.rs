@@ -13,7 +13,7 @@
 //! one shared rotation (and translation), the broadcast case.
 //!
 //! `sample` is keyframe sampling by slerp: tracks of 32 keys, 1600 samples
-//! per track at random times (see `Tracks`). Inputs are seeded random
+//! per track at random times (see `orient::interp::SyntheticTracks`). Inputs are seeded random
 //! rotations and scalars in [-1, 1], except interpolate's t (`slerp` and
 //! `interpolate`), which is in [0, 1]: outside it the kernel clamps onto
 //! an end and flags the element, a path that would stand for half the
@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 
 use super::demo::inputs;
 use super::{json, Args, Failure};
-use orient::kernel::Table;
+use orient::interp::SyntheticTracks;
 use orient::{Backend, Engine, Kernel, Real};
 
 /// Copy and triad bandwidth with all threads (GB = 1e9 bytes).
@@ -154,7 +154,7 @@ impl Op {
     /// default method, lerp; `convert_quat_vec3` to rotation vectors),
     /// `slerp` (interpolate by slerp), `sample` and `sample_matrix`
     /// (keyframe sampling by slerp to quaternions and to matrices, see
-    /// [`Tracks`]), `quat_to_euler` (`convert_quat_vec3` to
+    /// `SyntheticTracks`), `quat_to_euler` (`convert_quat_vec3` to
     /// intrinsic ZYX Euler angles, yaw-pitch-roll), then the `_one`
     /// variants.
     pub fn all() -> Vec<Op> {
@@ -222,7 +222,7 @@ struct Job<R: Real> {
     kernel: Kernel,
     flags: u32,
     ins: Vec<Vec<R>>,
-    tables: Option<Tracks<R>>,
+    tables: Option<SyntheticTracks<R>>,
     outs: Vec<Vec<R>>,
     /// The inputs and outputs again in buffers the GPU engine allocated
     /// (`gpu-e2e`), once [`Job::alloc_buffers`] made them.
@@ -241,65 +241,6 @@ struct Buffers<R: Real> {
 enum Via<'e> {
     Slices(&'e Engine),
     Buffers(&'e Engine),
-}
-
-/// The tables of the keyframe-sampling kernels for `n` samples: tracks of
-/// 32 keys (random rotations, sign-aligned, one time unit apart), 1600
-/// samples per track (fewer tracks for small N), sample times uniformly
-/// random over the track, so neighbouring samples rarely share a segment.
-struct Tracks<R> {
-    times: Vec<R>,
-    keys: Vec<R>,
-    key_offsets: Vec<u32>,
-    sample_offsets: Vec<u32>,
-}
-
-impl<R: Real> Tracks<R> {
-    const KEYS: usize = 32;
-    const SAMPLES: usize = 1600;
-
-    /// The tracks and the sample times.
-    fn new(n: usize, rng: &mut super::rng::Rng) -> Result<(Self, Vec<R>), Failure> {
-        let tracks = n.div_ceil(Self::SAMPLES).max(1);
-        let big = || Failure::usage("sample: at most 2^32 samples");
-        let raw: Vec<[R; 4]> = (0..tracks * Self::KEYS)
-            .map(|_| rng.quat().map(R::from_f64))
-            .collect();
-        let times: Vec<R> = (0..tracks * Self::KEYS)
-            .map(|k| R::from_f64((k % Self::KEYS) as f64))
-            .collect();
-        // Sign-aligned along each track, as the library's tracks are.
-        let keys = orient::interp::Tracks::equal(&times, &raw, tracks)?
-            .keys()
-            .to_vec();
-        let key_offsets = (0..=tracks)
-            .map(|t| u32::try_from(t * Self::KEYS).map_err(|_| big()))
-            .collect::<Result<_, _>>()?;
-        let sample_offsets = (0..=tracks)
-            .map(|t| u32::try_from(t * n / tracks).map_err(|_| big()))
-            .collect::<Result<_, _>>()?;
-        let span = (Self::KEYS - 1) as f64;
-        let at = (0..n).map(|_| R::from_f64(rng.unit() * span)).collect();
-        let tables = Tracks {
-            times,
-            keys,
-            key_offsets,
-            sample_offsets,
-        };
-        Ok((tables, at))
-    }
-
-    /// The kernel's tables (none without tracks).
-    fn all(tracks: Option<&Self>) -> Vec<Table<'_, R>> {
-        tracks.map_or(Vec::new(), |t| {
-            vec![
-                Table::Real(&t.times),
-                Table::Real(&t.keys),
-                Table::Index(&t.key_offsets),
-                Table::Index(&t.sample_offsets),
-            ]
-        })
-    }
 }
 
 impl<R: Real> Job<R> {
@@ -325,7 +266,8 @@ impl<R: Real> Job<R> {
             }
             (ins, None)
         } else {
-            let (tracks, at) = Tracks::new(n, &mut rng)?;
+            let mut tracks = SyntheticTracks::new(n, || rng.unit())?;
+            let at = std::mem::take(&mut tracks.at);
             (vec![at], Some(tracks))
         };
         let outs = spec
@@ -346,7 +288,10 @@ impl<R: Real> Job<R> {
     /// One call on the job's slices, writing the status into `reuse`'s
     /// words (they come back in the result's status).
     fn run(&mut self, engine: &Engine, reuse: orient::Status) -> Result<orient::RunInfo, Failure> {
-        let tables = Tracks::all(self.tables.as_ref());
+        let tables = self
+            .tables
+            .as_ref()
+            .map_or(Vec::new(), SyntheticTracks::tables);
         let ins: Vec<&[R]> = self.ins.iter().map(|v| v.as_slice()).collect();
         let mut outs: Vec<&mut [R]> = self.outs.iter_mut().map(|v| v.as_mut_slice()).collect();
         Ok(engine.run_reusing(self.kernel, self.flags, &ins, &tables, &mut outs, reuse)?)
@@ -377,7 +322,10 @@ impl<R: Real> Job<R> {
             Via::Slices(e) => return self.run(e, reuse),
             Via::Buffers(e) => e,
         };
-        let tables = Tracks::all(self.tables.as_ref());
+        let tables = self
+            .tables
+            .as_ref()
+            .map_or(Vec::new(), SyntheticTracks::tables);
         let bufs = self
             .bufs
             .as_mut()
