@@ -231,6 +231,9 @@ pub struct Engine {
     #[cfg(feature = "gpu")]
     /// `Auto`'s cached crossovers, read from disk at its first large call.
     calibration: OnceLock<crate::calibrate::Calibration>,
+    /// Status words of dropped results, for the next call (see
+    /// [`Engine::run_reusing`]).
+    status_pool: std::sync::Arc<crate::status::StatusPool>,
 }
 
 impl std::fmt::Debug for Engine {
@@ -275,6 +278,7 @@ impl Engine {
             gpu: OnceLock::new(),
             #[cfg(feature = "gpu")]
             calibration: OnceLock::new(),
+            status_pool: Default::default(),
         };
         if backend == Backend::Gpu {
             engine.attach_gpu()?;
@@ -292,6 +296,7 @@ impl Engine {
             notice: OnceLock::new(),
             gpu: OnceLock::new(),
             calibration: OnceLock::new(),
+            status_pool: Default::default(),
         };
         let _ = engine.gpu.set(Some(gpu));
         engine
@@ -449,7 +454,10 @@ impl Engine {
     /// memory, which comes back in [`RunInfo::status`]: pass the status of
     /// the previous call to skip allocating (and the kernel's first touch
     /// of) a fresh word per element, which for the memory-bound kernels on
-    /// the CPU costs as much as the kernel itself.
+    /// the CPU costs as much as the kernel itself. Without words to reuse
+    /// (`Status::default()`, or device memory on a CPU call) the engine
+    /// takes those of a status it made and that was dropped, when one was
+    /// large enough (see [`Status`]), else fresh ones.
     ///
     /// ```
     /// use orient::{Backend, Engine, Kernel, Status};
@@ -502,7 +510,7 @@ impl Engine {
     ) -> Result<RunInfo> {
         let spec = kernel.spec();
         // Every backend writes every word, so reused words need no clearing.
-        let mut status = reuse.into_words(n);
+        let mut status = reuse.into_words(n, &self.status_pool);
         match backend {
             #[cfg(feature = "gpu")]
             Backend::Gpu => {
@@ -518,7 +526,7 @@ impl Engine {
                 let table_bytes: Vec<&[u8]> = tables.iter().map(|t| t.bytes()).collect();
                 let r = gpu.run(kernel, flags, n, &args, &table_bytes, outputs, &mut status)?;
                 Ok(RunInfo {
-                    status: Status::new(status),
+                    status: Status::pooled(status, &self.status_pool),
                     kernel_time: r.kernel_time,
                     chunks: r.chunks,
                     backend: Backend::Gpu,
@@ -551,7 +559,7 @@ impl Engine {
                 };
                 cpu::run(flags, spec, twin, &args, outputs, &mut status, threads);
                 Ok(RunInfo {
-                    status: Status::new(status),
+                    status: Status::pooled(status, &self.status_pool),
                     kernel_time: None,
                     chunks: usize::from(n > 0),
                     backend: if backend == Backend::Reference {

@@ -88,6 +88,13 @@ pub fn describe(bits: u32) -> String {
 /// in place: pass it back to the next `run_buffers` call and nothing is
 /// copied for it there either ([`Status::is_device_memory`]).
 ///
+/// A status an engine made gives its words back to that engine when it is
+/// dropped: the engine keeps the largest such vector of 2^18 words or more
+/// (one vector, 4 bytes per element of the largest job since) and writes
+/// the next call's status into it, so calls that allocate a status (the
+/// typed methods, `Engine::run`) do not touch fresh pages each time: at
+/// 16 M elements that first touch cost as much as a CPU kernel.
+///
 /// ```
 /// use orient::{status::ZERO_NORM, Status};
 /// let s = Status::new(vec![0, ZERO_NORM, 0]);
@@ -97,6 +104,63 @@ pub fn describe(bits: u32) -> String {
 #[derive(Default)]
 pub struct Status {
     words: Words,
+    /// The engine's pool its words go back to when it is dropped.
+    pool: Option<std::sync::Weak<StatusPool>>,
+}
+
+/// An engine's spare status words: the largest vector of a dropped
+/// [`Status`] it handed out (at least [`StatusPool::MIN`] words), which its
+/// next call without words to reuse writes into instead of touching fresh
+/// pages (at 16 M elements that first touch cost as much as the kernel).
+#[derive(Default)]
+pub(crate) struct StatusPool(std::sync::Mutex<Option<Vec<u32>>>);
+
+impl StatusPool {
+    /// The fewest words worth keeping: smaller vectors come from the
+    /// allocator's own free lists.
+    const MIN: usize = 1 << 18;
+
+    /// Keeps `v` when it is larger than the vector kept now.
+    fn put(&self, v: Vec<u32>) {
+        if v.capacity() < Self::MIN {
+            return;
+        }
+        if let Ok(mut slot) = self.0.lock() {
+            if slot.as_ref().is_none_or(|s| s.capacity() < v.capacity()) {
+                *slot = Some(v);
+            }
+        }
+    }
+
+    /// `n` words to overwrite: the kept vector when it holds `n`, else
+    /// fresh ones.
+    pub(crate) fn take(&self, n: usize) -> Vec<u32> {
+        let kept = self.0.lock().ok().and_then(|mut slot| match slot.as_ref() {
+            Some(v) if v.capacity() >= n => slot.take(),
+            _ => None,
+        });
+        match kept {
+            Some(v) => fit(v, n),
+            None => vec![0; n],
+        }
+    }
+}
+
+/// `v` as `n` words: truncated (nothing written), or grown with zeros.
+fn fit(mut v: Vec<u32>, n: usize) -> Vec<u32> {
+    v.truncate(n);
+    v.resize(n, 0);
+    v
+}
+
+/// Hands the words of a status the engine made back to its pool.
+impl Drop for Status {
+    fn drop(&mut self) {
+        let pool = self.pool.take().and_then(|p| p.upgrade());
+        if let (Some(pool), Words::Heap(v)) = (pool, std::mem::take(&mut self.words)) {
+            pool.put(v);
+        }
+    }
 }
 
 /// Where a [`Status`]'s words live.
@@ -115,6 +179,15 @@ impl Status {
     pub fn new(bits: Vec<u32>) -> Status {
         Status {
             words: Words::Heap(bits),
+            pool: None,
+        }
+    }
+
+    /// A status holding `bits`, which go back to `pool` when it is dropped.
+    pub(crate) fn pooled(bits: Vec<u32>, pool: &std::sync::Arc<StatusPool>) -> Status {
+        Status {
+            words: Words::Heap(bits),
+            pool: Some(std::sync::Arc::downgrade(pool)),
         }
     }
 
@@ -139,12 +212,12 @@ impl Status {
     }
 
     /// The words as a vector (copied when they are device memory).
-    pub fn into_vec(self) -> Vec<u32> {
-        match self.words {
+    pub fn into_vec(mut self) -> Vec<u32> {
+        match std::mem::take(&mut self.words) {
             Words::Empty => Vec::new(),
             Words::Heap(v) => v,
             #[cfg(feature = "gpu")]
-            Words::Mapped(..) => self.bits().to_vec(),
+            Words::Mapped(m, len) => bytemuck::cast_slice(m.bytes())[..len].to_vec(),
         }
     }
 
@@ -168,17 +241,12 @@ impl Status {
         }
     }
 
-    /// `n` words of ordinary memory for a backend to overwrite, reusing
-    /// this status's vector when it has one.
-    pub(crate) fn into_words(self, n: usize) -> Vec<u32> {
-        match self.words {
-            Words::Heap(mut v) => {
-                v.truncate(n);
-                v.resize(n, 0);
-                v
-            }
-            // Zeroed pages from the allocator, touched by the kernel.
-            _ => vec![0; n],
+    /// `n` words of ordinary memory for a backend to overwrite: this
+    /// status's vector when it has one, else `pool`'s.
+    pub(crate) fn into_words(mut self, n: usize, pool: &StatusPool) -> Vec<u32> {
+        match std::mem::take(&mut self.words) {
+            Words::Heap(v) => fit(v, n),
+            _ => pool.take(n),
         }
     }
 
@@ -186,11 +254,11 @@ impl Status {
     /// `n` words and belongs to `gpu`.
     #[cfg(feature = "gpu")]
     pub(crate) fn into_mapped(
-        self,
+        mut self,
         gpu: &crate::vk::Gpu,
         n: usize,
     ) -> Option<crate::vk::MappedBuffer> {
-        match self.words {
+        match std::mem::take(&mut self.words) {
             Words::Mapped(m, _) if m.belongs_to(gpu) && m.bytes().len() >= 4 * n => Some(m),
             _ => None,
         }
@@ -202,6 +270,7 @@ impl Status {
         debug_assert!(buf.bytes().len() >= 4 * n);
         Status {
             words: Words::Mapped(buf, n),
+            pool: None,
         }
     }
 

@@ -872,3 +872,53 @@ fn cpu_power_fast_path_agrees_with_reference() {
     power_fast_path::<f32>();
     power_fast_path::<f64>();
 }
+
+/// The engine keeps the words of a status it handed out once that status
+/// is dropped, and its next call writes them: the same memory, every word
+/// rewritten (bits set by the first call are gone, and set again where the
+/// second call's elements are invalid), never while the first status is
+/// alive, and a status may outlive its engine.
+#[test]
+fn dropped_status_words_are_reused_and_rewritten() {
+    let n = 1 << 19;
+    for e in [cpu(2), reference()] {
+        let good = vec![[0.0f32, 0.0, 0.6, 0.8]; n];
+        let mut bad = good.clone();
+        for i in (0..n).step_by(1001) {
+            bad[i] = [0.0; 4];
+        }
+        let mut out = vec![[0.0f32; 9]; n];
+        let first = e.quat_to_matrix(&bad, &mut out).unwrap();
+        assert_eq!(first.count(status::ZERO_NORM), n.div_ceil(1001));
+        let p = first.bits().as_ptr();
+        // Alive: the next call gets other words.
+        let second = e.quat_to_matrix(&good, &mut out).unwrap();
+        assert_ne!(second.bits().as_ptr(), p, "{:?}", e.backend());
+        // Dropped: the first one's words are kept (the second's are no
+        // larger) and come back, written whole.
+        drop(first);
+        drop(second);
+        let third = e.quat_to_matrix(&good, &mut out).unwrap();
+        assert_eq!(third.bits().as_ptr(), p, "{:?}", e.backend());
+        assert!(third.bits().iter().all(|&b| b == 0), "{:?}", e.backend());
+        drop(third);
+        let fourth = e.quat_to_matrix(&bad, &mut out).unwrap();
+        assert_eq!(fourth.count(status::ZERO_NORM), n.div_ceil(1001));
+        let p = fourth.bits().as_ptr();
+        drop(fourth);
+        // An allocation of the same size now would take freed words; the
+        // engine's are not freed.
+        let other = vec![1u32; n];
+        let fifth = e.quat_to_matrix(&good, &mut out).unwrap();
+        assert_eq!(
+            fifth.bits().as_ptr(),
+            p,
+            "{:?}: the words are reused",
+            e.backend()
+        );
+        assert_ne!(other.as_ptr(), p);
+        drop(e);
+        assert_eq!(fifth.len(), n);
+        drop(fifth);
+    }
+}
