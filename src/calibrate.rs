@@ -281,20 +281,18 @@ pub(crate) fn measure<R: Real>(
     let times = |backend: Backend| -> Option<[f64; 3]> {
         let mut t = [0.0; 3];
         for (i, &n) in SIZES.iter().enumerate() {
-            let ins: Vec<Vec<R>> = spec
-                .inputs
-                .iter()
-                .enumerate()
-                .map(|(k, &e)| inputs::<R>(e, if broadcast[k] { 1 } else { n }, k as u64 + 1))
-                .collect();
-            let tracks = if spec.tables.is_empty() {
-                None
+            // A sampling kernel's one input is its tracks' sample times.
+            let (ins, tracks) = if spec.tables.is_empty() {
+                let ins: Vec<Vec<R>> = spec
+                    .inputs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &e)| inputs::<R>(e, if broadcast[k] { 1 } else { n }, k as u64 + 1))
+                    .collect();
+                (ins, None)
             } else {
-                Some(SyntheticTracks::<R>::new(n, uniform(9)).ok()?)
-            };
-            let ins = match &tracks {
-                Some(tr) => vec![tr.at.clone()],
-                None => ins,
+                let mut tr = SyntheticTracks::<R>::new(n, uniform(9)).ok()?;
+                (vec![std::mem::take(&mut tr.at)], Some(tr))
             };
             let tables = tracks.as_ref().map_or(Vec::new(), SyntheticTracks::tables);
             t[i] = time(engine, backend, kernel, flags, &ins, &tables, broadcast, n)?.as_secs_f64();
