@@ -174,7 +174,7 @@ fn polynomial_atan2_accuracy() {
 
 /// The kernels with a fast CPU path for their default option word (see
 /// `orient::cpu::fast`; `interpolate`'s is for slerp only).
-const FAST: [Kernel; 9] = [
+const FAST: [Kernel; 17] = [
     Kernel::Rotate,
     Kernel::RigidQuat,
     Kernel::RigidMatrix,
@@ -183,7 +183,15 @@ const FAST: [Kernel; 9] = [
     Kernel::QuatToMatrix,
     Kernel::Compose,
     Kernel::MatrixToQuat,
+    Kernel::ConvertQuatQuat,
     Kernel::ConvertQuatVec3,
+    Kernel::ConvertQuatMat3,
+    Kernel::ConvertVec3Quat,
+    Kernel::ConvertVec3Vec3,
+    Kernel::ConvertVec3Mat3,
+    Kernel::ConvertMat3Quat,
+    Kernel::ConvertMat3Vec3,
+    Kernel::ConvertMat3Mat3,
 ];
 
 #[test]
@@ -810,61 +818,120 @@ fn cpu_magnitude_fast_path_agrees_with_reference() {
     quat_fast_path::<f64>(Kernel::Magnitude, true, |_, _| {});
 }
 
-/// `convert_quat_vec3` on the CPU backend (lane loops for the rotation
-/// vector and the 24 Euler sequences, in radians and degrees) against the
-/// reference twin: the hard quaternions, random ones and, for Euler
-/// angles, quaternions at each sequence's gimbal lock and a hair to either
-/// side of its threshold, so the GIMBAL_LOCK bit is checked where it
-/// flips. Axis-angle input (the twin loop) is covered as well.
-fn convert_fast_path<R: orient::Real>() {
-    use orient::rep::{convert_flags, ConvertOptions, EulerSeq, Rep};
+/// Quaternions at the gimbal lock of Euler sequence `seq` and a hair to
+/// either side of its threshold (so the GIMBAL_LOCK bit flips among
+/// them), as elements of `from`.
+fn near_lock<R: orient::Real>(seq: orient::rep::EulerSeq, from: orient::rep::Rep) -> Vec<R> {
+    use orient::rep::{ConvertOptions, Rep};
     use std::f64::consts::{FRAC_PI_2, PI};
     // rep's GIMBAL_TOL on the middle angle.
     let lock_tol = if R::IS_F64 { 1e-7 } else { 1e-6 };
-    for degrees in [false, true] {
-        let opts = ConvertOptions {
-            degrees,
-            ..Default::default()
-        };
-        let tos = std::iter::once(Rep::Rotvec).chain(EulerSeq::all().map(Rep::Euler));
-        for to in tos {
-            let mut near_lock: Vec<R> = Vec::new();
-            if let Rep::Euler(seq) = to {
-                let mids = if seq.proper() {
-                    [0.0, PI]
-                } else {
-                    [FRAC_PI_2, -FRAC_PI_2]
-                };
-                let mut angles = Vec::new();
-                for mid in mids {
-                    for off in [0.0, 0.5, -0.5, 2.0, -2.0, 1e3] {
-                        for (a, c) in [(0.4, -0.9), (2.9, 1.3)] {
-                            angles.extend([a, mid + off * lock_tol, c]);
-                        }
-                    }
-                }
-                let (q, _) = reference()
-                    .convert_vec(to, Rep::Quat, &ConvertOptions::default(), &angles)
-                    .unwrap();
-                near_lock = q.iter().map(|&x: &f64| R::from_f64(x)).collect();
+    let mids = if seq.proper() {
+        [0.0, PI]
+    } else {
+        [FRAC_PI_2, -FRAC_PI_2]
+    };
+    let mut angles = Vec::new();
+    for mid in mids {
+        for off in [0.0, 0.5, -0.5, 2.0, -2.0, 1e3] {
+            for (a, c) in [(0.4, -0.9), (2.9, 1.3)] {
+                angles.extend([a, mid + off * lock_tol, c]);
             }
-            let flags = convert_flags(Rep::Quat, to, &opts);
-            quat_fast_path_with::<R>(Kernel::ConvertQuatVec3, flags, true, |each, n| {
-                // The last elements (up to all of them) near the lock.
-                let k = (near_lock.len() / 4).min(n);
-                let tail = each[0].len() - 4 * k;
-                each[0][tail..].copy_from_slice(&near_lock[..4 * k]);
-            });
         }
-        let flags = convert_flags(Rep::AxisAngle, Rep::Rotvec, &opts);
-        quat_fast_path_with::<R>(Kernel::ConvertQuatVec3, flags, true, |_, _| ());
+    }
+    let opts = ConvertOptions::default();
+    let e = if from == Rep::Euler(seq) {
+        angles
+    } else {
+        reference()
+            .convert_vec(Rep::Euler(seq), from, &opts, &angles)
+            .unwrap()
+            .0
+    };
+    e.iter().map(|&x: &f64| R::from_f64(x)).collect()
+}
+
+/// Every `convert_*` kernel on the CPU backend (lane loops from
+/// quaternions, axis-angle, rotation vectors, Euler angles and matrices
+/// taken as given, to each of them and matrices; the polar and
+/// cross-product methods through the twin loop) against the reference
+/// twin, in radians and degrees: the hard cases, random elements and,
+/// where Euler angles are written, rotations at the sequence's gimbal
+/// lock and a hair to either side of its threshold. The lanes call the
+/// twin's own functions, so results are the twin's bits wherever the
+/// status is not NON_UNIT (matrices: within tolerance, as
+/// `matrix_to_quat`).
+fn convert_fast_paths<R: orient::Real>() {
+    use orient::kernel::Elem;
+    use orient::rep::{
+        convert_flags, convert_kernel, ConvertOptions, EulerSeq, Orthonormalize, Rep,
+    };
+    let seqs: Vec<EulerSeq> = EulerSeq::all().collect();
+    let reps = |e: Elem| -> Vec<Rep> {
+        match e {
+            Elem::Quat => vec![Rep::Quat, Rep::AxisAngle],
+            Elem::Vec3 => vec![Rep::Rotvec, Rep::Euler(seqs[0])],
+            _ => vec![Rep::Matrix],
+        }
+    };
+    let mut pairs: Vec<(Rep, Rep)> = Vec::new();
+    for a in [Elem::Quat, Elem::Vec3, Elem::Mat3] {
+        for b in [Elem::Quat, Elem::Vec3, Elem::Mat3] {
+            for from in reps(a) {
+                for to in reps(b) {
+                    pairs.push((from, to));
+                }
+            }
+        }
+    }
+    // Every sequence on either side of a rotation vector, and Euler to
+    // Euler of the same and of other sequences.
+    for (i, &seq) in seqs.iter().enumerate() {
+        pairs.extend([
+            (Rep::Rotvec, Rep::Euler(seq)),
+            (Rep::Euler(seq), Rep::Rotvec),
+        ]);
+        pairs.push((Rep::Euler(seq), Rep::Euler(seq)));
+        pairs.push((Rep::Euler(seqs[(7 * i + 3) % 24]), Rep::Euler(seq)));
+    }
+    for degrees in [false, true] {
+        for &(from, to) in &pairs {
+            let orthos = if from == Rep::Matrix {
+                vec![
+                    Orthonormalize::None,
+                    Orthonormalize::Svd,
+                    Orthonormalize::Cross,
+                ]
+            } else {
+                vec![Orthonormalize::default()]
+            };
+            for orthonormalize in orthos {
+                let opts = ConvertOptions {
+                    degrees,
+                    orthonormalize,
+                };
+                let tail = match to {
+                    Rep::Euler(seq) => near_lock::<R>(seq, from),
+                    _ => Vec::new(),
+                };
+                let kernel = convert_kernel(from, to);
+                let flags = convert_flags(from, to, &opts);
+                quat_fast_path_with::<R>(kernel, flags, from != Rep::Matrix, |each, n| {
+                    // The last elements (up to all of them) near the lock.
+                    let w = kernel.spec().inputs[0].width();
+                    let k = (tail.len() / w).min(n);
+                    let at = each[0].len() - w * k;
+                    each[0][at..].copy_from_slice(&tail[..w * k]);
+                });
+            }
+        }
     }
 }
 
 #[test]
-fn cpu_convert_quat_vec3_fast_path_agrees_with_reference() {
-    convert_fast_path::<f32>();
-    convert_fast_path::<f64>();
+fn cpu_convert_fast_paths_agree_with_reference() {
+    convert_fast_paths::<f32>();
+    convert_fast_paths::<f64>();
 }
 
 #[test]

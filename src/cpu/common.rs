@@ -108,23 +108,38 @@ crate::cpu::twin! { @base
     pub const POLAR_TOL2: R = if <R as crate::Real>::IS_F64 { 1e-16 as R } else { 1e-8 as R };
 
     /// The polar factor (nearest rotation) of a matrix with det > 0, by
-    /// Higham's scaled Newton iteration (see `polar_rows` in matrix.glsl).
+    /// Higham's scaled Newton iteration (see `polar_rows` in matrix.glsl):
+    /// [`polar_step`] until a step changes the rows by less than
+    /// [`POLAR_TOL2`], at most 20 steps.
     pub fn polar_rows(r: &mut [V3; 3]) {
+        let mut a = r.map(|v| v.to_array());
         for _ in 0..20 {
-            let c = [r[1].cross(r[2]), r[2].cross(r[0]), r[0].cross(r[1])];
-            let det = r[0].dot(c[0]);
-            let nx = r[0].dot(r[0]) + r[1].dot(r[1]) + r[2].dot(r[2]);
-            let nc = c[0].dot(c[0]) + c[1].dot(c[1]) + c[2].dot(c[2]);
-            let g = ((nc / nx).sqrt() / det.abs()).sqrt();
-            let h = 1.0 / (g * det);
-            let n = [0.5 * (g * r[0] + h * c[0]), 0.5 * (g * r[1] + h * c[1]), 0.5 * (g * r[2] + h * c[2])];
-            let d = [n[0] - r[0], n[1] - r[1], n[2] - r[2]];
-            let delta = d[0].dot(d[0]) + d[1].dot(d[1]) + d[2].dot(d[2]);
-            *r = n;
+            let (n, delta) = polar_step(a);
+            a = n;
             if delta < POLAR_TOL2 {
                 break;
             }
         }
+        *r = a.map(V3::from);
+    }
+
+    /// One step of [`polar_rows`] on the rows `r`: (g r + h cof(r)) / 2,
+    /// scaled by g = (|cof r| / |r| / |det r|)^½ and h = 1 / (g det r), with
+    /// the step's squared change (Frobenius). On scalars, without
+    /// branches, so the CPU's lane loop runs this very function.
+    #[inline(always)]
+    pub fn polar_step(r: [[R; 3]; 3]) -> ([[R; 3]; 3], R) {
+        let cross = |a: [R; 3], b: [R; 3]| [a[1] * b[2] - b[1] * a[2], a[2] * b[0] - b[2] * a[0], a[0] * b[1] - b[0] * a[1]];
+        let dot = |a: [R; 3], b: [R; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let c = [cross(r[1], r[2]), cross(r[2], r[0]), cross(r[0], r[1])];
+        let det = dot(r[0], c[0]);
+        let nx = dot(r[0], r[0]) + dot(r[1], r[1]) + dot(r[2], r[2]);
+        let nc = dot(c[0], c[0]) + dot(c[1], c[1]) + dot(c[2], c[2]);
+        let g = ((nc / nx).sqrt() / det.abs()).sqrt();
+        let h = 1.0 / (g * det);
+        let n: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| 0.5 * (g * r[i][k] + h * c[i][k])));
+        let d: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| n[i][k] - r[i][k]));
+        (n, dot(d[0], d[0]) + dot(d[1], d[1]) + dot(d[2], d[2]))
     }
 
     /// The lecture's cross-product re-orthonormalization with the sign

@@ -22,11 +22,20 @@
 //!   twin does.
 //! - `power`: the twin's q^t per lane, in the twin's order of operations
 //!   (bit for bit the twin's for unit quaternions); `magnitude`: the
-//!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit);
-//!   `convert_quat_vec3` to rotation vectors and to Euler angles (all 24
-//!   sequences, radians or degrees): the twin's own `rep::rotvec_of` and
-//!   `rep::euler_of`, written with selects, per lane (bit for bit for
-//!   unit quaternions, GIMBAL_LOCK included).
+//!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit).
+//! - Every `convert_*` kernel, radians or degrees: each element is read
+//!   into a canonical unit quaternion (a quaternion checked and
+//!   normalized; axis-angle, a rotation vector or Euler angles in any of
+//!   the 24 sequences by the twin's own `rep::axis_angle_quat`,
+//!   `rep::rotvec_quat` and `rep::euler_quat`; a matrix as given or by
+//!   its polar factor, the twin's `polar_step`s per lane, then Shepperd's
+//!   pivot by selects), then written as the output representation by the
+//!   twin's `rep::rotvec_of`, `rep::euler_of` (GIMBAL_LOCK included),
+//!   `rep::axis_angle_of` or glam's `Mat3::from_quat` order. These are
+//!   written with selects, so the lanes run the twin's very functions:
+//!   bit for bit the twin's results wherever the input is valid and not
+//!   NON_UNIT, matrices within the GPU tolerance. The cross-product
+//!   method on matrices runs the twin loop.
 //! - `quat_to_matrix`: glam's `Mat3::from_quat` per lane (bit for bit the
 //!   twin's for unit quaternions); `compose`: the Hamilton product per
 //!   lane, its products summed in pairs; `matrix_to_quat`: Shepperd's
@@ -510,79 +519,223 @@ crate::cpu::twin! {
         (c, (any, redo))
     }
 
-    /// `N` rotation vectors times `scale` (1, or degrees per radian) of
-    /// quaternions: the `convert_quat_vec3` twin per lane (its
-    /// `rep::rotvec_of` itself; bit for bit for unit quaternions).
-    #[inline(always)]
-    fn rotvec_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32], scale: R) -> (bool, [bool; N]) {
-        let ([x, y, z, w], redo) = canonical_lanes::<N>(io, ins[0], st);
-        let mut r = [[0.0; N]; 3];
-        for j in 0..N {
-            let [a, b, c] = rep::rotvec_of(x[j], y[j], z[j], w[j]);
-            r[0][j] = scale * a;
-            r[1][j] = scale * b;
-            r[2][j] = scale * c;
-        }
-        R::store(io, o, &r);
-        redo
+    /// Where a `convert_*` job's elements come from, decided once per job
+    /// from its kernel and option word; each carries its angle scale (1,
+    /// or radians per degree).
+    #[derive(Clone, Copy)]
+    enum FromRep {
+        Quat,
+        AxisAngle(R),
+        Rotvec(R),
+        Euler(rep::EulerInAxes, R),
+        /// A matrix, made a rotation by its polar factor (ORTHO_SVD) when
+        /// set, else taken as given (ORTHO_NONE).
+        Matrix(bool),
     }
 
-    /// `N` Euler angles of sequence `ax` times `scale` of quaternions: the
-    /// `convert_quat_vec3` twin per lane (its `rep::euler_of` itself; bit
-    /// for bit for unit quaternions), GIMBAL_LOCK as the twin sets it.
+    /// What a `convert_*` job writes, with its angle scale (1, or degrees
+    /// per radian).
+    #[derive(Clone, Copy)]
+    enum ToRep {
+        Quat,
+        AxisAngle(R),
+        Rotvec(R),
+        Euler(rep::EulerAxes, R),
+        Matrix,
+    }
+
+    /// The lane loops' reading of `kernel`'s option word `flags`, or None
+    /// where the twin loop runs it (a matrix made a rotation by the
+    /// cross-product method).
+    fn conversion(kernel: crate::Kernel, flags: u32) -> Option<(FromRep, ToRep)> {
+        use crate::kernel::Elem;
+        use crate::rep::flags::{DEGREES, IN_ALT, ORTHO_NONE, ORTHO_SHIFT, ORTHO_SVD, OUT_ALT};
+        let spec = kernel.spec();
+        let (to_rad, to_deg) = if flags & DEGREES != 0 { (rep::DEG, rep::RAD_TO_DEG) } else { (1.0, 1.0) };
+        let alt_in = flags & IN_ALT != 0;
+        let alt_out = flags & OUT_ALT != 0;
+        let from = match spec.inputs[0] {
+            Elem::Quat if alt_in => FromRep::AxisAngle(to_rad),
+            Elem::Quat => FromRep::Quat,
+            Elem::Vec3 if alt_in => FromRep::Euler(rep::euler_in_axes(flags & 31), to_rad),
+            Elem::Vec3 => FromRep::Rotvec(to_rad),
+            Elem::Mat3 => match (flags >> ORTHO_SHIFT) & 3 {
+                ORTHO_NONE => FromRep::Matrix(false),
+                ORTHO_SVD => FromRep::Matrix(true),
+                _ => return None,
+            },
+            _ => return None,
+        };
+        let to = match spec.outputs[0] {
+            Elem::Quat if alt_out => ToRep::AxisAngle(to_deg),
+            Elem::Quat => ToRep::Quat,
+            Elem::Vec3 if alt_out => ToRep::Euler(rep::euler_axes((flags >> 5) & 31), to_deg),
+            Elem::Vec3 => ToRep::Rotvec(to_deg),
+            Elem::Mat3 => ToRep::Matrix,
+            Elem::Real => return None,
+        };
+        Some((from, to))
+    }
+
+    /// `N` 3-vectors (rotation vectors or Euler angles, see [`block`]) as
+    /// canonical unit quaternions by `quat` (the twin's own function of
+    /// the three scalars); status 0, and the non-finite lanes left to the
+    /// twin.
     #[inline(always)]
-    fn euler_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32], ax: rep::EulerAxes, scale: R) -> (bool, [bool; N]) {
-        let (c, redo) = canonical_lanes::<N>(io, ins[0], st);
-        let (qw, qi, qj, qk) = (&c[3], &c[ax.i], &c[ax.j], &c[ax.k]);
+    fn vec3_canonical_lanes<const N: usize>(io: Io, v: (&[R], bool), st: &mut [u32], quat: impl Fn(R, R, R) -> [R; 4]) -> ([[R; N]; 4], (bool, [bool; N])) {
+        let [x, y, z] = lanes::<N, 3>(io, v.0, v.1);
         let st = &mut st[..N];
-        let mut r = [[0.0; N]; 3];
+        let mut c = [[0.0; N]; 4];
+        let mut redo = [false; N];
+        let mut any = false;
         for j in 0..N {
-            let ([a, b, c], lock) = rep::euler_of(ax, qw[j], qi[j], qj[j], qk[j]);
-            r[0][j] = scale * a;
-            r[1][j] = scale * b;
-            r[2][j] = scale * c;
-            st[j] |= lock;
+            let q = quat(x[j], y[j], z[j]);
+            let s = if flips(q[0], q[1], q[2], q[3]) { -1.0 } else { 1.0 };
+            for k in 0..4 {
+                c[k][j] = s * q[k];
+            }
+            st[j] = 0;
+            redo[j] = probe(x[j]) + probe(y[j]) + probe(z[j]) != 0.0;
+            any |= redo[j];
         }
-        R::store(io, o, &r);
+        (c, (any, redo))
+    }
+
+    /// `N` axis-angle pairs (x, y, z, angle; the angle times `scale`) as
+    /// canonical unit quaternions by the twin's `rep::axis_angle_quat`,
+    /// NON_UNIT for an axis whose |axis|² is off 1 by more than UNIT_TOL.
+    /// Non-finite lanes and axes of |axis|² below ZERO_NORM2 are left to
+    /// the twin.
+    #[inline(always)]
+    fn axis_angle_canonical_lanes<const N: usize>(io: Io, e: (&[R], bool), st: &mut [u32], scale: R) -> ([[R; N]; 4], (bool, [bool; N])) {
+        let [x, y, z, a] = lanes::<N, 4>(io, e.0, e.1);
+        let st = &mut st[..N];
+        let mut c = [[0.0; N]; 4];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let (q, n2) = rep::axis_angle_quat(x[j], y[j], z[j], scale * a[j]);
+            let s = if flips(q[0], q[1], q[2], q[3]) { -1.0 } else { 1.0 };
+            for k in 0..4 {
+                c[k][j] = s * q[k];
+            }
+            st[j] = u32::from((n2 - 1.0).abs() > UNIT_TOL_R) * NON_UNIT;
+            redo[j] = (probe(x[j]) + probe(y[j]) + probe(z[j]) + probe(a[j]) != 0.0) | (n2 < ZERO_NORM2 as R);
+            any |= redo[j];
+        }
+        (c, (any, redo))
+    }
+
+    /// `N` canonical unit quaternions `c` (lanes x, y, z, w) written as
+    /// `to` into `o`, as the convert twin's `quat_to_rep` (its own scalar
+    /// functions, so bit for bit); Euler angles add GIMBAL_LOCK to `st`.
+    #[inline(always)]
+    fn store_rep<const N: usize>(io: Io, to: ToRep, c: &[[R; N]; 4], o: &mut [R], st: &mut [u32]) {
+        let [x, y, z, w] = c;
+        match to {
+            ToRep::Quat => R::store(io, o, c),
+            ToRep::AxisAngle(scale) => {
+                let mut r = [[0.0; N]; 4];
+                for j in 0..N {
+                    let e = rep::axis_angle_of(x[j], y[j], z[j], w[j]);
+                    for k in 0..3 {
+                        r[k][j] = e[k];
+                    }
+                    r[3][j] = scale * e[3];
+                }
+                R::store(io, o, &r);
+            }
+            ToRep::Rotvec(scale) => {
+                let mut r = [[0.0; N]; 3];
+                for j in 0..N {
+                    let v = rep::rotvec_of(x[j], y[j], z[j], w[j]);
+                    for k in 0..3 {
+                        r[k][j] = scale * v[k];
+                    }
+                }
+                R::store(io, o, &r);
+            }
+            ToRep::Euler(ax, scale) => {
+                let (qw, qi, qj, qk) = (&c[3], &c[ax.i], &c[ax.j], &c[ax.k]);
+                let st = &mut st[..N];
+                let mut r = [[0.0; N]; 3];
+                for j in 0..N {
+                    let (e, lock) = rep::euler_of(ax, qw[j], qi[j], qj[j], qk[j]);
+                    for k in 0..3 {
+                        r[k][j] = scale * e[k];
+                    }
+                    st[j] |= lock;
+                }
+                R::store(io, o, &r);
+            }
+            ToRep::Matrix => {
+                let o = &mut o[..9 * N];
+                for j in 0..N {
+                    o[9 * j..9 * j + 9].copy_from_slice(&rows9(x[j], y[j], z[j], w[j]));
+                }
+            }
+        }
+    }
+
+    /// `N` elements of a `convert_*` kernel: read as `from` into
+    /// canonical unit quaternions with the twin's status, then written as
+    /// `to` ([`store_rep`]); returns the lanes left to the twin, as
+    /// [`block`] takes them.
+    #[inline(always)]
+    fn convert_lanes<const N: usize>(io: Io, from: FromRep, to: ToRep, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let (c, redo) = match from {
+            FromRep::Quat => canonical_lanes::<N>(io, ins[0], st),
+            FromRep::AxisAngle(scale) => axis_angle_canonical_lanes::<N>(io, ins[0], st, scale),
+            FromRep::Rotvec(scale) => vec3_canonical_lanes::<N>(io, ins[0], st, #[inline(always)] |x, y, z| rep::rotvec_quat(scale * x, scale * y, scale * z)),
+            FromRep::Euler(ax, scale) => vec3_canonical_lanes::<N>(io, ins[0], st, #[inline(always)] |x, y, z| rep::euler_quat(ax, scale * x, scale * y, scale * z)),
+            FromRep::Matrix(polar) => matrix_canonical_lanes::<N>(io, ins[0], st, polar),
+        };
+        store_rep::<N>(io, to, &c, o, st);
         redo
     }
 
-    /// Block function of `convert_quat_vec3`: quaternions to rotation
-    /// vectors through `rotvec_lanes` and to Euler angles through
-    /// `euler_lanes` (radians or degrees); axis-angle input (IN_ALT)
-    /// through the twin loop.
+    /// A `convert_*` kernel over the range: [`convert_lanes`] where
+    /// [`conversion`] reads the option word, else the twin loop.
     #[allow(clippy::redundant_closure)] // the closures are inlined, fn items are not
-    pub fn convert_quat_vec3(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        use crate::rep::flags::{DEGREES, IN_ALT, OUT_ALT};
-        let kernel = crate::Kernel::ConvertQuatVec3;
-        let scale = if flags & DEGREES != 0 { rep::RAD_TO_DEG } else { 1.0 };
-        if flags & IN_ALT != 0 {
-            crate::cpu::run_range::<R, _, 1, 1>(flags, <R as crate::Real>::twin(kernel), spec, ins, outs, st, first)
-        } else if flags & OUT_ALT != 0 {
-            let ax = rep::euler_axes((flags >> 5) & 31);
-            all(
-                kernel,
-                flags,
-                #[inline(always)] |io, a, o, s| euler_lanes::<LANES>(io, a, o, s, ax, scale),
-                #[inline(always)] |io, a, o, s| euler_lanes::<1>(io, a, o, s, ax, scale),
-                ins,
-                outs[0],
-                st,
-                first,
-            )
-        } else {
-            all(
-                kernel,
-                flags,
-                #[inline(always)] |io, a, o, s| rotvec_lanes::<LANES>(io, a, o, s, scale),
-                #[inline(always)] |io, a, o, s| rotvec_lanes::<1>(io, a, o, s, scale),
-                ins,
-                outs[0],
-                st,
-                first,
-            )
-        }
+    fn convert(kernel: crate::Kernel, flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        let Some((from, to)) = conversion(kernel, flags) else {
+            return crate::cpu::run_range::<R, _, 1, 1>(flags, <R as crate::Real>::twin(kernel), spec, ins, outs, st, first);
+        };
+        // Closures marked to inline, as in `lane_kernel!`.
+        all(
+            kernel,
+            flags,
+            #[inline(always)] |io, a, o, s| convert_lanes::<LANES>(io, from, to, a, o, s),
+            #[inline(always)] |io, a, o, s| convert_lanes::<1>(io, from, to, a, o, s),
+            ins,
+            outs[0],
+            st,
+            first,
+        )
     }
+
+    /// The block functions of the `convert_*` kernels: [`convert`] with the
+    /// kernel named.
+    macro_rules! convert_kernels {
+        ($($name:ident: $kernel:ident),* $(,)?) => {$(
+            #[doc = concat!("Block function of `", stringify!($name), "`: the `convert_*` lane loops on it (the twin loop for the cross-product method).")]
+            pub fn $name(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+                convert(crate::Kernel::$kernel, flags, spec, ins, outs, st, first)
+            }
+        )*};
+    }
+
+    convert_kernels!(
+        convert_quat_quat: ConvertQuatQuat,
+        convert_quat_vec3: ConvertQuatVec3,
+        convert_quat_mat3: ConvertQuatMat3,
+        convert_vec3_quat: ConvertVec3Quat,
+        convert_vec3_vec3: ConvertVec3Vec3,
+        convert_vec3_mat3: ConvertVec3Mat3,
+        convert_mat3_quat: ConvertMat3Quat,
+        convert_mat3_vec3: ConvertMat3Vec3,
+        convert_mat3_mat3: ConvertMat3Mat3,
+    );
 
     /// `N` shortest-arc slerps: the interpolate twin's `slerp`, per lane,
     /// without its rare branches. `ins` is a and b (4 raw scalars per
@@ -717,26 +870,25 @@ crate::cpu::twin! {
     );
 
     /// `N` canonical quaternions of row-major matrices (9 raw scalars each,
-    /// see [`block`]): the twin's Shepperd pivot per lane by selects, in its
-    /// order of operations, then normalized and made canonical; the status
-    /// by matrix_check's arithmetic. Left to the twin: lanes that are not
-    /// finite, whose determinant is below a hair above SINGULAR_TOL
-    /// (singular matrices and reflections among them), or whose
-    /// orthogonality error is within a hair of ORTHO_TOL.
+    /// see [`block`]), made rotations first by the polar factor when
+    /// `polar` (the twin's `polar_step`s per lane, each lane stopping
+    /// where the twin's iteration does); the status by matrix_check's
+    /// arithmetic, then [`shepperd_lanes`]. Left to the twin: lanes that
+    /// are not finite, whose determinant is below a hair above
+    /// SINGULAR_TOL (singular matrices and reflections among them), or
+    /// whose orthogonality error is within a hair of ORTHO_TOL.
     #[inline(always)]
-    fn matrix_quat_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
-        let m = lanes::<N, 9>(io, ins[0].0, ins[0].1);
-        let mut r = [[0.0; N]; 4];
+    fn matrix_canonical_lanes<const N: usize>(io: Io, ins: (&[R], bool), st: &mut [u32], polar: bool) -> ([[R; N]; 4], (bool, [bool; N])) {
+        let mut m = lanes::<N, 9>(io, ins.0, ins.1);
         let st = &mut st[..N];
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
-            let [m00, m01, m02, m10, m11, m12, m20, m21, m22]: [R; 9] = std::array::from_fn(|k| m[k][j]);
-            let rows = [[m00, m01, m02], [m10, m11, m12], [m20, m21, m22]];
+            let rows: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| m[3 * i + k][j]));
             let pr = rows.iter().flatten().fold(0.0, |a, &x| a + probe(x));
             // matrix_check: glam's z_axis · (x_axis × y_axis) on the
             // columns, and max |M Mᵀ - I| (entry (i, k) is row i · row k).
-            let (x, y, z) = ([m00, m10, m20], [m01, m11, m21], [m02, m12, m22]);
+            let (x, y, z) = (rows.map(|r| r[0]), rows.map(|r| r[1]), rows.map(|r| r[2]));
             let c = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
             let det = z[0] * c[0] + z[1] * c[1] + z[2] * c[2];
             // (Bitwise | and &, and a select for max, below: branch-free,
@@ -752,6 +904,43 @@ crate::cpu::twin! {
             redo[j] = (pr != 0.0) | det.is_nan() | (det < singular * (1.0 + 1e-3)) | ((e - ORTHO_TOL_R).abs() <= ORTHO_TOL_R * 1e-3);
             any |= redo[j];
             st[j] = u32::from(e > ORTHO_TOL_R) * NON_ORTHOGONAL;
+        }
+        if polar {
+            polar_lanes(&mut m);
+        }
+        (shepperd_lanes(&m), (any, redo))
+    }
+
+    /// The polar factor of `N` row-major matrices (lanes of their 9
+    /// scalars): the twin's `polar_rows` per lane, [`polar_step`]s while
+    /// any lane's iteration goes on, each lane kept as it is once the
+    /// twin's would have stopped.
+    #[inline(always)]
+    fn polar_lanes<const N: usize>(m: &mut [[R; N]; 9]) {
+        let mut done = [false; N];
+        for _ in 0..20 {
+            for j in 0..N {
+                let rows: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| m[3 * i + k][j]));
+                let (n, delta) = polar_step(rows);
+                for k in 0..9 {
+                    m[k][j] = if done[j] { m[k][j] } else { n[k / 3][k % 3] };
+                }
+                done[j] |= delta < POLAR_TOL2;
+            }
+            if done.iter().all(|&d| d) {
+                break;
+            }
+        }
+    }
+
+    /// Shepperd's pivot of `N` row-major matrices (lanes of their 9
+    /// scalars) by selects, in the twin's order of operations, then
+    /// normalized and made canonical.
+    #[inline(always)]
+    fn shepperd_lanes<const N: usize>(m: &[[R; N]; 9]) -> [[R; N]; 4] {
+        let mut r = [[0.0; N]; 4];
+        for j in 0..N {
+            let [m00, m01, m02, m10, m11, m12, m20, m21, m22]: [R; 9] = std::array::from_fn(|k| m[k][j]);
             // Shepperd: the largest of the trace and the diagonal pivots.
             let tr = m00 + m11 + m22;
             let p0 = (tr >= m00) & (tr >= m11) & (tr >= m22);
@@ -770,15 +959,21 @@ crate::cpu::twin! {
             });
             let len = norm2(q).sqrt();
             let [qx, qy, qz, qw] = q.map(|c| c / len);
-            // canonical: w > 0, or at w = 0 the first nonzero of x, y, z.
-            let flip = (qw < 0.0) | ((qw == 0.0) & ((qx < 0.0) | ((qx == 0.0) & ((qy < 0.0) | ((qy == 0.0) & (qz < 0.0))))));
-            let sign = if flip { -1.0 } else { 1.0 };
+            // Times -1 is negation, bit for bit.
+            let sign = if flips(qx, qy, qz, qw) { -1.0 } else { 1.0 };
             for (k, c) in [qx, qy, qz, qw].into_iter().enumerate() {
                 r[k][j] = c * sign;
             }
         }
-        R::store(io, o, &r);
-        (any, redo)
+        r
+    }
+
+    /// [`matrix_canonical_lanes`] stored as quaternions.
+    #[inline(always)]
+    fn matrix_quat_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let (q, redo) = matrix_canonical_lanes::<N>(io, ins[0], st, false);
+        R::store(io, o, &q);
+        redo
     }
 
     lane_kernel!(
@@ -1104,7 +1299,15 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::QuatToMatrix => Some(f32::quat_to_matrix),
         Kernel::Compose => Some(f32::compose),
         Kernel::MatrixToQuat => Some(f32::matrix_to_quat),
+        Kernel::ConvertQuatQuat => Some(f32::convert_quat_quat),
         Kernel::ConvertQuatVec3 => Some(f32::convert_quat_vec3),
+        Kernel::ConvertQuatMat3 => Some(f32::convert_quat_mat3),
+        Kernel::ConvertVec3Quat => Some(f32::convert_vec3_quat),
+        Kernel::ConvertVec3Vec3 => Some(f32::convert_vec3_vec3),
+        Kernel::ConvertVec3Mat3 => Some(f32::convert_vec3_mat3),
+        Kernel::ConvertMat3Quat => Some(f32::convert_mat3_quat),
+        Kernel::ConvertMat3Vec3 => Some(f32::convert_mat3_vec3),
+        Kernel::ConvertMat3Mat3 => Some(f32::convert_mat3_mat3),
         _ => None,
     }
 }
@@ -1139,7 +1342,15 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::QuatToMatrix => Some(f64::quat_to_matrix),
         Kernel::Compose => Some(f64::compose),
         Kernel::MatrixToQuat => Some(f64::matrix_to_quat),
+        Kernel::ConvertQuatQuat => Some(f64::convert_quat_quat),
         Kernel::ConvertQuatVec3 => Some(f64::convert_quat_vec3),
+        Kernel::ConvertQuatMat3 => Some(f64::convert_quat_mat3),
+        Kernel::ConvertVec3Quat => Some(f64::convert_vec3_quat),
+        Kernel::ConvertVec3Vec3 => Some(f64::convert_vec3_vec3),
+        Kernel::ConvertVec3Mat3 => Some(f64::convert_vec3_mat3),
+        Kernel::ConvertMat3Quat => Some(f64::convert_mat3_quat),
+        Kernel::ConvertMat3Vec3 => Some(f64::convert_mat3_vec3),
+        Kernel::ConvertMat3Mat3 => Some(f64::convert_mat3_mat3),
         _ => None,
     }
 }

@@ -15,7 +15,8 @@ crate::cpu::twin! {
     pub const GIMBAL_TOL: R = if <R as crate::Real>::IS_F64 { 1e-7 as R } else { 1e-6 as R };
     /// Angle below which the rotation-vector scale factors take their series.
     pub const SMALL_ANGLE: R = 1e-3;
-    const DEG: R = (core::f64::consts::PI / 180.0) as R;
+    /// Radians per degree.
+    pub const DEG: R = (core::f64::consts::PI / 180.0) as R;
     /// Degrees per radian.
     pub const RAD_TO_DEG: R = (180.0 / core::f64::consts::PI) as R;
 
@@ -23,29 +24,59 @@ crate::cpu::twin! {
         ((packed >> (2 * (seq & 15).min(11))) & 3) as usize
     }
 
-    fn qmul(a: V4, b: V4) -> V4 {
-        let (av, bv) = (V3::new(a.x, a.y, a.z), V3::new(b.x, b.y, b.z));
-        let v = a.w * bv + b.w * av + av.cross(bv);
-        V4::new(v.x, v.y, v.z, a.w * b.w - av.dot(bv))
+    /// The Hamilton product a b on `[x, y, z, w]` scalars: a.w b.v + b.w
+    /// a.v + a.v × b.v, a.w b.w - a.v · b.v, summed left to right.
+    #[inline(always)]
+    fn qmul(a: [R; 4], b: [R; 4]) -> [R; 4] {
+        let c = [a[1] * b[2] - b[1] * a[2], a[2] * b[0] - b[2] * a[0], a[0] * b[1] - b[0] * a[1]];
+        let v: [R; 3] = std::array::from_fn(|k| (a[3] * b[k] + b[3] * a[k]) + c[k]);
+        [v[0], v[1], v[2], a[3] * b[3] - (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])]
     }
 
     fn xyz(q: V4) -> V3 {
         V3::new(q.x, q.y, q.z)
     }
 
-    fn elementary(axis: usize, angle: R) -> V4 {
+    /// The rotation by `angle` about coordinate axis `axis` (0-2), by
+    /// selects (the same for every element of a job).
+    #[inline(always)]
+    fn elementary(axis: usize, angle: R) -> [R; 4] {
         let (s, c) = trig::sincos_poly(0.5 * angle);
-        let mut q = V4::new(0.0, 0.0, 0.0, c);
-        q[axis] = s;
-        q
+        let on = |k: usize| if axis == k { s } else { 0.0 };
+        [on(0), on(1), on(2), c]
+    }
+
+    /// An Euler sequence's axes as [`euler_quat`] takes them: the same for
+    /// every element of a job.
+    #[derive(Clone, Copy)]
+    pub struct EulerInAxes {
+        axes: [usize; 3],
+        intrinsic: bool,
+    }
+
+    /// The axes of input sequence `seq` (`rep`'s encoding: bits 0-3 the
+    /// order, bit 4 intrinsic).
+    pub fn euler_in_axes(seq: u32) -> EulerInAxes {
+        EulerInAxes {
+            axes: [seq_axis(SEQ_FIRST, seq), seq_axis(SEQ_SECOND, seq), seq_axis(SEQ_THIRD, seq)],
+            intrinsic: seq & 16 != 0,
+        }
+    }
+
+    /// Euler angles `a`, `b`, `c` (radians) of sequence `ax` to a unit
+    /// quaternion `[x, y, z, w]` (see `euler_to_quat` in rep.glsl): the
+    /// product of the three elementary rotations, q_a q_b q_c intrinsic,
+    /// q_c q_b q_a extrinsic. Without branches on the element, so the
+    /// CPU's lane loop vectorizes this very function.
+    #[inline(always)]
+    pub fn euler_quat(ax: EulerInAxes, a: R, b: R, c: R) -> [R; 4] {
+        let (qa, qb, qc) = (elementary(ax.axes[0], a), elementary(ax.axes[1], b), elementary(ax.axes[2], c));
+        if ax.intrinsic { qmul(qmul(qa, qb), qc) } else { qmul(qc, qmul(qb, qa)) }
     }
 
     /// Euler angles to a quaternion (see `euler_to_quat` in rep.glsl).
     pub fn euler_to_quat(seq: u32, ang: V3) -> V4 {
-        let qa = elementary(seq_axis(SEQ_FIRST, seq), ang.x);
-        let qb = elementary(seq_axis(SEQ_SECOND, seq), ang.y);
-        let qc = elementary(seq_axis(SEQ_THIRD, seq), ang.z);
-        if seq & 16 != 0 { qmul(qmul(qa, qb), qc) } else { qmul(qc, qmul(qb, qa)) }
+        V4::from(euler_quat(euler_in_axes(seq), ang.x, ang.y, ang.z))
     }
 
     /// `x` in [-π, π] for an `x` in [-3π, 3π] (one turn added or taken).
@@ -153,12 +184,44 @@ crate::cpu::twin! {
 
     /// A rotation vector (any length) to a unit quaternion.
     pub fn rotvec_to_quat(r: V3) -> V4 {
-        let t2 = r.dot(r);
+        V4::from(rotvec_quat(r.x, r.y, r.z))
+    }
+
+    /// [`rotvec_to_quat`] on the components x, y, z, as scalars (the CPU's
+    /// lane loop vectorizes this very function).
+    #[inline(always)]
+    pub fn rotvec_quat(x: R, y: R, z: R) -> [R; 4] {
+        let t2 = x * x + y * y + z * z;
         let t = t2.sqrt();
         let (s, c) = trig::sincos_poly(0.5 * t);
         let k = if t < SMALL_ANGLE { 0.5 - t2 / 48.0 + t2 * t2 / 3840.0 } else { s / t };
-        let v = k * r;
-        V4::new(v.x, v.y, v.z, c)
+        [k * x, k * y, k * z, c]
+    }
+
+    /// A unit-length (or any nonzero) axis x, y, z and an angle in radians
+    /// to a unit quaternion, with |axis|²: the axis is divided by its
+    /// length (see `rep_to_quat` in rep.glsl; the caller deals with a zero
+    /// or non-finite axis). The CPU's lane loop vectorizes this very
+    /// function.
+    #[inline(always)]
+    pub fn axis_angle_quat(x: R, y: R, z: R, angle: R) -> ([R; 4], R) {
+        let n2 = x * x + y * y + z * z;
+        let (s, c) = trig::sincos_poly(0.5 * angle);
+        let k = s / n2.sqrt();
+        ([x * k, y * k, z * k, c], n2)
+    }
+
+    /// A canonical unit quaternion x, y, z, w to its unit axis (x for the
+    /// identity) and its angle in [0, π], unscaled (the CPU's lane loop
+    /// vectorizes this very function).
+    #[inline(always)]
+    pub fn axis_angle_of(x: R, y: R, z: R, w: R) -> [R; 4] {
+        // |v| summed as glam's Vec3 length, the angle as quat_angle.
+        let n = (x * x + y * y + z * z).sqrt();
+        let angle = 2.0 * trig::atan2_poly(n, w);
+        let pos = n > 0.0;
+        let d = if pos { n } else { 1.0 };
+        [if pos { x / d } else { 1.0 }, if pos { y / d } else { 0.0 }, if pos { z / d } else { 0.0 }, angle]
     }
 
     /// The rotation angle in [0, π] of a canonical unit quaternion.
@@ -224,9 +287,7 @@ crate::cpu::twin! {
                     return (V4::new(0.0, 0.0, 0.0, 1.0), 0);
                 }
                 let st = if (n2 - 1.0).abs() > UNIT_TOL_R { NON_UNIT } else { 0 };
-                let (s, c) = trig::sincos_poly(0.5 * angle);
-                let v = axis * (s / n2.sqrt());
-                (V4::new(v.x, v.y, v.z, c), st)
+                (V4::from(axis_angle_quat(axis.x, axis.y, axis.z, angle).0), st)
             }
             _ => {
                 let mut st = matrix_check(mat3_from_rows(e));
@@ -271,9 +332,8 @@ crate::cpu::twin! {
                 0
             }
             4 => {
-                let n = xyz(q).length();
-                let axis = if n > 0.0 { xyz(q) / n } else { V3::new(1.0, 0.0, 0.0) };
-                store(o, &[axis.x, axis.y, axis.z, scale * quat_angle(q)]);
+                let [x, y, z, angle] = axis_angle_of(q.x, q.y, q.z, q.w);
+                store(o, &[x, y, z, scale * angle]);
                 0
             }
             _ => {
