@@ -174,7 +174,10 @@ fn polynomial_atan2_accuracy() {
 
 /// The kernels with a fast CPU path for their default option word (see
 /// `orient::cpu::fast`; `interpolate`'s is for slerp only).
-const FAST: [Kernel; 17] = [
+const FAST: [Kernel; 20] = [
+    Kernel::Normalize,
+    Kernel::Invert,
+    Kernel::Distance,
     Kernel::Rotate,
     Kernel::RigidQuat,
     Kernel::RigidMatrix,
@@ -767,6 +770,20 @@ fn cpu_matrix_and_compose_fast_paths_agree_with_reference() {
     quat_fast_path::<f64>(Kernel::QuatToMatrix, true, |_, _| ());
     quat_fast_path::<f32>(Kernel::Compose, false, |_, _| ());
     quat_fast_path::<f64>(Kernel::Compose, false, |_, _| ());
+}
+
+/// `normalize` and `invert` (quat_check's arithmetic per lane, bit for bit
+/// for unit quaternions) and `distance` (the angle of conj(a) b, its
+/// product summed in pairs: within tolerance) on the CPU backend against
+/// the reference twins.
+#[test]
+fn cpu_normalize_invert_distance_fast_paths_agree_with_reference() {
+    for kernel in [Kernel::Normalize, Kernel::Invert] {
+        quat_fast_path::<f32>(kernel, true, |_, _| ());
+        quat_fast_path::<f64>(kernel, true, |_, _| ());
+    }
+    quat_fast_path::<f32>(Kernel::Distance, false, |_, _| ());
+    quat_fast_path::<f64>(Kernel::Distance, false, |_, _| ());
 }
 
 /// `matrix_to_quat` on the CPU backend (Shepperd's pivot by selects)

@@ -22,7 +22,10 @@
 //!   twin does.
 //! - `power`: the twin's q^t per lane, in the twin's order of operations
 //!   (bit for bit the twin's for unit quaternions); `magnitude`: the
-//!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit).
+//!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit);
+//!   `normalize` and `invert`: quat_check's arithmetic per lane (bit for
+//!   bit for unit quaternions); `distance`: the angle of conj(a) b, its
+//!   product summed in pairs as `compose`'s.
 //! - Every `convert_*` kernel, radians or degrees: each element is read
 //!   into a canonical unit quaternion (a quaternion checked and
 //!   normalized; axis-angle, a rotation vector or Euler angles in any of
@@ -491,6 +494,91 @@ crate::cpu::twin! {
     lane_kernel!(
         /// Block function of `magnitude`: `magnitude_lanes` over the range.
         magnitude, Magnitude, magnitude_lanes
+    );
+
+    /// `N` quaternions (4 raw scalars each, see [`block`]) through
+    /// quat_check's arithmetic (normalized where NON_UNIT, sign kept), then
+    /// conjugated when `CONJ`: the normalize twin's and the invert twin's
+    /// results per lane (bit for bit for unit quaternions). Lanes
+    /// quat_check would be [`undecided`] on are left to the twin.
+    #[inline(always)]
+    fn unit_lanes<const N: usize, const CONJ: bool>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let (mut q, n2) = normalize_lanes(lanes::<N, 4>(io, ins[0].0, ins[0].1));
+        let st = &mut st[..N];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            if CONJ {
+                for c in q.iter_mut().take(3) {
+                    c[j] = -c[j];
+                }
+            }
+            st[j] = u32::from(non_unit(n2[j])) * NON_UNIT;
+            redo[j] = undecided(n2[j]);
+            any |= redo[j];
+        }
+        R::store(io, o, &q);
+        (any, redo)
+    }
+
+    /// [`unit_lanes`] without the conjugate.
+    #[inline(always)]
+    fn normalize_only_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        unit_lanes::<N, false>(io, ins, o, st)
+    }
+
+    /// [`unit_lanes`] with the conjugate.
+    #[inline(always)]
+    fn invert_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        unit_lanes::<N, true>(io, ins, o, st)
+    }
+
+    lane_kernel!(
+        /// Block function of `normalize`: `unit_lanes` over the range.
+        normalize_quats, Normalize, normalize_only_lanes
+    );
+
+    lane_kernel!(
+        /// Block function of `invert`: `unit_lanes` (conjugated) over the range.
+        invert, Invert, invert_lanes
+    );
+
+    /// `N` angles between rotations a and b (4 raw scalars each, either one
+    /// shared, see [`block`]): the angle of conj(a) b, 2 atan2(|v|, |w|),
+    /// as the distance twin, the product summed in pairs as
+    /// [`compose_lanes`] does (within the GPU tolerance of the twin).
+    /// Lanes quat_check would be [`undecided`] on, for a or b, are left to
+    /// the twin.
+    #[inline(always)]
+    fn distance_lanes<const N: usize>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let ([x0, y0, z0, w0], na2) = normalize_lanes(lanes::<N, 4>(io, ins[0].0, ins[0].1));
+        let ([x1, y1, z1, w1], nb2) = normalize_lanes(lanes::<N, 4>(io, ins[1].0, ins[1].1));
+        let o = &mut o[..N];
+        let st = &mut st[..N];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let (x0, y0, z0, w0) = (-x0[j], -y0[j], -z0[j], w0[j]);
+            let (x1, y1, z1, w1) = (x1[j], y1[j], z1[j], w1[j]);
+            let d = [
+                (w0 * x1 + x0 * w1) + (y0 * z1 - z0 * y1),
+                (w0 * y1 - x0 * z1) + (y0 * w1 + z0 * x1),
+                (w0 * z1 + x0 * y1) + (z0 * w1 - y0 * x1),
+                (w0 * w1 - x0 * x1) - (y0 * y1 + z0 * z1),
+            ];
+            // |v| summed as glam's Vec3 length.
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            o[j] = 2.0 * trig::atan2_poly(len, d[3].abs());
+            st[j] = u32::from(non_unit(na2[j]) | non_unit(nb2[j])) * NON_UNIT;
+            redo[j] = undecided(na2[j]) | undecided(nb2[j]);
+            any |= redo[j];
+        }
+        (any, redo)
+    }
+
+    lane_kernel!(
+        /// Block function of `distance`: `distance_lanes` over the range.
+        distance, Distance, distance_lanes
     );
 
     /// `N` quaternions (4 raw scalars each, see [`block`]) through the
@@ -1298,6 +1386,9 @@ pub fn block_f32(kernel: Kernel) -> Option<BlockFn<f32>> {
         Kernel::Magnitude => Some(f32::magnitude),
         Kernel::QuatToMatrix => Some(f32::quat_to_matrix),
         Kernel::Compose => Some(f32::compose),
+        Kernel::Normalize => Some(f32::normalize_quats),
+        Kernel::Invert => Some(f32::invert),
+        Kernel::Distance => Some(f32::distance),
         Kernel::MatrixToQuat => Some(f32::matrix_to_quat),
         Kernel::ConvertQuatQuat => Some(f32::convert_quat_quat),
         Kernel::ConvertQuatVec3 => Some(f32::convert_quat_vec3),
@@ -1341,6 +1432,9 @@ pub fn block_f64(kernel: Kernel) -> Option<BlockFn<f64>> {
         Kernel::Magnitude => Some(f64::magnitude),
         Kernel::QuatToMatrix => Some(f64::quat_to_matrix),
         Kernel::Compose => Some(f64::compose),
+        Kernel::Normalize => Some(f64::normalize_quats),
+        Kernel::Invert => Some(f64::invert),
+        Kernel::Distance => Some(f64::distance),
         Kernel::MatrixToQuat => Some(f64::matrix_to_quat),
         Kernel::ConvertQuatQuat => Some(f64::convert_quat_quat),
         Kernel::ConvertQuatVec3 => Some(f64::convert_quat_vec3),
