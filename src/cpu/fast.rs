@@ -469,6 +469,14 @@ crate::cpu::twin! {
         power, Power, power_lanes
     );
 
+    /// The rotation angle 2 atan2(|v|, |w|) of the unit quaternion x, y,
+    /// z, w, in [0, π], |v| summed as glam's Vec3 length (the magnitude
+    /// and distance twins' arithmetic).
+    #[inline(always)]
+    fn angle(x: R, y: R, z: R, w: R) -> R {
+        2.0 * trig::atan2_poly((x * x + y * y + z * z).sqrt(), w.abs())
+    }
+
     /// `N` rotation angles 2 atan2(|v|, |w|) of quaternions (4 raw scalars
     /// each, see [`block`]): the magnitude twin's arithmetic per lane (bit
     /// for bit its result for unit quaternions). Lanes quat_check would be
@@ -481,9 +489,7 @@ crate::cpu::twin! {
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
-            // |v| summed as glam's Vec3 length.
-            let len = (x[j] * x[j] + y[j] * y[j] + z[j] * z[j]).sqrt();
-            o[j] = 2.0 * trig::atan2_poly(len, w[j].abs());
+            o[j] = angle(x[j], y[j], z[j], w[j]);
             st[j] = u32::from(non_unit(n2[j])) * NON_UNIT;
             redo[j] = undecided(n2[j]);
             any |= redo[j];
@@ -545,8 +551,8 @@ crate::cpu::twin! {
 
     /// `N` angles between rotations a and b (4 raw scalars each, either one
     /// shared, see [`block`]): the angle of conj(a) b, 2 atan2(|v|, |w|),
-    /// as the distance twin, the product summed in pairs as
-    /// [`compose_lanes`] does (within the GPU tolerance of the twin).
+    /// as the distance twin, the product by [`product`] (within the GPU
+    /// tolerance of the twin).
     /// Lanes quat_check would be [`undecided`] on, for a or b, are left to
     /// the twin.
     #[inline(always)]
@@ -558,17 +564,8 @@ crate::cpu::twin! {
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
-            let (x0, y0, z0, w0) = (-x0[j], -y0[j], -z0[j], w0[j]);
-            let (x1, y1, z1, w1) = (x1[j], y1[j], z1[j], w1[j]);
-            let d = [
-                (w0 * x1 + x0 * w1) + (y0 * z1 - z0 * y1),
-                (w0 * y1 - x0 * z1) + (y0 * w1 + z0 * x1),
-                (w0 * z1 + x0 * y1) + (z0 * w1 - y0 * x1),
-                (w0 * w1 - x0 * x1) - (y0 * y1 + z0 * z1),
-            ];
-            // |v| summed as glam's Vec3 length.
-            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            o[j] = 2.0 * trig::atan2_poly(len, d[3].abs());
+            let [x, y, z, w] = product([-x0[j], -y0[j], -z0[j], w0[j]], [x1[j], y1[j], z1[j], w1[j]]);
+            o[j] = angle(x, y, z, w);
             st[j] = u32::from(non_unit(na2[j]) | non_unit(nb2[j])) * NON_UNIT;
             redo[j] = undecided(na2[j]) | undecided(nb2[j]);
             any |= redo[j];
@@ -918,6 +915,20 @@ crate::cpu::twin! {
         quat_to_matrix, QuatToMatrix, matrix_lanes
     );
 
+    /// The Hamilton product a b of quaternions x, y, z, w, summed in
+    /// pairs, as glam's SSE2 `Quat * Quat` (its f32 version on x86-64)
+    /// does.
+    #[inline(always)]
+    fn product(a: [R; 4], b: [R; 4]) -> [R; 4] {
+        let ([x0, y0, z0, w0], [x1, y1, z1, w1]) = (a, b);
+        [
+            (w0 * x1 + x0 * w1) + (y0 * z1 - z0 * y1),
+            (w0 * y1 - x0 * z1) + (y0 * w1 + z0 * x1),
+            (w0 * z1 + x0 * y1) + (z0 * w1 - y0 * x1),
+            (w0 * w1 - x0 * x1) - (y0 * y1 + z0 * z1),
+        ]
+    }
+
     /// `N` Hamilton products a b (b applied first) of normalized a and b
     /// (4 raw scalars each, either one shared, see [`block`]), per lane.
     /// Lanes quat_check would be [`undecided`] on, for a or b, are left to
@@ -931,16 +942,7 @@ crate::cpu::twin! {
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
-            let (x0, y0, z0, w0) = (x0[j], y0[j], z0[j], w0[j]);
-            let (x1, y1, z1, w1) = (x1[j], y1[j], z1[j], w1[j]);
-            // Summed in pairs, as glam's SSE2 `Quat * Quat` (its f32
-            // version on x86-64) does.
-            let q = [
-                (w0 * x1 + x0 * w1) + (y0 * z1 - z0 * y1),
-                (w0 * y1 - x0 * z1) + (y0 * w1 + z0 * x1),
-                (w0 * z1 + x0 * y1) + (z0 * w1 - y0 * x1),
-                (w0 * w1 - x0 * x1) - (y0 * y1 + z0 * z1),
-            ];
+            let q = product([x0[j], y0[j], z0[j], w0[j]], [x1[j], y1[j], z1[j], w1[j]]);
             for k in 0..4 {
                 r[k][j] = q[k];
             }
