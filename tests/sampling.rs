@@ -307,6 +307,12 @@ fn cpu_vs_reference<R: Real>(tol: f64) {
                 );
             }
             let these = (bits(got.as_flattened()), bits(got_m.as_flattened()));
+            if m == SampleMethod::Squad {
+                // The CPU's squad loop keeps a span's control points, and
+                // otherwise runs the twin's own functions: its very bits.
+                let want_bits = (bits(want.as_flattened()), bits(want_m.as_flattened()));
+                assert!(these == want_bits, "squad {}: not the twin's bits", R::NAME);
+            }
             match &first {
                 None => first = Some(these),
                 Some(f) => assert!(f == &these, "{m:?} {}: threads change the result", R::NAME),

@@ -16,6 +16,10 @@
 //!   it) broadcast it.
 //! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
 //!   per point, left to right as the twin.
+//! - `sample` and `sample_matrix` by slerp: the twin's span search
+//!   (branch-free where a block's samples share a track), then the slerp
+//!   lanes; by squad: the twin's functions per sample, with each span's
+//!   keys and control points computed once for the samples on it.
 //! - `interpolate` by shortest-arc slerp: the twin's half-arc series per
 //!   lane (only multiplies and adds after one square root, selects instead
 //!   of branches), ends exact, t outside [0, 1] clamped and flagged as the
@@ -64,7 +68,7 @@ crate::cpu::twin! {
     use crate::cpu::Arg;
     use crate::kernel::Table;
     use crate::kernel::KernelSpec;
-    use crate::status::{INVALID, NONFINITE, NON_UNIT, OUT_OF_RANGE};
+    use crate::status::{INVALID, KEYS_NOT_INCREASING, NONFINITE, NON_UNIT, OUT_OF_RANGE};
     use super::LANES;
     use crate::cpu::aos::{simd, Aos, Io};
     use crate::status::{NON_ORTHOGONAL, SINGULAR_TOL, ZERO_NORM2};
@@ -1299,11 +1303,56 @@ crate::cpu::twin! {
         method != interp::NLERP && method != interp::SQUAD && soff.len() >= 2 && koff.len() >= soff.len()
     }
 
+    /// `sample` (quaternions) or `sample_matrix` (`matrix`) by squad over
+    /// the range: the twin's own functions per sample, with the keys and
+    /// control points of the previous sample's span kept while samples
+    /// stay on it (the twin computes them for every sample: four logs
+    /// and two exps), so the very bits of the twin's table loop.
+    fn squad_range(tables: &[Table<'_, R>], times: Arg<'_, R>, out: &mut [R], status: &mut [u32], first: usize, matrix: bool) {
+        let keys = tables[1].reals();
+        let w = if matrix { 9 } else { 4 };
+        // The last span (j, j1, k0, k1), its squad keys and their bits.
+        let mut memo: Option<([usize; 4], [V4; 4], u32)> = None;
+        for (i, st) in status.iter_mut().enumerate() {
+            let g = first + i;
+            let s = if times.broadcast { times.data[0] } else { times.data[g] };
+            let (q, bits) = match interp::sample_span(g, tables, s) {
+                None => (V4::splat(R::NAN), KEYS_NOT_INCREASING),
+                Some(sp) => {
+                    let span = [sp.j, sp.j1, sp.k0, sp.k1];
+                    let (k, ks) = match memo {
+                        Some((m, k, ks)) if m == span => (k, ks),
+                        _ => {
+                            let (k, ks) = interp::squad_keys(keys, sp.j, sp.j1, sp.k0, sp.k1);
+                            memo = Some((span, k, ks));
+                            (k, ks)
+                        }
+                    };
+                    (interp::squad_at(&k, sp.h), sp.st | ks)
+                }
+            };
+            let o = &mut out[w * i..w * (i + 1)];
+            if matrix {
+                o.copy_from_slice(&interp::unit_matrix(q));
+            } else {
+                o.copy_from_slice(&q.to_array());
+            }
+            // As the table loop does.
+            if bits & INVALID != 0 {
+                o.fill(R::NAN);
+            }
+            *st = bits;
+        }
+    }
+
     /// Block function of `sample` on the CPU backend: by slerp through
     /// `sample_block`s of [`LANES`], then the tail one sample at a time
-    /// through the same function; nlerp and squad, and malformed offset
-    /// tables, through the table twin.
+    /// through the same function; squad through `squad_range`; nlerp,
+    /// and slerp on malformed offset tables, through the table twin.
     pub fn sample(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        if flags & 15 == interp::SQUAD {
+            return squad_range(tables, ins[0], outs[0], st, first, false);
+        }
         if !sample_lanes(flags, tables) {
             let twin = <R as crate::Real>::table_twin(crate::Kernel::Sample);
             return crate::cpu::run_table_range(flags, twin, tables, spec, ins, outs, st, first);
@@ -1336,9 +1385,12 @@ crate::cpu::twin! {
     }
 
     /// Block function of `sample_matrix` on the CPU backend: `sample`'s
-    /// blocks into quaternions, then their matrices (`unit_rows`); nlerp
-    /// and squad through the table twin.
+    /// blocks into quaternions, then their matrices (`unit_rows`); squad
+    /// through `squad_range`; nlerp through the table twin.
     pub fn sample_matrix(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        if flags & 15 == interp::SQUAD {
+            return squad_range(tables, ins[0], outs[0], st, first, true);
+        }
         if !sample_lanes(flags, tables) {
             let twin = <R as crate::Real>::table_twin(crate::Kernel::SampleMatrix);
             return crate::cpu::run_table_range(flags, twin, tables, spec, ins, outs, st, first);

@@ -480,23 +480,44 @@ crate::cpu::twin! {
             return (V4::splat(R::NAN), KEYS_NOT_INCREASING);
         };
         let keys = tables[1].reals();
+        if flags & 15 == SQUAD {
+            let (k, ks) = squad_keys(keys, j, j1, k0, k1);
+            return (squad_at(&k, h), st | ks);
+        }
         let (q0, s0) = quat_check(key(keys, j));
         let (q1, s1) = quat_check(key(keys, j1));
         st |= s0 | s1;
         let (q0, q1) = (v4(q0), v4(q1));
-        let q = match flags & 15 {
-            NLERP => nlerp(q0, q1, h),
-            SQUAD => {
-                let (qm, sm) = quat_check(key(keys, if j > k0 { j - 1 } else { k0 }));
-                let (qp, sp) = quat_check(key(keys, (j1 + 1).min(k1 - 1)));
-                st |= sm | sp;
-                let c0 = squad_control(v4(qm), q0, q1);
-                let c1 = squad_control(q0, q1, v4(qp));
-                slerp_arc(slerp_arc(q0, q1, h), slerp_arc(c0, c1, h), 2.0 * h * (1.0 - h))
-            }
-            _ => slerp(q0, q1, h),
-        };
+        let q = if flags & 15 == NLERP { nlerp(q0, q1, h) } else { slerp(q0, q1, h) };
         (q, st)
+    }
+
+    /// Squad's four quaternions on the span from key `j` to key `j1` of
+    /// the track whose keys are `k0..k1`: the two keys, then Shoemake's
+    /// inner control points of each (from its neighbours, the track's ends
+    /// repeated), with the four keys' quat_check bits. They depend on the
+    /// span only, not on where in it a sample falls.
+    pub fn squad_keys(keys: &[R], j: usize, j1: usize, k0: usize, k1: usize) -> ([V4; 4], u32) {
+        let (q0, s0) = quat_check(key(keys, j));
+        let (q1, s1) = quat_check(key(keys, j1));
+        let (qm, sm) = quat_check(key(keys, if j > k0 { j - 1 } else { k0 }));
+        let (qp, sp) = quat_check(key(keys, (j1 + 1).min(k1 - 1)));
+        let (q0, q1) = (v4(q0), v4(q1));
+        let c0 = squad_control(v4(qm), q0, q1);
+        let c1 = squad_control(q0, q1, v4(qp));
+        ([q0, q1, c0, c1], s0 | s1 | sm | sp)
+    }
+
+    /// Squad at weight `h` on a span whose [`squad_keys`] are `k`.
+    pub fn squad_at(k: &[V4; 4], h: R) -> V4 {
+        slerp_arc(slerp_arc(k[0], k[1], h), slerp_arc(k[2], k[3], h), 2.0 * h * (1.0 - h))
+    }
+
+    /// The row-major matrix `sample_matrix` writes for a sampled
+    /// quaternion `q`: [`rows`] of q normalized.
+    pub fn unit_matrix(q: V4) -> [R; 9] {
+        let r = rows(q / q.dot(q).sqrt());
+        [r[0].x, r[0].y, r[0].z, r[1].x, r[1].y, r[1].z, r[2].x, r[2].y, r[2].z]
     }
 
     /// Element of `sample`: input the sample time; output its quaternion.
@@ -509,8 +530,7 @@ crate::cpu::twin! {
     /// Element of `sample_matrix`: as `sample`, writing the row-major matrix.
     pub fn sample_matrix(flags: u32, g: usize, tables: &[Table<'_, R>], i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
         let (q, st) = sample_one(flags, g, tables, i[0][0]);
-        let r = rows(q / q.dot(q).sqrt());
-        store(o[0], &[r[0].x, r[0].y, r[0].z, r[1].x, r[1].y, r[1].z, r[2].x, r[2].y, r[2].z]);
+        store(o[0], &unit_matrix(q));
         st
     }
 }
