@@ -1,7 +1,12 @@
-//! Keyframe sampling against plain slerp, per backend, in one run: 16 M
-//! samples (slerp between keys) over 10,000 tracks of 32 keys, against
-//! 16 M independent slerps; whole calls on caller slices, medians of 3
-//! after a warm-up. `cargo run --release --example sampling_speed`.
+//! Keyframe sampling against plain interpolation, per backend, in one
+//! run: 16 M samples over 10,000 tracks of 32 keys, against 16 M
+//! independent interpolations by the same method (slerp for squad, which
+//! `interpolate` does not have); whole calls on caller slices, medians of
+//! 3 after a warm-up.
+//!
+//! ```text
+//! cargo run --release --example sampling_speed [slerp|nlerp|squad]
+//! ```
 
 use orient::interp::{Method, Ortho, SampleMethod, Tracks};
 use orient::{Backend, Engine, Kernel};
@@ -46,13 +51,24 @@ fn main() -> orient::Result<()> {
         .copied()
         .collect();
     let t: Vec<f32> = (0..n).map(|i| (i % 97) as f32 / 96.0).collect();
-    let slerp = Method::parse("slerp", Ortho::default())
-        .expect("slerp")
+    let name = std::env::args().nth(1).unwrap_or_else(|| "slerp".into());
+    let Some(method) = SampleMethod::parse(&name) else {
+        eprintln!("sampling_speed: unknown method {name:?} (slerp, nlerp or squad)");
+        std::process::exit(2);
+    };
+    // Squad has no two-ended form: compare it with slerp.
+    let pair = if method == SampleMethod::Squad {
+        "slerp"
+    } else {
+        name.as_str()
+    };
+    let pair_flags = Method::parse(pair, Ortho::default())
+        .expect("slerp and nlerp are interpolate methods")
         .flags();
     let mut out = vec![[0.0f32; 4]; n];
     let mut flat = vec![0.0f32; 4 * n];
     println!(
-        "{n} samples over {tracks} tracks of {keys_per} keys vs {n} slerps (f32, whole calls)"
+        "{n} samples by {name} over {tracks} tracks of {keys_per} keys vs {n} {pair}s (f32, whole calls)"
     );
     for backend in [Backend::Gpu, Backend::Cpu, Backend::Reference] {
         let Ok(e) = Engine::new(backend) else {
@@ -60,15 +76,20 @@ fn main() -> orient::Result<()> {
             continue;
         };
         let ts = median(|| {
-            e.sample(&tr, SampleMethod::Slerp, &at, &offsets, &mut out)
+            e.sample(&tr, method, &at, &offsets, &mut out)
                 .expect("sample");
         });
         let tl = median(|| {
-            e.run_with(Kernel::Interpolate, slerp, &[&a, &b, &t], &mut [&mut flat])
-                .expect("slerp");
+            e.run_with(
+                Kernel::Interpolate,
+                pair_flags,
+                &[&a, &b, &t],
+                &mut [&mut flat],
+            )
+            .expect("interpolate");
         });
         println!(
-            "{backend:?}: sampling {:.1} M/s, slerp {:.1} M/s, ratio {:.2}",
+            "{backend:?}: sampling {:.1} M/s, {pair} {:.1} M/s, ratio {:.2}",
             n as f64 / ts / 1e6,
             n as f64 / tl / 1e6,
             tl / ts

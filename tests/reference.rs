@@ -173,8 +173,9 @@ fn polynomial_atan2_accuracy() {
 }
 
 /// The kernels with a fast CPU path for their default option word (see
-/// `orient::cpu::fast`; `interpolate`'s is for slerp only).
-const FAST: [Kernel; 20] = [
+/// `orient::cpu::fast`; `interpolate`'s is for slerp, nlerp and lerp).
+const FAST: [Kernel; 21] = [
+    Kernel::Interpolate,
     Kernel::Normalize,
     Kernel::Invert,
     Kernel::Distance,
@@ -550,15 +551,17 @@ fn cpu_against_reference<R: orient::Real>(
     (got, want, want_st)
 }
 
-/// `interpolate` by slerp on the CPU backend (its lane loop, see
-/// `orient::cpu::fast`) against the reference twin: identical status bits,
-/// values within the GPU tolerance, the ends exact, the same bits at every
-/// thread count. Inputs: the hard quaternions and t values (0, 1, outside
-/// [0, 1], NaN) of `kernel_inputs`, pairs at the slerp hazards (equal,
-/// antipodal, a hair apart, a · b = 0 exactly, near 180°), a, b or t
-/// broadcast, sizes around the block of 8.
-fn slerp_fast_path<R: orient::Real>() {
-    let slerp = orient::interp::Method::Slerp.flags();
+/// `interpolate` by `method` (slerp, nlerp or lerp) on the CPU backend
+/// (its lane loops, see `orient::cpu::fast`) against the reference twin:
+/// identical status bits, values within the GPU tolerance, the ends exact
+/// (slerp and lerp), the same bits at every thread count. Inputs: the hard
+/// quaternions and t values (0, 1, outside [0, 1], NaN) of
+/// `kernel_inputs`, pairs at the hazards (equal, antipodal, so that lerp
+/// passes through zero, a hair apart, a · b = 0 exactly, near 180°), a, b
+/// or t broadcast, sizes around the block of 8.
+fn interpolate_fast_path<R: orient::Real>(method: orient::interp::Method) {
+    let slerp = method.flags();
+    let exact_ends = method != orient::interp::Method::Nlerp;
     let tol = tolerance::<R>(Kernel::Interpolate);
     let cast = |q: [f64; 4]| q.map(R::from_f64).to_vec();
     let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -650,7 +653,7 @@ fn slerp_fast_path<R: orient::Real>() {
                 .to_f64();
                 // (A non-unit input is normalized with |q|² summed in another order.)
                 let unit = want_st[i] & (status::INVALID | status::NON_UNIT) == 0;
-                if unit && (t <= 0.0 || t >= 1.0) {
+                if exact_ends && unit && (t <= 0.0 || t >= 1.0) {
                     assert_eq!(g, w, "{} n={n} element {i}: exact end at t={t}", R::NAME);
                 }
             }
@@ -659,9 +662,12 @@ fn slerp_fast_path<R: orient::Real>() {
 }
 
 #[test]
-fn cpu_slerp_fast_path_agrees_with_reference() {
-    slerp_fast_path::<f32>();
-    slerp_fast_path::<f64>();
+fn cpu_interpolate_fast_paths_agree_with_reference() {
+    use orient::interp::Method;
+    for method in [Method::Slerp, Method::Nlerp, Method::Lerp] {
+        interpolate_fast_path::<f32>(method);
+        interpolate_fast_path::<f64>(method);
+    }
 }
 
 /// `power` on the CPU backend (its lane loop) against the reference twin:

@@ -16,14 +16,15 @@
 //!   it) broadcast it.
 //! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
 //!   per point, left to right as the twin.
-//! - `sample` and `sample_matrix` by slerp: the twin's span search
-//!   (branch-free where a block's samples share a track), then the slerp
-//!   lanes; by squad: the twin's functions per sample, with each span's
+//! - `sample` and `sample_matrix` by slerp or nlerp: the twin's span
+//!   search (branch-free where a block's samples share a track), then the
+//!   slerp or lerp lanes; by squad: the twin's functions per sample, with each span's
 //!   keys and control points computed once for the samples on it.
 //! - `interpolate` by shortest-arc slerp: the twin's half-arc series per
 //!   lane (only multiplies and adds after one square root, selects instead
 //!   of branches), ends exact, t outside [0, 1] clamped and flagged as the
-//!   twin does.
+//!   twin does; by lerp and nlerp: the twin's weighted sum per lane (b
+//!   brought into a's hemisphere and the sum normalized for nlerp).
 //! - `power`: the twin's q^t per lane, in the twin's order of operations
 //!   (bit for bit the twin's for unit quaternions); `magnitude`: the
 //!   twin's 2 atan2(|v|, |w|) per lane (likewise bit for bit);
@@ -53,8 +54,8 @@
 //! Status bits are the twins' exactly: a lane the block cannot decide
 //! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
 //! within a hair of the non-unit threshold) is recomputed by the kernel's
-//! twin (for slerp also a hemisphere test within rounding of a · b = 0
-//! and a non-finite t). Outputs agree with
+//! twin (for slerp and nlerp also a hemisphere test within rounding of
+//! a · b = 0 and a non-finite t, for lerp a sum within a hair of zero). Outputs agree with
 //! the twins to the GPU tolerances (the quaternion formula and the sums of
 //! |q|² and a · b round differently from glam's), and for `rigid_matrix`
 //! bit for bit; tests hold them to that (tests/reference.rs).
@@ -893,6 +894,46 @@ crate::cpu::twin! {
         (any, redo)
     }
 
+    /// `N` lerps (`NORM` false) or normalized lerps of b brought into a's
+    /// hemisphere (`NORM`): the interpolate twin's `lerp` and `nlerp` per
+    /// lane, t outside [0, 1] clamped and flagged OUT_OF_RANGE as there.
+    /// `ins` as [`slerp_lanes`] takes them. Left to the twin: lanes
+    /// quat_check would be [`undecided`] on, a non-finite t, a · b within
+    /// rounding of 0 (nlerp), and a lerp whose |r|² is below 4 ZERO_NORM2
+    /// (the twin flags those under ZERO_NORM2 DEGENERATE).
+    #[inline(always)]
+    fn lerp_lanes<const N: usize, const NORM: bool>(io: Io, ins: &[(&[R], bool)], o: &mut [R], st: &mut [u32]) -> (bool, [bool; N]) {
+        let (ra, rb) = (lanes::<N, 4>(io, ins[0].0, ins[0].1), lanes::<N, 4>(io, ins[1].0, ins[1].1));
+        let [t] = lanes::<N, 1>(io, ins[2].0, ins[2].1);
+        let st = &mut st[..N];
+        let mut r = [[0.0; N]; 4];
+        let mut redo = [false; N];
+        let mut any = false;
+        for j in 0..N {
+            let (ua, na2) = normalize([ra[0][j], ra[1][j], ra[2][j], ra[3][j]]);
+            let (ub, nb2) = normalize([rb[0][j], rb[1][j], rb[2][j], rb[3][j]]);
+            let d = (ua[0] * ub[0] + ua[1] * ub[1]) + (ua[2] * ub[2] + ua[3] * ub[3]);
+            let ub = if NORM && d < 0.0 { ub.map(|c| -c) } else { ub };
+            let tc = t[j].clamp(0.0, 1.0);
+            let v: [R; 4] = std::array::from_fn(|k| ua[k] * (1.0 - tc) + ub[k] * tc);
+            let n2 = norm2(v);
+            let len = if NORM { n2.sqrt() } else { 1.0 };
+            for k in 0..4 {
+                r[k][j] = v[k] / len;
+            }
+            let non_unit = non_unit(na2) || non_unit(nb2);
+            let out_of_range = t[j] < 0.0 || t[j] > 1.0;
+            st[j] = (u32::from(non_unit) * NON_UNIT) | (u32::from(out_of_range) * OUT_OF_RANGE);
+            let tie = NORM && d.abs() < 64.0 * R::EPSILON;
+            // (The twin flags a lerp below ZERO_NORM2 DEGENERATE.)
+            let near_zero = !NORM && n2 < 4.0 * ZERO_NORM2 as R;
+            redo[j] = undecided(na2) || undecided(nb2) || tie || near_zero || !t[j].is_finite();
+            any |= redo[j];
+        }
+        R::store(io, o, &r);
+        (any, redo)
+    }
+
     /// `N` rotation matrices, row-major, of quaternions (4 raw scalars
     /// each, see [`block`]): the twin's glam `Mat3::from_quat` per lane, in
     /// its order of operations (bit for bit the twin's for unit
@@ -1159,16 +1200,41 @@ crate::cpu::twin! {
     }
 
     /// Block function of `interpolate`: shortest-arc slerp through
-    /// `slerp_lanes`, every other method through the twin loop.
+    /// `slerp_lanes`, lerp and nlerp through `lerp_lanes`, every other
+    /// method (long-arc slerp, matrix and Euler lerps) through the twin
+    /// loop.
     #[allow(clippy::redundant_closure)] // the closures are inlined, fn items are not
     pub fn interpolate(flags: u32, spec: &KernelSpec, ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
+        // Closures marked to inline, as in `lane_kernel!`.
+        let kernel = crate::Kernel::Interpolate;
         if flags == interp::SLERP {
-            // Closures marked to inline, as in `lane_kernel!`.
             all(
-                crate::Kernel::Interpolate,
+                kernel,
                 flags,
                 #[inline(always)] |io, a, o, s| slerp_lanes::<LANES>(io, a, o, s),
                 #[inline(always)] |io, a, o, s| slerp_lanes::<1>(io, a, o, s),
+                ins,
+                outs[0],
+                st,
+                first,
+            )
+        } else if flags == interp::NLERP {
+            all(
+                kernel,
+                flags,
+                #[inline(always)] |io, a, o, s| lerp_lanes::<LANES, true>(io, a, o, s),
+                #[inline(always)] |io, a, o, s| lerp_lanes::<1, true>(io, a, o, s),
+                ins,
+                outs[0],
+                st,
+                first,
+            )
+        } else if flags == interp::LERP {
+            all(
+                kernel,
+                flags,
+                #[inline(always)] |io, a, o, s| lerp_lanes::<LANES, false>(io, a, o, s),
+                #[inline(always)] |io, a, o, s| lerp_lanes::<1, false>(io, a, o, s),
                 ins,
                 outs[0],
                 st,
@@ -1274,7 +1340,11 @@ crate::cpu::twin! {
         }
         let mut st = [0u32; N];
         let ins = [(a.as_flattened(), false), (b.as_flattened(), false), (&h[..], false)];
-        let (_, redo) = slerp_lanes::<N>(io, &ins, &mut out[..4 * N], &mut st);
+        let (_, redo) = if flags & 15 == interp::NLERP {
+            lerp_lanes::<N, true>(io, &ins, &mut out[..4 * N], &mut st)
+        } else {
+            slerp_lanes::<N>(io, &ins, &mut out[..4 * N], &mut st)
+        };
         for j in 0..N {
             let o = &mut out[4 * j..4 * (j + 1)];
             let bits = match spans[j] {
@@ -1295,12 +1365,12 @@ crate::cpu::twin! {
     }
 
     /// Whether `sample`'s or `sample_matrix`'s option word and tables take
-    /// the lane loop: slerp (not nlerp or squad), offsets tables that hold
+    /// the lane loop: slerp or nlerp (not squad), offsets tables that hold
     /// a track.
     fn sample_lanes(flags: u32, tables: &[Table<'_, R>]) -> bool {
         let method = flags & 15;
         let (koff, soff) = (tables[2].indices(), tables[3].indices());
-        method != interp::NLERP && method != interp::SQUAD && soff.len() >= 2 && koff.len() >= soff.len()
+        method != interp::SQUAD && soff.len() >= 2 && koff.len() >= soff.len()
     }
 
     /// `sample` (quaternions) or `sample_matrix` (`matrix`) by squad over
@@ -1345,10 +1415,10 @@ crate::cpu::twin! {
         }
     }
 
-    /// Block function of `sample` on the CPU backend: by slerp through
-    /// `sample_block`s of [`LANES`], then the tail one sample at a time
-    /// through the same function; squad through `squad_range`; nlerp,
-    /// and slerp on malformed offset tables, through the table twin.
+    /// Block function of `sample` on the CPU backend: by slerp or nlerp
+    /// through `sample_block`s of [`LANES`], then the tail one sample at a
+    /// time through the same function; squad through `squad_range`;
+    /// malformed offset tables through the table twin.
     pub fn sample(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
         if flags & 15 == interp::SQUAD {
             return squad_range(tables, ins[0], outs[0], st, first, false);
@@ -1386,7 +1456,8 @@ crate::cpu::twin! {
 
     /// Block function of `sample_matrix` on the CPU backend: `sample`'s
     /// blocks into quaternions, then their matrices (`unit_rows`); squad
-    /// through `squad_range`; nlerp through the table twin.
+    /// through `squad_range`; malformed offset tables through the table
+    /// twin.
     pub fn sample_matrix(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
         if flags & 15 == interp::SQUAD {
             return squad_range(tables, ins[0], outs[0], st, first, true);
