@@ -241,7 +241,7 @@ fn random_tracks<R: Real>(seed: u64) -> (Tracks<R>, Vec<R>, Vec<usize>) {
     )
 }
 
-/// The CPU backend (slerp by its lane loop, nlerp and squad by the twin)
+/// The CPU backend (slerp, nlerp and squad by its lane loops)
 /// against the reference twin at 1, 2 and 3 threads: identical status
 /// bits, values within `tol`, and the same bits at every thread count, on
 /// the unequal tracks of [`random_tracks`] (444 samples: blocks of 8, their
@@ -308,8 +308,8 @@ fn cpu_vs_reference<R: Real>(tol: f64) {
             }
             let these = (bits(got.as_flattened()), bits(got_m.as_flattened()));
             if m == SampleMethod::Squad {
-                // The CPU's squad loop keeps a span's control points, and
-                // otherwise runs the twin's own functions: its very bits.
+                // The CPU's squad lanes keep a span's control points, and
+                // otherwise run the twin's own functions: its very bits.
                 let want_bits = (bits(want.as_flattened()), bits(want_m.as_flattened()));
                 assert!(these == want_bits, "squad {}: not the twin's bits", R::NAME);
             }

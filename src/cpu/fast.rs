@@ -1293,15 +1293,40 @@ crate::cpu::twin! {
         })
     }
 
-    /// `N` samples of `sample` by slerp from element `g0` of the job, into
-    /// `out` (4 N scalars) and `status` (N words); the track search starts
-    /// from `track` (a track at or before the first one's; it comes back as
-    /// the first one's): each sample's
-    /// span on its track ([`usual_spans`] when all `N` are on one track,
-    /// else, and for the lanes that leaves, the twin's own search
-    /// `interp::sample_span`), its two keys gathered, then [`slerp_lanes`]
-    /// on them. A sample whose track has no keys, and a lane slerp_lanes
-    /// leaves to the twin, is redone by the twin's `interp::sample_one`.
+    /// The times `s` and spans of `N` samples from element `g0` of the
+    /// job; the track search starts from `track` (a track at or before
+    /// the first sample's; it comes back as the first one's). Each span is
+    /// [`usual_spans`]'s when all `N` are on one track, else, and for the
+    /// lanes that leaves, the twin's own search `interp::sample_span`
+    /// (`None` where the sample's track has no keys). The offsets tables
+    /// hold a track ([`tracks_ok`]).
+    #[inline(always)]
+    fn block_spans<const N: usize>(tables: &[Table<'_, R>], times: Arg<'_, R>, g0: usize, track: &mut usize) -> ([R; N], [Option<interp::Span>; N]) {
+        let soff = tables[3].indices();
+        let s: [R; N] = std::array::from_fn(|j| if times.broadcast { times.data[0] } else { times.data[g0 + j] });
+        // The track of the first sample: the last whose first sample is at
+        // most g0 (as interp::sample_track finds it; offsets never
+        // decrease), walking on from the previous block's.
+        let last = soff.len() - 2;
+        while *track < last && soff[*track + 1] as usize <= g0 {
+            *track += 1;
+        }
+        let one_track = *track == last || soff[*track + 1] as usize >= g0 + N;
+        let mut spans = if one_track { usual_spans::<N>(tables, *track, &s) } else { [None; N] };
+        for j in 0..N {
+            if spans[j].is_none() {
+                spans[j] = interp::sample_span(g0 + j, tables, s[j]);
+            }
+        }
+        (s, spans)
+    }
+
+    /// `N` samples of `sample` by slerp or nlerp from element `g0` of the
+    /// job, into `out` (4 N scalars) and `status` (N words), `track` as
+    /// [`block_spans`] takes it: each sample's span by `block_spans`, its
+    /// two keys gathered, then [`slerp_lanes`] or [`lerp_lanes`] on them.
+    /// A sample whose track has no keys, and a lane the lanes leave to the
+    /// twin, is redone by the twin's `interp::sample_one`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn sample_block<const N: usize>(
@@ -1314,24 +1339,12 @@ crate::cpu::twin! {
         g0: usize,
         track: &mut usize,
     ) {
-        let (keys, soff) = (tables[1].reals(), tables[3].indices());
-        let s: [R; N] = std::array::from_fn(|j| if times.broadcast { times.data[0] } else { times.data[g0 + j] });
-        // The track of the first sample: the last whose first sample is at
-        // most g0 (as interp::sample_track finds it; offsets never
-        // decrease), walking on from the previous block's.
-        let last = soff.len() - 2;
-        while *track < last && soff[*track + 1] as usize <= g0 {
-            *track += 1;
-        }
-        let one_track = *track == last || soff[*track + 1] as usize >= g0 + N;
-        let mut spans = if one_track { usual_spans::<N>(tables, *track, &s) } else { [None; N] };
+        let keys = tables[1].reals();
+        let (s, spans) = block_spans::<N>(tables, times, g0, track);
         let mut a = [[0.0; 4]; N];
         let mut b = [[0.0; 4]; N];
         let mut h = [0.0; N];
         for j in 0..N {
-            if spans[j].is_none() {
-                spans[j] = interp::sample_span(g0 + j, tables, s[j]);
-            }
             if let Some(sp) = spans[j] {
                 a[j] = interp::key(keys, sp.j).to_array();
                 b[j] = interp::key(keys, sp.j1).to_array();
@@ -1364,55 +1377,113 @@ crate::cpu::twin! {
         }
     }
 
-    /// Whether `sample`'s or `sample_matrix`'s option word and tables take
-    /// the lane loop: slerp or nlerp (not squad), offsets tables that hold
-    /// a track.
-    fn sample_lanes(flags: u32, tables: &[Table<'_, R>]) -> bool {
-        let method = flags & 15;
+    /// Whether `sample`'s or `sample_matrix`'s offsets tables hold a track,
+    /// as the lane loops take them (else the table twin runs, which makes
+    /// every sample NaN with KEYS_NOT_INCREASING).
+    fn tracks_ok(tables: &[Table<'_, R>]) -> bool {
         let (koff, soff) = (tables[2].indices(), tables[3].indices());
-        method != interp::SQUAD && soff.len() >= 2 && koff.len() >= soff.len()
+        soff.len() >= 2 && koff.len() >= soff.len()
+    }
+
+    /// The last span a squad block met (j, j1, k0, k1), with its squad
+    /// keys and their status bits.
+    type SquadMemo = Option<([usize; 4], [V4; 4], u32)>;
+
+    /// `N` samples by squad from sample `g0` on, into `out` as quaternions
+    /// or (`matrix`) as the twin's matrices, `track` as [`block_spans`]
+    /// takes it: each sample's span by `block_spans`, its keys and control points by the twin's
+    /// `squad_keys` (kept in `memo` while samples stay on one span: the
+    /// twin computes them for every sample, four logs and two exps), then
+    /// the twin's `squad_at4` per lane, so the very bits of the twin's
+    /// table loop.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn squad_block<const N: usize>(
+        io: Io,
+        tables: &[Table<'_, R>],
+        times: Arg<'_, R>,
+        out: &mut [R],
+        status: &mut [u32],
+        g0: usize,
+        track: &mut usize,
+        memo: &mut SquadMemo,
+        matrix: bool,
+    ) {
+        let keys = tables[1].reals();
+        let (_, spans) = block_spans::<N>(tables, times, g0, track);
+        // The four quaternions of each lane's span, by component: k[q][c][j].
+        let mut k = [[[0.0; N]; 4]; 4];
+        let mut h = [0.0; N];
+        let status = &mut status[..N];
+        for j in 0..N {
+            let (kj, hj, bits) = match spans[j] {
+                // NaN keys and weight: a NaN sample, as the twin's.
+                None => ([V4::splat(R::NAN); 4], R::NAN, KEYS_NOT_INCREASING),
+                Some(sp) => {
+                    let span = [sp.j, sp.j1, sp.k0, sp.k1];
+                    let (kk, ks) = match *memo {
+                        Some((m, kk, ks)) if m == span => (kk, ks),
+                        _ => {
+                            let (kk, ks) = interp::squad_keys(keys, sp.j, sp.j1, sp.k0, sp.k1);
+                            *memo = Some((span, kk, ks));
+                            (kk, ks)
+                        }
+                    };
+                    (kk, sp.h, sp.st | ks)
+                }
+            };
+            for (q, key) in kj.iter().enumerate() {
+                for (c, &x) in key.to_array().iter().enumerate() {
+                    k[q][c][j] = x;
+                }
+            }
+            h[j] = hj;
+            status[j] = bits;
+        }
+        let mut r = [[0.0; N]; 4];
+        for j in 0..N {
+            let key = |q: usize| [k[q][0][j], k[q][1][j], k[q][2][j], k[q][3][j]];
+            let q = interp::squad_at4([key(0), key(1), key(2), key(3)], h[j]);
+            for c in 0..4 {
+                r[c][j] = q[c];
+            }
+        }
+        let w = if matrix { 9 } else { 4 };
+        if matrix {
+            for j in 0..N {
+                let q = V4::new(r[0][j], r[1][j], r[2][j], r[3][j]);
+                out[9 * j..9 * j + 9].copy_from_slice(&interp::unit_matrix(q));
+            }
+        } else {
+            R::store(io, out, &r);
+        }
+        // As the table loop does.
+        for j in 0..N {
+            if status[j] & INVALID != 0 {
+                out[w * j..w * (j + 1)].fill(R::NAN);
+            }
+        }
     }
 
     /// `sample` (quaternions) or `sample_matrix` (`matrix`) by squad over
-    /// the range: the twin's own functions per sample, with the keys and
-    /// control points of the previous sample's span kept while samples
-    /// stay on it (the twin computes them for every sample: four logs
-    /// and two exps), so the very bits of the twin's table loop.
+    /// the range (offsets tables that hold a track): `squad_block`s of
+    /// [`LANES`], then the tail one sample at a time through the same
+    /// function.
     fn squad_range(tables: &[Table<'_, R>], times: Arg<'_, R>, out: &mut [R], status: &mut [u32], first: usize, matrix: bool) {
-        let keys = tables[1].reals();
+        let n = status.len();
         let w = if matrix { 9 } else { 4 };
-        // The last span (j, j1, k0, k1), its squad keys and their bits.
-        let mut memo: Option<([usize; 4], [V4; 4], u32)> = None;
-        for (i, st) in status.iter_mut().enumerate() {
-            let g = first + i;
-            let s = if times.broadcast { times.data[0] } else { times.data[g] };
-            let (q, bits) = match interp::sample_span(g, tables, s) {
-                None => (V4::splat(R::NAN), KEYS_NOT_INCREASING),
-                Some(sp) => {
-                    let span = [sp.j, sp.j1, sp.k0, sp.k1];
-                    let (k, ks) = match memo {
-                        Some((m, k, ks)) if m == span => (k, ks),
-                        _ => {
-                            let (k, ks) = interp::squad_keys(keys, sp.j, sp.j1, sp.k0, sp.k1);
-                            memo = Some((span, k, ks));
-                            (k, ks)
-                        }
-                    };
-                    (interp::squad_at(&k, sp.h), sp.st | ks)
-                }
-            };
-            let o = &mut out[w * i..w * (i + 1)];
-            if matrix {
-                o.copy_from_slice(&interp::unit_matrix(q));
-            } else {
-                o.copy_from_slice(&q.to_array());
+        let mut memo = None;
+        let mut track = interp::sample_track(first, tables[3].indices());
+        simd(#[inline(always)] |io| {
+            let blocks = n / LANES;
+            for b in 0..blocks {
+                let lo = b * LANES;
+                squad_block::<LANES>(io, tables, times, &mut out[w * lo..], &mut status[lo..], first + lo, &mut track, &mut memo, matrix);
             }
-            // As the table loop does.
-            if bits & INVALID != 0 {
-                o.fill(R::NAN);
+            for i in blocks * LANES..n {
+                squad_block::<1>(io, tables, times, &mut out[w * i..], &mut status[i..], first + i, &mut track, &mut memo, matrix);
             }
-            *st = bits;
-        }
+        })
     }
 
     /// Block function of `sample` on the CPU backend: by slerp or nlerp
@@ -1420,12 +1491,12 @@ crate::cpu::twin! {
     /// time through the same function; squad through `squad_range`;
     /// malformed offset tables through the table twin.
     pub fn sample(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        if flags & 15 == interp::SQUAD {
-            return squad_range(tables, ins[0], outs[0], st, first, false);
-        }
-        if !sample_lanes(flags, tables) {
+        if !tracks_ok(tables) {
             let twin = <R as crate::Real>::table_twin(crate::Kernel::Sample);
             return crate::cpu::run_table_range(flags, twin, tables, spec, ins, outs, st, first);
+        }
+        if flags & 15 == interp::SQUAD {
+            return squad_range(tables, ins[0], outs[0], st, first, false);
         }
         let n = st.len();
         let out = &mut *outs[0];
@@ -1459,12 +1530,12 @@ crate::cpu::twin! {
     /// through `squad_range`; malformed offset tables through the table
     /// twin.
     pub fn sample_matrix(flags: u32, spec: &KernelSpec, tables: &[Table<'_, R>], ins: &[Arg<'_, R>], outs: &mut [&mut [R]], st: &mut [u32], first: usize) {
-        if flags & 15 == interp::SQUAD {
-            return squad_range(tables, ins[0], outs[0], st, first, true);
-        }
-        if !sample_lanes(flags, tables) {
+        if !tracks_ok(tables) {
             let twin = <R as crate::Real>::table_twin(crate::Kernel::SampleMatrix);
             return crate::cpu::run_table_range(flags, twin, tables, spec, ins, outs, st, first);
+        }
+        if flags & 15 == interp::SQUAD {
+            return squad_range(tables, ins[0], outs[0], st, first, true);
         }
         let n = st.len();
         let out = &mut *outs[0];

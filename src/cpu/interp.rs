@@ -80,24 +80,45 @@ crate::cpu::twin! {
         2.0 * trig::atan2_poly((a - b).length(), (a + b).length())
     }
 
-    /// Along the great circle from a to b (arc W < π) at t; no sign
-    /// alignment: one sincos of tW, with sin W and cos W from |a ∓ b|
+    /// Along the great circle from a to b (arc W < π) at t in [0, 1]; no
+    /// sign alignment: one sincos of tW, with sin W and cos W from |a ∓ b|
     /// (see slerp_arc in interp.glsl); the sinc form below SINC_SERIES;
-    /// exactly a at t = 0 and b at t = 1.
+    /// exactly a at t = 0 and b at t = 1. Through [`slerp_arc4`].
     pub fn slerp_arc(a: V4, b: V4, t: R) -> V4 {
-        if t == 0.0 { return a; }
-        if t == 1.0 { return b; }
-        let (m, p) = ((a - b).length(), (a + b).length());
+        V4::from_array(slerp_arc4(a.to_array(), b.to_array(), t))
+    }
+
+    /// [`slerp_arc`] on arrays (x, y, z, w), written with selects (both
+    /// forms computed, one kept) and with its sums in a fixed order, so
+    /// that the CPU's lane loop (`cpu::fast`'s squad) vectorizes this very
+    /// function. The sinc form's arguments uW and tW (u = 1 − t) are below
+    /// SINC_SERIES with W for t in [0, 1] (its callers clamp t), so their
+    /// sincs are the series, as the shader's `sinc` picks there.
+    #[inline(always)]
+    pub fn slerp_arc4(a: [R; 4], b: [R; 4], t: R) -> [R; 4] {
+        let sq = |v: [R; 4]| (v[0] * v[0] + v[1] * v[1]) + (v[2] * v[2] + v[3] * v[3]);
+        let m = sq([a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]).sqrt();
+        let p = sq([a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]).sqrt();
         let w = 2.0 * trig::atan2_poly(m, p);
-        if w < SINC_SERIES {
-            let sw = sinc(w);
-            let u = 1.0 - t;
-            return a * (u * sinc(u * w) / sw) + b * (t * sinc(t * w) / sw);
-        }
+        // The sinc form: a (u sinc uW / sinc W) + b (t sinc tW / sinc W).
+        let u = 1.0 - t;
+        let sw = sinc_series(w);
+        let (su, st) = (u * sinc_series(u * w) / sw, t * sinc_series(t * w) / sw);
+        // The trigonometric form: (a (sin W cos tW − cos W sin tW) + b sin tW) / sin W.
         let d = 1.0 / (m * m + p * p);
         let (sin_w, cos_w) = (2.0 * m * p * d, (p * p - m * m) * d);
         let (s, c) = trig::sincos_poly(t * w);
-        (a * (sin_w * c - cos_w * s) + b * s) / sin_w
+        let series = w < SINC_SERIES;
+        let fa = if series { su } else { sin_w * c - cos_w * s };
+        let fb = if series { st } else { s };
+        // (Division by exactly 1 in the sinc form leaves its bits.)
+        let div = if series { 1.0 } else { sin_w };
+        let mut r = [0.0; 4];
+        for k in 0..4 {
+            let v = (a[k] * fa + b[k] * fb) / div;
+            r[k] = if t == 0.0 { a[k] } else if t == 1.0 { b[k] } else { v };
+        }
+        r
     }
 
     /// b flipped into a's hemisphere.
@@ -510,7 +531,14 @@ crate::cpu::twin! {
 
     /// Squad at weight `h` on a span whose [`squad_keys`] are `k`.
     pub fn squad_at(k: &[V4; 4], h: R) -> V4 {
-        slerp_arc(slerp_arc(k[0], k[1], h), slerp_arc(k[2], k[3], h), 2.0 * h * (1.0 - h))
+        V4::from_array(squad_at4(std::array::from_fn(|i| k[i].to_array()), h))
+    }
+
+    /// [`squad_at`] on arrays: three [`slerp_arc4`]s (vectorized by the
+    /// CPU's lane loop).
+    #[inline(always)]
+    pub fn squad_at4(k: [[R; 4]; 4], h: R) -> [R; 4] {
+        slerp_arc4(slerp_arc4(k[0], k[1], h), slerp_arc4(k[2], k[3], h), 2.0 * h * (1.0 - h))
     }
 
     /// The row-major matrix `sample_matrix` writes for a sampled
