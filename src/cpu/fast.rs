@@ -18,8 +18,9 @@
 //!   per point, left to right as the twin.
 //! - `sample` and `sample_matrix` by slerp or nlerp: the twin's span
 //!   search (branch-free where a block's samples share a track), then the
-//!   slerp or lerp lanes; by squad: the twin's functions per sample, with each span's
-//!   keys and control points computed once for the samples on it.
+//!   slerp or lerp lanes; by squad: the twin's `squad_at4` per lane, with
+//!   each span's keys and control points computed once for the samples on
+//!   it.
 //! - `interpolate` by shortest-arc slerp: the twin's half-arc series per
 //!   lane (only multiplies and adds after one square root, selects instead
 //!   of branches), ends exact, t outside [0, 1] clamped and flagged as the
@@ -1266,44 +1267,92 @@ crate::cpu::twin! {
         ]
     }
 
-    /// The spans of `N` samples from element `g0` of the job (times `s`)
-    /// on track `track`, which holds them all, where each one falls in the
-    /// usual case: inside the track's time range (of two or more keys),
-    /// between the keys its guess from evenly spaced keys names. There the
-    /// twin's search (`interp::sample_span`) ends at that guess, without
-    /// a branch of its binary search or a status bit, so this is its very
-    /// arithmetic, written without branches; a lane outside the usual case
-    /// is `None`, for the twin's search.
-    #[inline(always)]
-    fn usual_spans<const N: usize>(tables: &[Table<'_, R>], track: usize, s: &[R; N]) -> [Option<interp::Span>; N] {
-        let times = tables[0].reals();
-        let (k0, k1) = interp::track_keys(tables, track);
-        if k1 - k0 < 2 {
-            return [None; N];
-        }
-        let (t0, tl, b) = (times[k0], times[k1 - 1], k1 - 1);
-        std::array::from_fn(|j| {
-            let s = s[j];
-            let r = (s - t0) / (tl - t0);
-            let jg = k0 + ((r * (b - k0) as R) as usize).min(b - k0 - 1);
-            let (ta, tb) = (times[jg], times[jg + 1]);
-            let usual = s.is_finite() & (s >= t0) & (s <= tl) & (0.0..=1.0).contains(&r) & (ta <= s) & (tb > s);
-            let h = ((s - ta) / (tb - ta)).clamp(0.0, 1.0);
-            usual.then_some(interp::Span { j: jg, j1: jg + 1, h, k0, k1, st: 0 })
-        })
+    /// The spans of a block's `N` samples, lane by lane: the fields of
+    /// `interp::Span`, and `some[l]` false where sample `l`'s track has no
+    /// keys (a NaN sample with KEYS_NOT_INCREASING, as the twin's).
+    struct Spans<const N: usize> {
+        some: [bool; N],
+        j: [usize; N],
+        j1: [usize; N],
+        k0: [usize; N],
+        k1: [usize; N],
+        h: [R; N],
+        st: [u32; N],
     }
 
-    /// The times `s` and spans of `N` samples from element `g0` of the
-    /// job; the track search starts from `track` (a track at or before
-    /// the first sample's; it comes back as the first one's). Each span is
-    /// [`usual_spans`]'s when all `N` are on one track, else, and for the
-    /// lanes that leaves, the twin's own search `interp::sample_span`
-    /// (`None` where the sample's track has no keys). The offsets tables
-    /// hold a track ([`tracks_ok`]).
+    impl<const N: usize> Spans<N> {
+        /// No spans yet.
+        #[inline(always)]
+        fn new() -> Self {
+            Spans { some: [false; N], j: [0; N], j1: [0; N], k0: [0; N], k1: [0; N], h: [0.0; N], st: [0; N] }
+        }
+
+        /// Lane `l` set to the twin's span `sp`.
+        #[inline(always)]
+        fn set(&mut self, l: usize, sp: Option<interp::Span>) {
+            self.some[l] = sp.is_some();
+            if let Some(sp) = sp {
+                (self.j[l], self.j1[l], self.k0[l], self.k1[l], self.h[l], self.st[l]) = (sp.j, sp.j1, sp.k0, sp.k1, sp.h, sp.st);
+            }
+        }
+    }
+
+    /// The spans of `N` samples from element `g0` of the job (times `s`)
+    /// on track `track`, which holds them all, into `sp` where each one
+    /// falls in the usual case: inside the track's time range (of two or
+    /// more keys), between the keys its guess from evenly spaced keys
+    /// names. There the twin's search (`interp::sample_span`) ends at that
+    /// guess, without a branch of its binary search or a status bit, so
+    /// this is its very arithmetic, written lane by lane without branches
+    /// (the guess's index as an `i32`: the same wherever it is usual, as
+    /// the track has fewer than 2^31 keys). Returns which lanes are usual;
+    /// the others are for the twin's search.
     #[inline(always)]
-    fn block_spans<const N: usize>(tables: &[Table<'_, R>], times: Arg<'_, R>, g0: usize, track: &mut usize) -> ([R; N], [Option<interp::Span>; N]) {
+    fn usual_spans<const N: usize>(tables: &[Table<'_, R>], track: usize, s: &[R; N], sp: &mut Spans<N>) -> [bool; N] {
+        let times = tables[0].reals();
+        let (k0, k1) = interp::track_keys(tables, track);
+        let mut usual = [false; N];
+        if k1 - k0 < 2 || k1 - k0 > i32::MAX as usize {
+            return usual;
+        }
+        let (t0, tl, b) = (times[k0], times[k1 - 1], k1 - 1);
+        let (nb, top) = ((b - k0) as R, (b - k0 - 1) as i32);
+        let mut r = [0.0; N];
+        let mut off = [0i32; N];
+        for l in 0..N {
+            r[l] = (s[l] - t0) / (tl - t0);
+            off[l] = ((r[l] * nb) as i32).clamp(0, top);
+        }
+        let (mut ta, mut tb) = ([0.0; N], [0.0; N]);
+        for l in 0..N {
+            let jg = k0 + off[l] as usize;
+            (ta[l], tb[l]) = (times[jg], times[jg + 1]);
+        }
+        for l in 0..N {
+            let sl = s[l];
+            usual[l] = sl.is_finite() & (sl >= t0) & (sl <= tl) & (0.0..=1.0).contains(&r[l]) & (ta[l] <= sl) & (tb[l] > sl);
+            sp.h[l] = ((sl - ta[l]) / (tb[l] - ta[l])).clamp(0.0, 1.0);
+            sp.j[l] = k0 + off[l] as usize;
+            sp.j1[l] = sp.j[l] + 1;
+            (sp.k0[l], sp.k1[l], sp.st[l], sp.some[l]) = (k0, k1, 0, true);
+        }
+        usual
+    }
+
+    /// The times of `N` samples from element `g0` of the job, and their
+    /// spans into `sp`; the track search starts from `track` (a track at
+    /// or before the first sample's; it comes back as the first one's).
+    /// Each span is [`usual_spans`]'s when all `N` are on one track, else,
+    /// and for the lanes that leaves, the twin's own search
+    /// `interp::sample_span`. The offsets tables hold a track
+    /// ([`tracks_ok`]).
+    #[inline(always)]
+    fn block_spans<const N: usize>(tables: &[Table<'_, R>], times: Arg<'_, R>, g0: usize, track: &mut usize, sp: &mut Spans<N>) -> [R; N] {
         let soff = tables[3].indices();
-        let s: [R; N] = std::array::from_fn(|j| if times.broadcast { times.data[0] } else { times.data[g0 + j] });
+        let mut s = [times.data[0]; N];
+        if !times.broadcast {
+            s.copy_from_slice(&times.data[g0..g0 + N]);
+        }
         // The track of the first sample: the last whose first sample is at
         // most g0 (as interp::sample_track finds it; offsets never
         // decrease), walking on from the previous block's.
@@ -1312,13 +1361,13 @@ crate::cpu::twin! {
             *track += 1;
         }
         let one_track = *track == last || soff[*track + 1] as usize >= g0 + N;
-        let mut spans = if one_track { usual_spans::<N>(tables, *track, &s) } else { [None; N] };
-        for j in 0..N {
-            if spans[j].is_none() {
-                spans[j] = interp::sample_span(g0 + j, tables, s[j]);
+        let usual = if one_track { usual_spans::<N>(tables, *track, &s, sp) } else { [false; N] };
+        for l in 0..N {
+            if !usual[l] {
+                sp.set(l, interp::sample_span(g0 + l, tables, s[l]));
             }
         }
-        (s, spans)
+        s
     }
 
     /// `N` samples of `sample` by slerp or nlerp from element `g0` of the
@@ -1340,15 +1389,16 @@ crate::cpu::twin! {
         track: &mut usize,
     ) {
         let keys = tables[1].reals();
-        let (s, spans) = block_spans::<N>(tables, times, g0, track);
+        let mut sp = Spans::<N>::new();
+        let s = block_spans::<N>(tables, times, g0, track, &mut sp);
         let mut a = [[0.0; 4]; N];
         let mut b = [[0.0; 4]; N];
         let mut h = [0.0; N];
         for j in 0..N {
-            if let Some(sp) = spans[j] {
-                a[j] = interp::key(keys, sp.j).to_array();
-                b[j] = interp::key(keys, sp.j1).to_array();
-                h[j] = sp.h;
+            if sp.some[j] {
+                a[j] = interp::key(keys, sp.j[j]).to_array();
+                b[j] = interp::key(keys, sp.j1[j]).to_array();
+                h[j] = sp.h[j];
             }
         }
         let mut st = [0u32; N];
@@ -1360,9 +1410,9 @@ crate::cpu::twin! {
         };
         for j in 0..N {
             let o = &mut out[4 * j..4 * (j + 1)];
-            let bits = match spans[j] {
-                Some(sp) if !redo[j] => sp.st | st[j],
-                _ => {
+            let bits = match sp.some[j] && !redo[j] {
+                true => sp.st[j] | st[j],
+                false => {
                     let (q, bits) = interp::sample_one(flags, g0 + j, tables, s[j]);
                     o.copy_from_slice(&q.to_array());
                     bits
@@ -1410,27 +1460,27 @@ crate::cpu::twin! {
         matrix: bool,
     ) {
         let keys = tables[1].reals();
-        let (_, spans) = block_spans::<N>(tables, times, g0, track);
+        let mut sp = Spans::<N>::new();
+        block_spans::<N>(tables, times, g0, track, &mut sp);
         // The four quaternions of each lane's span, by component: k[q][c][j].
         let mut k = [[[0.0; N]; 4]; 4];
         let mut h = [0.0; N];
         let status = &mut status[..N];
         for j in 0..N {
-            let (kj, hj, bits) = match spans[j] {
+            let (kj, hj, bits) = if sp.some[j] {
+                let span = [sp.j[j], sp.j1[j], sp.k0[j], sp.k1[j]];
+                let (kk, ks) = match *memo {
+                    Some((m, kk, ks)) if m == span => (kk, ks),
+                    _ => {
+                        let (kk, ks) = interp::squad_keys(keys, span[0], span[1], span[2], span[3]);
+                        *memo = Some((span, kk, ks));
+                        (kk, ks)
+                    }
+                };
+                (kk, sp.h[j], sp.st[j] | ks)
+            } else {
                 // NaN keys and weight: a NaN sample, as the twin's.
-                None => ([V4::splat(R::NAN); 4], R::NAN, KEYS_NOT_INCREASING),
-                Some(sp) => {
-                    let span = [sp.j, sp.j1, sp.k0, sp.k1];
-                    let (kk, ks) = match *memo {
-                        Some((m, kk, ks)) if m == span => (kk, ks),
-                        _ => {
-                            let (kk, ks) = interp::squad_keys(keys, sp.j, sp.j1, sp.k0, sp.k1);
-                            *memo = Some((span, kk, ks));
-                            (kk, ks)
-                        }
-                    };
-                    (kk, sp.h, sp.st | ks)
-                }
+                ([V4::splat(R::NAN); 4], R::NAN, KEYS_NOT_INCREASING)
             };
             for (q, key) in kj.iter().enumerate() {
                 for (c, &x) in key.to_array().iter().enumerate() {
