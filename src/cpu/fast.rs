@@ -1468,10 +1468,12 @@ crate::cpu::twin! {
         let status = &mut status[..N];
         for j in 0..N {
             let (kj, hj, bits) = if sp.some[j] {
-                let span = [sp.j[j], sp.j1[j], sp.k0[j], sp.k1[j]];
+                // Field by field: comparing against an array just built
+                // from them waits on store forwarding (a tenth of the time).
                 let (kk, ks) = match *memo {
-                    Some((m, kk, ks)) if m == span => (kk, ks),
+                    Some((m, kk, ks)) if m[0] == sp.j[j] && m[1] == sp.j1[j] && m[2] == sp.k0[j] && m[3] == sp.k1[j] => (kk, ks),
                     _ => {
+                        let span = [sp.j[j], sp.j1[j], sp.k0[j], sp.k1[j]];
                         let (kk, ks) = interp::squad_keys(keys, span[0], span[1], span[2], span[3]);
                         *memo = Some((span, kk, ks));
                         (kk, ks)
