@@ -3,8 +3,9 @@
 //! (an error naming track and key; bit 256), sign alignment along a track,
 //! slerp sampling = interpolate on the segment, squad through its keys,
 //! GPU = CPU for every method over unequal tracks and across chunks, the
-//! CPU backend's lane loop = the reference twin, the table limits, and
-//! 1,000,000 samples over 10,000 tracks in one call.
+//! CPU backend's lane loops = the reference twin (on random tracks and on
+//! the hard keys), the table limits, and 1,000,000 samples over 10,000
+//! tracks in one call.
 
 mod common;
 
@@ -13,7 +14,7 @@ use orient::status::{KEYS_NOT_INCREASING, NONFINITE, OUT_OF_RANGE};
 use orient::{Backend, EngineConfig, Real};
 use orient::{Engine, Error};
 
-/// The reference, the CPU backend (slerp by its lane loop), and the GPU
+/// The reference, the CPU backend (its lane loops), and the GPU
 /// when built with it.
 #[allow(unused_mut)]
 fn engines() -> Vec<Engine> {
@@ -691,4 +692,169 @@ fn decreasing_offsets_are_a_typed_error() {
             "{msg}"
         );
     }
+}
+
+/// Runs `kernel` (`Sample` or `SampleMatrix`) by `m` through the low-level
+/// call on raw tables: the output scalars and status words.
+#[allow(clippy::too_many_arguments)]
+fn run_raw<R: Real>(
+    e: &Engine,
+    kernel: orient::Kernel,
+    m: SampleMethod,
+    s: &[R],
+    times: &[R],
+    keys: &[R],
+    koff: &[u32],
+    soff: &[u32],
+) -> orient::Result<(Vec<R>, Vec<u32>)> {
+    let w = if kernel == orient::Kernel::Sample {
+        4
+    } else {
+        9
+    };
+    let tables = [
+        orient::kernel::Table::Real(times),
+        orient::kernel::Table::Real(keys),
+        orient::kernel::Table::Index(koff),
+        orient::kernel::Table::Index(soff),
+    ];
+    let mut o = vec![R::default(); w * s.len()];
+    let info = e.run_tables(kernel, m.flags(), &[s], &tables, &mut [&mut o])?;
+    Ok((o, info.status.into_vec()))
+}
+
+/// The CPU backend's sampling lanes against the reference twin on the
+/// hard keys, as given (no sign alignment): identity, a 180° turn from
+/// it (a · b = 0, the hemisphere tie), −identity (q against −q), spans of
+/// 5e-5 rad and 1e-7 rad (the series forms), a repeated key and its
+/// negation, keys a hair to either side of the non-unit threshold; on
+/// one track and on four (one of them empty), with samples
+/// on keys, between them and outside, at n = 0, 1, 7, 8, 9, 16, 17 and
+/// 100 (blocks of 8 ± 1 and tails) and 1-3 threads, both outputs, every
+/// method: identical status bits, values within `tol`, squad the twin's
+/// very bits. Then offsets tables that hold no track for the lanes (fewer
+/// key offsets than sample offsets): NaN with KEYS_NOT_INCREASING alike.
+fn cpu_lanes_on_hard_keys<R: Real>(tol: f64) {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let tiny: f64 = 0.5e-4;
+    let raw: [[f64; 4]; 12] = [
+        [0.0, 0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, -1.0],
+        [tiny.sin(), 0.0, 0.0, tiny.cos()],
+        [(2.0 * tiny).sin(), 0.0, 0.0, (2.0 * tiny).cos()],
+        [0.0, 0.0, h, h],
+        [0.0, 0.0, h, h],
+        [0.0, 0.0, -h, -h],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 1e-7, 1.0],
+        [0.0, 0.0, 0.0, 1.0],
+    ];
+    let mut keys: Vec<R> = raw.iter().flatten().map(|&c| R::from_f64(c)).collect();
+    // Then keys with |q|² a hair to either side of the non-unit threshold
+    // (the lanes sum |q|² in another order than the twin: they redo these).
+    let unit_tol = if std::mem::size_of::<R>() == 4 {
+        orient::status::UNIT_TOL.0
+    } else {
+        orient::status::UNIT_TOL.1
+    };
+    for k in -8..8 {
+        let off = unit_tol * (1.0 + k as f64 * 1e-4);
+        let n2 = if k % 2 == 0 { 1.0 + off } else { 1.0 - off };
+        keys.extend([0.5, 0.5, 0.5, (n2 - 0.75).sqrt()].map(R::from_f64));
+    }
+    let nk = keys.len() / 4;
+    let times: Vec<R> = (0..nk)
+        .map(|k| R::from_f64(k as f64 * 0.5 + (k % 3) as f64 * 0.1))
+        .collect();
+    let t_end = times[nk - 1].to_f64();
+    let reference = common::reference();
+    let cpus: Vec<Engine> = (1..=3)
+        .map(|threads| {
+            let config = EngineConfig {
+                threads: Some(threads),
+                ..Default::default()
+            };
+            Engine::with_config(Backend::Cpu, config).unwrap()
+        })
+        .collect();
+    let kernels = [orient::Kernel::Sample, orient::Kernel::SampleMatrix];
+    let mut inside = 0;
+    for koff in [vec![0, nk as u32], vec![0, 1, 3, 3, nk as u32]] {
+        let tracks = koff.len() - 1;
+        for n in [0usize, 1, 7, 8, 9, 16, 17, 100] {
+            // Every fifth sample on a key, the rest spread over the range
+            // and half a unit past either end.
+            let s: Vec<R> = (0..n)
+                .map(|i| {
+                    let x = (i as f64 * 0.618_033_988_7).fract() * (t_end + 1.0) - 0.5;
+                    R::from_f64(if i % 5 == 0 {
+                        times[i % nk].to_f64()
+                    } else {
+                        x
+                    })
+                })
+                .collect();
+            let soff: Vec<u32> = (0..=tracks).map(|t| (t * n / tracks) as u32).collect();
+            for m in METHODS {
+                for k in kernels {
+                    let (want, sw) =
+                        run_raw(&reference, k, m, &s, &times, &keys, &koff, &soff).unwrap();
+                    inside += sw.iter().filter(|&&b| b & OUT_OF_RANGE == 0).count();
+                    for (threads, cpu) in cpus.iter().enumerate() {
+                        let at = format!("{m:?} {k:?} {} n {n} tracks {tracks}", R::NAME);
+                        let (got, sg) =
+                            run_raw(cpu, k, m, &s, &times, &keys, &koff, &soff).unwrap();
+                        assert_eq!(sg, sw, "{at} threads {}: status", threads + 1);
+                        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                            let (g, w) = (g.to_f64(), w.to_f64());
+                            let same = g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan());
+                            assert!(
+                                same || (m != SampleMethod::Squad && (g - w).abs() <= tol),
+                                "{at} scalar {i}: {g} vs {w}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(inside > 0, "no sample inside a track");
+    // No track for the lanes: the table twin's NaN, flagged, on both.
+    let s: Vec<R> = [0.5, 1.0, 2.5].map(R::from_f64).to_vec();
+    for m in METHODS {
+        let (o_ref, st_ref) = run_raw(
+            &reference,
+            orient::Kernel::Sample,
+            m,
+            &s,
+            &times,
+            &keys,
+            &[0],
+            &[0, 3],
+        )
+        .unwrap();
+        let (o_cpu, st_cpu) = run_raw(
+            &cpus[0],
+            orient::Kernel::Sample,
+            m,
+            &s,
+            &times,
+            &keys,
+            &[0],
+            &[0, 3],
+        )
+        .unwrap();
+        assert!(st_ref.iter().all(|&b| b & KEYS_NOT_INCREASING != 0));
+        assert!(o_ref.iter().all(|x| x.to_f64().is_nan()));
+        assert_eq!(st_cpu, st_ref, "{m:?} {}", R::NAME);
+        assert!(o_cpu.iter().all(|x| x.to_f64().is_nan()));
+    }
+}
+
+#[test]
+fn cpu_lanes_on_hard_keys_every_method() {
+    cpu_lanes_on_hard_keys::<f32>(2e-6);
+    cpu_lanes_on_hard_keys::<f64>(1e-12);
 }

@@ -16,11 +16,12 @@
 //!   it) broadcast it.
 //! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
 //!   per point, left to right as the twin.
-//! - `sample` and `sample_matrix` by slerp or nlerp: the twin's span
-//!   search (branch-free where a block's samples share a track), then the
-//!   slerp or lerp lanes; by squad: the twin's `squad_at4` per lane, with
-//!   each span's keys and control points computed once for the samples on
-//!   it.
+//! - `sample` and `sample_matrix`, every method: the twin's span search
+//!   (`block_spans`: branch-free where a block's samples share a track),
+//!   then by slerp or nlerp the slerp or lerp lanes, by squad the twin's
+//!   `squad_at4` per lane, with each span's keys and control points
+//!   computed once for the samples on it (so squad gives the twin's very
+//!   bits).
 //! - `interpolate` by shortest-arc slerp: the twin's half-arc series per
 //!   lane (only multiplies and adds after one square root, selects instead
 //!   of branches), ends exact, t outside [0, 1] clamped and flagged as the
@@ -56,7 +57,8 @@
 //! cheaply (a non-finite or zero quaternion, an overflowing |q|², or |q|²
 //! within a hair of the non-unit threshold) is recomputed by the kernel's
 //! twin (for slerp and nlerp also a hemisphere test within rounding of
-//! a · b = 0 and a non-finite t, for lerp a sum within a hair of zero). Outputs agree with
+//! a · b = 0, for all three a non-finite t, for lerp a sum within a hair
+//! of zero). Outputs agree with
 //! the twins to the GPU tolerances (the quaternion formula and the sums of
 //! |q|² and a · b round differently from glam's), and for `rigid_matrix`
 //! bit for bit; tests hold them to that (tests/reference.rs).
@@ -1306,7 +1308,8 @@ crate::cpu::twin! {
     /// this is its very arithmetic, written lane by lane without branches
     /// (the guess's index as an `i32`: the same wherever it is usual, as
     /// the track has fewer than 2^31 keys). Returns which lanes are usual;
-    /// the others are for the twin's search.
+    /// the others are for the twin's search: this writes every lane of
+    /// `sp`, and those lanes must be set again (as [`block_spans`] does).
     #[inline(always)]
     fn usual_spans<const N: usize>(tables: &[Table<'_, R>], track: usize, s: &[R; N], sp: &mut Spans<N>) -> [bool; N] {
         let times = tables[0].reals();
