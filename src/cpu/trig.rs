@@ -5,9 +5,15 @@ crate::cpu::twin! { @base
     /// floor(v), exactly, without a library call. x86-64's baseline (SSE2)
     /// has no rounding instruction, so `R::floor` is a call into libm there
     /// (two per sincos; without them rotation vector -> quaternion ran 1.7x
-    /// faster on the CPU backend, 2.4x on the reference). Zeros, NaN, infinities and magnitudes
-    /// from 2^52 (f32: 2^23) on, which are integers already, come back as
-    /// they are; below that the integer conversion truncates exactly.
+    /// faster on the CPU backend, 2.4x on the reference). Zeros, NaN,
+    /// infinities and magnitudes from 2^52 (f32: 2^23) on, which are
+    /// integers already, come back as they are; below that, adding and
+    /// subtracting 2^52 (2^23) with v's sign rounds v to an integer
+    /// exactly (to nearest), then one is taken off where that went up. A
+    /// lane loop vectorizes that without the fix-ups of a saturating
+    /// integer conversion, which held an eighth of squad sampling's time
+    /// (the early return stays: without it the one-thread reference ran
+    /// 0.85x).
     #[inline(always)]
     pub fn floor(v: R) -> R {
         let f64 = <R as crate::Real>::IS_F64;
@@ -15,7 +21,8 @@ crate::cpu::twin! { @base
         if v == 0.0 || v.is_nan() || v.abs() >= integral {
             return v;
         }
-        let t = if f64 { v as i64 as R } else { v as i32 as R };
+        let m = integral.copysign(v);
+        let t = (v + m) - m;
         if t > v { t - 1.0 } else { t }
     }
 
@@ -81,13 +88,12 @@ crate::cpu::twin! { @base
         let horner = |c: &[R]| c[1..].iter().fold(c[0], |p, &a| p * -r2 + a);
         let sr = r - r * r2 * horner(sin_c);
         let cr = 1.0 - r2 * horner(cos_c);
-        let q = (k - 4.0 * floor(k * 0.25)) as i32;
-        match q {
-            0 => (sr, cr),
-            1 => (cr, -sr),
-            2 => (-sr, -cr),
-            _ => (-cr, sr),
-        }
+        // The quadrant, 0 to 3 (NaN for a non-finite x, taken as 0), by
+        // selects on the float.
+        let q = k - 4.0 * floor(k * 0.25);
+        let (s, c) = if q == 1.0 { (cr, -sr) } else { (sr, cr) };
+        let (s, c) = if q == 2.0 { (-sr, -cr) } else { (s, c) };
+        if q == 3.0 { (-cr, sr) } else { (s, c) }
     }
 
     /// asin of `x` clamped to [-1, 1].
