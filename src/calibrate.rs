@@ -4,16 +4,22 @@
 //!
 //! Measurement (the first `Auto` call of a kernel with at least
 //! [`MIN_GPU_N`] elements, when no cached value exists): both backends run
-//! the kernel on 2^16, 2^18 and 2^20 seeded elements (one warm-up, then
-//! the best of five). The crossover is the smallest measured size from
-//! which the GPU is faster at every larger one, placed between it and the
-//! size below by the two backends' lines through those points; below 2^16
-//! and above 2^20 it is extrapolated by the nearest two points' lines
-//! (never, if the GPU's slope is not smaller). The middle size keeps a
+//! the kernel on 2^16, 2^18 and 2^20 seeded elements, taking turns (one
+//! warm-up each, then the best of five each, so a slow spell of the
+//! machine slows both), and the crossover is the smallest measured size
+//! from which the GPU is faster at every larger one, placed between it
+//! and the size below by the two backends' lines through those points;
+//! below 2^16 and above 2^20 it is extrapolated by the nearest two
+//! points' lines (never, if the GPU's slope is not smaller). A crossover
+//! beyond 2^20 (the CPU faster at every measured size) is checked at
+//! 2^22 before it is believed, and taken from all four sizes: one slow
+//! spell during a single measurement once put it at 2.4 M elements for a
+//! kernel the CPU ran 2.9x faster at 16 M. The middle size keeps a
 //! crossover near 2^16, where both take about as long and two points'
 //! lines went wrong by 30x, from being extrapolated across the sizes
 //! people run. This costs 0.3 to 1.2 s per kernel (and option word) on
-//! lavapipe, once. The sampling kernels are measured on tracks of 32
+//! lavapipe, once, and about as much again when the crossover needs its
+//! check. The sampling kernels are measured on tracks of 32
 //! evenly spaced keys with 1600 samples each at random times (their cost
 //! depends on the tables; this is `orient bench`'s shape).
 //!
@@ -43,10 +49,13 @@ pub const MIN_GPU_N: usize = 4096;
 const FILE: &str = "calibration-v2.txt";
 
 /// Part of the cache key: a change of the measurement below measures again.
-const METHOD: &str = "three-sizes";
+const METHOD: &str = "three-sizes-interleaved-checked";
 
 /// The job sizes the calibration measures.
 const SIZES: [usize; 3] = [1 << 16, 1 << 18, 1 << 20];
+
+/// The size a crossover beyond [`SIZES`] is checked at.
+const CHECK_SIZE: usize = 1 << 22;
 
 /// Cached crossovers (kernel name, f64) → element count.
 pub(crate) struct Calibration {
@@ -225,18 +234,19 @@ fn inputs<R: Real>(elem: Elem, n: usize, seed: u64) -> Vec<R> {
     v
 }
 
-/// Best of five after a warm-up.
+/// The CPU's and the GPU's times at `n` elements: one warm-up each, then
+/// five runs each, the two backends taking turns; the best of each. None
+/// if either fails.
 #[allow(clippy::too_many_arguments)]
-fn time<R: Real>(
+fn times_at<R: Real>(
     engine: &Engine,
-    backend: Backend,
     kernel: Kernel,
     flags: u32,
     ins: &[Vec<R>],
     tables: &[Table<'_, R>],
     bcast: &[bool],
     n: usize,
-) -> Option<Duration> {
+) -> Option<(f64, f64)> {
     let spec = kernel.spec();
     let refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
     let mut outs: Vec<Vec<R>> = spec
@@ -244,28 +254,30 @@ fn time<R: Real>(
         .iter()
         .map(|e| vec![R::default(); n * e.width()])
         .collect();
-    let mut best = Duration::MAX;
+    let mut best = [Duration::MAX; 2];
     for rep in 0..6 {
-        let mut o: Vec<&mut [R]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
-        let t = Instant::now();
-        engine
-            .execute(
-                backend,
-                kernel,
-                flags,
-                n,
-                &refs,
-                bcast,
-                tables,
-                &mut o,
-                Default::default(),
-            )
-            .ok()?;
-        if rep > 0 {
-            best = best.min(t.elapsed());
+        for (b, backend) in [Backend::Cpu, Backend::Gpu].into_iter().enumerate() {
+            let mut o: Vec<&mut [R]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
+            let t = Instant::now();
+            engine
+                .execute(
+                    backend,
+                    kernel,
+                    flags,
+                    n,
+                    &refs,
+                    bcast,
+                    tables,
+                    &mut o,
+                    Default::default(),
+                )
+                .ok()?;
+            if rep > 0 {
+                best[b] = best[b].min(t.elapsed());
+            }
         }
     }
-    Some(best)
+    Some((best[0].as_secs_f64(), best[1].as_secs_f64()))
 }
 
 /// Measures the element count from which the GPU is faster (u64::MAX:
@@ -278,31 +290,40 @@ pub(crate) fn measure<R: Real>(
     broadcast: &[bool],
 ) -> u64 {
     let spec = kernel.spec();
-    let times = |backend: Backend| -> Option<[f64; 3]> {
-        let mut t = [0.0; 3];
-        for (i, &n) in SIZES.iter().enumerate() {
-            // A sampling kernel's one input is its tracks' sample times.
-            let (ins, tracks) = if spec.tables.is_empty() {
-                let ins: Vec<Vec<R>> = spec
-                    .inputs
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &e)| inputs::<R>(e, if broadcast[k] { 1 } else { n }, k as u64 + 1))
-                    .collect();
-                (ins, None)
-            } else {
-                let mut tr = SyntheticTracks::<R>::new(n, uniform(9)).ok()?;
-                (vec![std::mem::take(&mut tr.at)], Some(tr))
-            };
-            let tables = tracks.as_ref().map_or(Vec::new(), SyntheticTracks::tables);
-            t[i] = time(engine, backend, kernel, flags, &ins, &tables, broadcast, n)?.as_secs_f64();
-        }
-        Some(t)
+    let at = |n: usize| -> Option<(f64, f64)> {
+        // A sampling kernel's one input is its tracks' sample times.
+        let (ins, tracks) = if spec.tables.is_empty() {
+            let ins: Vec<Vec<R>> = spec
+                .inputs
+                .iter()
+                .enumerate()
+                .map(|(k, &e)| inputs::<R>(e, if broadcast[k] { 1 } else { n }, k as u64 + 1))
+                .collect();
+            (ins, None)
+        } else {
+            let mut tr = SyntheticTracks::<R>::new(n, uniform(9)).ok()?;
+            (vec![std::mem::take(&mut tr.at)], Some(tr))
+        };
+        let tables = tracks.as_ref().map_or(Vec::new(), SyntheticTracks::tables);
+        times_at(engine, kernel, flags, &ins, &tables, broadcast, n)
     };
-    match (times(Backend::Cpu), times(Backend::Gpu)) {
-        (Some(cpu), Some(gpu)) => crossover(&SIZES, &cpu, &gpu),
-        _ => u64::MAX,
+    let (mut sizes, mut cpu, mut gpu) = (SIZES.to_vec(), Vec::new(), Vec::new());
+    for &n in &SIZES {
+        let Some((c, g)) = at(n) else { return u64::MAX };
+        cpu.push(c);
+        gpu.push(g);
     }
+    let cross = crossover(&sizes, &cpu, &gpu);
+    if cross == u64::MAX || cross <= SIZES[SIZES.len() - 1] as u64 {
+        return cross;
+    }
+    let Some((c, g)) = at(CHECK_SIZE) else {
+        return u64::MAX;
+    };
+    sizes.push(CHECK_SIZE);
+    cpu.push(c);
+    gpu.push(g);
+    crossover(&sizes, &cpu, &gpu)
 }
 
 /// The crossover from times measured at `sizes` (increasing) on the CPU
@@ -376,5 +397,30 @@ mod tests {
         let gpu = [0.9e-3, 4.5e-3, 12.0e-3];
         let n = crossover(&SIZES, &cpu, &gpu);
         assert!((SIZES[1] as u64..=SIZES[2] as u64).contains(&n), "{n}");
+    }
+
+    #[test]
+    fn a_crossover_beyond_the_sizes_is_checked_at_a_fourth() {
+        // The CPU 4.2 ns per element, the GPU 10 ns, but the GPU's 2^18
+        // run slowed by a spell of the machine: its 2^18 -> 2^20 line is
+        // flatter than the CPU's and meets it beyond 2^20.
+        let cpu: Vec<f64> = SIZES.iter().map(|&n| 20e-6 + 4.2e-9 * n as f64).collect();
+        let mut gpu: Vec<f64> = SIZES.iter().map(|&n| 250e-6 + 10e-9 * n as f64).collect();
+        gpu[1] *= 3.0;
+        let n = crossover(&SIZES, &cpu, &gpu);
+        assert!(n > SIZES[2] as u64 && n < u64::MAX, "{n}");
+        // Checked at 2^22: the GPU's line from 2^20 is steeper, never.
+        let sizes = [SIZES[0], SIZES[1], SIZES[2], CHECK_SIZE];
+        let at = |a: f64, b: f64| a + b * CHECK_SIZE as f64;
+        let (cpu4, gpu4) = (
+            [&cpu[..], &[at(20e-6, 4.2e-9)]].concat(),
+            [&gpu[..], &[at(250e-6, 10e-9)]].concat(),
+        );
+        assert_eq!(crossover(&sizes, &cpu4, &gpu4), u64::MAX);
+        // A GPU that does win by 2^22 keeps its crossover, now between the
+        // last two sizes.
+        let gpu4 = [&gpu[..], &[at(5e-3, 2e-9)]].concat();
+        let n = crossover(&sizes, &cpu4, &gpu4);
+        assert!((SIZES[2] as u64..=CHECK_SIZE as u64).contains(&n), "{n}");
     }
 }
