@@ -418,7 +418,7 @@ fn cpu_fast_paths_with_broadcast_agree_with_reference() {
 }
 
 /// A quaternion per point, with |q|² on either side of the non-unit
-/// threshold, overflowing, zero and non-finite: the lanes the fast loop
+/// threshold (of one, two and four nonzero components), overflowing, zero and non-finite: the lanes the fast loop
 /// cannot decide are redone by the twin, so the status bits are the
 /// reference's exactly.
 #[test]
@@ -432,6 +432,21 @@ fn cpu_fast_path_status_at_the_thresholds() {
         qs.push([0.0, 0.0, 0.0, n2.sqrt() as f32]);
         qs.push([0.0, 0.0, 0.0, m2.sqrt() as f32]);
         qs.push([0.5, 0.5, 0.5, (n2 - 0.75).sqrt() as f32]);
+    }
+    // Random components at the threshold: the fast loop sums |q|² in
+    // another order than glam, so some of these land on either side.
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for k in 0..256 {
+        let v = [next(), next(), next(), next()];
+        let n2: f64 = v.iter().map(|c| c * c).sum();
+        let target = if k % 2 == 0 { 1.0 + 1e-5 } else { 1.0 - 1e-5 };
+        qs.push(v.map(|c| (c * (target / n2).sqrt()) as f32));
     }
     qs.extend([
         [1e20, 1.6, -1.02, 0.0],

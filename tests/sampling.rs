@@ -727,7 +727,7 @@ fn run_raw<R: Real>(
 /// hard keys, as given (no sign alignment): identity, a 180° turn from
 /// it (a · b = 0, the hemisphere tie), −identity (q against −q), spans of
 /// 5e-5 rad and 1e-7 rad (the series forms), a repeated key and its
-/// negation, keys a hair to either side of the non-unit threshold; on
+/// negation, keys at the non-unit threshold; on
 /// one track and on four (one of them empty), with samples
 /// on keys, between them and outside, at n = 0, 1, 7, 8, 9, 16, 17 and
 /// 100 (blocks of 8 ± 1 and tails) and 1-3 threads, both outputs, every
@@ -752,17 +752,31 @@ fn cpu_lanes_on_hard_keys<R: Real>(tol: f64) {
         [0.0, 0.0, 0.0, 1.0],
     ];
     let mut keys: Vec<R> = raw.iter().flatten().map(|&c| R::from_f64(c)).collect();
-    // Then keys with |q|² a hair to either side of the non-unit threshold
-    // (the lanes sum |q|² in another order than the twin: they redo these).
+    // Then keys with |q|² at the non-unit threshold, above 1 and below, of
+    // random components: the lanes sum |q|² in another order than the
+    // twin, so for some of them the two land on either side (the lanes
+    // redo these; without the redo their status bits differ).
     let unit_tol = if std::mem::size_of::<R>() == 4 {
         orient::status::UNIT_TOL.0
     } else {
         orient::status::UNIT_TOL.1
     };
-    for k in -8..8 {
-        let off = unit_tol * (1.0 + k as f64 * 1e-4);
-        let n2 = if k % 2 == 0 { 1.0 + off } else { 1.0 - off };
-        keys.extend([0.5, 0.5, 0.5, (n2 - 0.75).sqrt()].map(R::from_f64));
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for k in 0..64 {
+        let v = [next(), next(), next(), next()];
+        let n2: f64 = v.iter().map(|c| c * c).sum();
+        let target = if k % 2 == 0 {
+            1.0 + unit_tol
+        } else {
+            1.0 - unit_tol
+        };
+        keys.extend(v.map(|c| R::from_f64(c * (target / n2).sqrt())));
     }
     let nk = keys.len() / 4;
     let times: Vec<R> = (0..nk)

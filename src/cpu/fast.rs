@@ -191,11 +191,15 @@ crate::cpu::twin! {
 
     /// Whether quat_check on |q|² = `n2` needs the twin: not finite, near
     /// zero, or so near the non-unit threshold that the order of the sum
-    /// could decide it.
+    /// could decide it: within a thousandth of the threshold or 8 ulps of
+    /// 1, whichever is wider (in f32 the thousandth, 1e-8, is a tenth of
+    /// an ulp, and four components summed in another order than glam's
+    /// land on either side of it).
     #[inline(always)]
     fn undecided(n2: R) -> bool {
         let off = (n2 - 1.0).abs();
-        n2.is_nan() || n2 < 4.0 * ZERO_NORM2 as R || n2 > R::MAX || (off - UNIT_TOL_R).abs() <= UNIT_TOL_R * 1e-3
+        let margin = (UNIT_TOL_R * 1e-3).max(8.0 * R::EPSILON);
+        n2.is_nan() || n2 < 4.0 * ZERO_NORM2 as R || n2 > R::MAX || (off - UNIT_TOL_R).abs() <= margin
     }
 
     /// quat_check's arithmetic without its rare branches: |q|² (summed
