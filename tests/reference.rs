@@ -435,19 +435,8 @@ fn cpu_fast_path_status_at_the_thresholds() {
     }
     // Random components at the threshold: the fast loop sums |q|² in
     // another order than glam, so some of these land on either side.
-    let mut seed = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    for k in 0..256 {
-        let v = [next(), next(), next(), next()];
-        let n2: f64 = v.iter().map(|c| c * c).sum();
-        let target = if k % 2 == 0 { 1.0 + 1e-5 } else { 1.0 - 1e-5 };
-        qs.push(v.map(|c| (c * (target / n2).sqrt()) as f32));
-    }
+    let at_threshold = common::quats_at_unit_threshold(256, status::UNIT_TOL.0);
+    qs.extend(at_threshold.iter().map(|q| q.map(|c| c as f32)));
     qs.extend([
         [1e20, 1.6, -1.02, 0.0],
         [3e-13, 0.0, 0.0, 0.0],

@@ -756,28 +756,9 @@ fn cpu_lanes_on_hard_keys<R: Real>(tol: f64) {
     // random components: the lanes sum |q|² in another order than the
     // twin, so for some of them the two land on either side (the lanes
     // redo these; without the redo their status bits differ).
-    let unit_tol = if std::mem::size_of::<R>() == 4 {
-        orient::status::UNIT_TOL.0
-    } else {
-        orient::status::UNIT_TOL.1
-    };
-    let mut seed = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    for k in 0..64 {
-        let v = [next(), next(), next(), next()];
-        let n2: f64 = v.iter().map(|c| c * c).sum();
-        let target = if k % 2 == 0 {
-            1.0 + unit_tol
-        } else {
-            1.0 - unit_tol
-        };
-        keys.extend(v.map(|c| R::from_f64(c * (target / n2).sqrt())));
-    }
+    let (tol32, tol64) = orient::status::UNIT_TOL;
+    let at_threshold = common::quats_at_unit_threshold(64, if R::IS_F64 { tol64 } else { tol32 });
+    keys.extend(at_threshold.iter().flatten().map(|&c| R::from_f64(c)));
     let nk = keys.len() / 4;
     let times: Vec<R> = (0..nk)
         .map(|k| R::from_f64(k as f64 * 0.5 + (k % 3) as f64 * 0.1))
@@ -838,28 +819,20 @@ fn cpu_lanes_on_hard_keys<R: Real>(tol: f64) {
     // No track for the lanes: the table twin's NaN, flagged, on both.
     let s: Vec<R> = [0.5, 1.0, 2.5].map(R::from_f64).to_vec();
     for m in METHODS {
-        let (o_ref, st_ref) = run_raw(
-            &reference,
-            orient::Kernel::Sample,
-            m,
-            &s,
-            &times,
-            &keys,
-            &[0],
-            &[0, 3],
-        )
-        .unwrap();
-        let (o_cpu, st_cpu) = run_raw(
-            &cpus[0],
-            orient::Kernel::Sample,
-            m,
-            &s,
-            &times,
-            &keys,
-            &[0],
-            &[0, 3],
-        )
-        .unwrap();
+        let run = |e: &Engine| {
+            run_raw(
+                e,
+                orient::Kernel::Sample,
+                m,
+                &s,
+                &times,
+                &keys,
+                &[0],
+                &[0, 3],
+            )
+            .unwrap()
+        };
+        let ((o_ref, st_ref), (o_cpu, st_cpu)) = (run(&reference), run(&cpus[0]));
         assert!(st_ref.iter().all(|&b| b & KEYS_NOT_INCREASING != 0));
         assert!(o_ref.iter().all(|x| x.to_f64().is_nan()));
         assert_eq!(st_cpu, st_ref, "{m:?} {}", R::NAME);

@@ -59,6 +59,28 @@ pub fn hard_quats() -> Vec<[f64; 4]> {
     ]
 }
 
+/// `n` quaternions of seeded random components (a fixed xorshift) with
+/// |q|² exactly 1 + `tol` and 1 − `tol` in turn (in f64): rounded to a
+/// precision whose non-unit threshold is `tol`, or summed in another order
+/// than glam's, some of them land on either side of it.
+pub fn quats_at_unit_threshold(n: usize, tol: f64) -> Vec<[f64; 4]> {
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|k| {
+            let v = [next(), next(), next(), next()];
+            let n2: f64 = v.iter().map(|c| c * c).sum();
+            let target = if k % 2 == 0 { 1.0 + tol } else { 1.0 - tol };
+            v.map(|c| c * (target / n2).sqrt())
+        })
+        .collect()
+}
+
 /// Hard-case row-major matrices: rotations from the valid hard quaternions,
 /// then a non-orthogonal one, a reflection, a singular one and a NaN.
 pub fn hard_matrices() -> Vec<[f64; 9]> {
