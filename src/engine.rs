@@ -220,7 +220,6 @@ pub struct RunInfo {
 /// ```
 pub struct Engine {
     backend: Backend,
-    threads: usize,
     #[cfg_attr(not(feature = "gpu"), allow(dead_code))]
     config: EngineConfig,
     notice: OnceLock<String>,
@@ -234,6 +233,8 @@ pub struct Engine {
     /// Status words of dropped results, for the next call (see
     /// [`Engine::run_reusing`]).
     status_pool: std::sync::Arc<crate::status::StatusPool>,
+    /// The CPU backend's threads, started at its first split call.
+    workers: cpu::Workers,
 }
 
 impl std::fmt::Debug for Engine {
@@ -271,7 +272,6 @@ impl Engine {
         }
         let engine = Engine {
             backend,
-            threads,
             config,
             notice: OnceLock::new(),
             #[cfg(feature = "gpu")]
@@ -279,6 +279,7 @@ impl Engine {
             #[cfg(feature = "gpu")]
             calibration: OnceLock::new(),
             status_pool: Default::default(),
+            workers: cpu::Workers::new(threads),
         };
         if backend == Backend::Gpu {
             engine.attach_gpu()?;
@@ -289,14 +290,15 @@ impl Engine {
     /// An engine on an already created GPU backend (external devices).
     #[cfg(feature = "gpu")]
     pub(crate) fn with_gpu(gpu: crate::vk::Gpu, config: EngineConfig) -> Engine {
+        let threads = config.thread_count();
         let engine = Engine {
             backend: Backend::Gpu,
-            threads: config.thread_count(),
             config,
             notice: OnceLock::new(),
             gpu: OnceLock::new(),
             calibration: OnceLock::new(),
             status_pool: Default::default(),
+            workers: cpu::Workers::new(threads),
         };
         let _ = engine.gpu.set(Some(gpu));
         engine
@@ -533,11 +535,7 @@ impl Engine {
                 })
             }
             backend => {
-                let threads = if backend == Backend::Cpu {
-                    self.threads
-                } else {
-                    1
-                };
+                let workers = (backend == Backend::Cpu).then_some(&self.workers);
                 let args: Vec<_> = inputs
                     .iter()
                     .zip(broadcast)
@@ -557,7 +555,7 @@ impl Engine {
                     }
                     None => cpu::Twin::Block(R::block(kernel)),
                 };
-                cpu::run(flags, spec, twin, &args, outputs, &mut status, threads);
+                cpu::run(flags, spec, twin, &args, outputs, &mut status, workers);
                 Ok(RunInfo {
                     status: Status::pooled(status, &self.status_pool),
                     kernel_time: None,

@@ -246,6 +246,66 @@ fn cpu_backend_equals_reference() {
     }
 }
 
+/// Splitting a job among the CPU backend's threads changes no bit: every
+/// kernel on 2 and 3 threads gives the one-thread results, at sizes on
+/// either side of the smallest part (4096 elements) and of two and three
+/// parts, where the parts' edges fall inside and at the end of a block.
+#[test]
+fn cpu_parts_give_the_one_thread_bits() {
+    let one = cpu(1);
+    let many = [cpu(2), cpu(3)];
+    for &kernel in Kernel::ALL {
+        if !kernel.spec().tables.is_empty() {
+            continue; // sampling: tests/sampling.rs runs 1-3 threads
+        }
+        for n in [4095usize, 4096, 4097, 8191, 8193, 12_289] {
+            let inputs = kernel_inputs::<f32>(kernel, n, 7 + n as u64);
+            let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
+            let spec = kernel.spec();
+            let fresh = || -> Vec<Vec<f32>> {
+                spec.outputs
+                    .iter()
+                    .map(|e| vec![0.0; n * e.width()])
+                    .collect()
+            };
+            let mut want = fresh();
+            let ws = one
+                .run(
+                    kernel,
+                    &ins,
+                    &mut want
+                        .iter_mut()
+                        .map(|v| v.as_mut_slice())
+                        .collect::<Vec<_>>(),
+                )
+                .unwrap()
+                .status;
+            for e in &many {
+                let mut got = fresh();
+                let gs = e
+                    .run(
+                        kernel,
+                        &ins,
+                        &mut got.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
+                    )
+                    .unwrap()
+                    .status;
+                let first_diff = gs.bits().iter().zip(ws.bits()).position(|(a, b)| a != b);
+                assert_eq!(
+                    first_diff, None,
+                    "{kernel:?} n {n}: status differs from one thread's"
+                );
+                for (i, (x, y)) in got.iter().flatten().zip(want.iter().flatten()).enumerate() {
+                    assert!(
+                        x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                        "{kernel:?} n {n} scalar {i}: {x} against one thread's {y}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 /// The matrix → quaternion twin agrees with glam's own `from_mat3` on
 /// rotation matrices, the 180-degree hard cases included.
 #[test]

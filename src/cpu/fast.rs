@@ -175,7 +175,11 @@ crate::cpu::twin! {
         let (one, each) = translations(Some(trans), first, n);
         let w = 3 * LANES;
         let blocks = n / LANES;
-        simd(#[inline(always)] |io| {
+        // The matrix by value, so the loop keeps it in registers (see
+        // quat_range).
+        let m = *m;
+        simd(#[inline(always)] move |io| {
+            let m = &m;
             for b in 0..blocks {
                 let r = b * w..(b + 1) * w;
                 let t = each.map_or(&one[..], |e| &e[r.clone()]);
@@ -262,14 +266,14 @@ crate::cpu::twin! {
         io: Io,
         p: &[R],
         qs: &[R],
-        shared_n2: R,
+        shared: ([R; 4], u32),
         ts: &[R],
         o: &mut [R],
         st: &mut [u32],
     ) -> (bool, [bool; N]) {
         let [x, y, z] = R::load::<N, 3>(io, p);
         let (q, n2): ([[R; N]; 4], [R; N]) = if SHARED {
-            (std::array::from_fn(|c| [qs[c]; N]), [shared_n2; N])
+            (std::array::from_fn(|c| [shared.0[c]; N]), [1.0; N])
         } else {
             normalize_lanes(R::load::<N, 4>(io, qs))
         };
@@ -301,7 +305,8 @@ crate::cpu::twin! {
             for c in 0..3 {
                 out[c][j] = r[c] - pr;
             }
-            st[j] = (u32::from(pr != 0.0) * NONFINITE) | (u32::from(non_unit(n2[j])) * NON_UNIT);
+            let unit_bit = if SHARED { shared.1 } else { u32::from(non_unit(n2[j])) * NON_UNIT };
+            st[j] = (u32::from(pr != 0.0) * NONFINITE) | unit_bit;
             if !SHARED {
                 redo[j] = undecided(n2[j]);
                 any |= redo[j];
@@ -372,15 +377,23 @@ crate::cpu::twin! {
         let trans = if ADD { Some(ins[2]) } else { None };
         let (t_one, t_each) = translations(trans, first, n);
         let q_at = |a: usize, b: usize| if SHARED { qs } else { &qs[4 * a..4 * b] };
+        // The shared quaternion and its status bit, as values the loop
+        // keeps in registers (read through the closure's captures, they
+        // were loaded again in every block).
+        let shared = if SHARED {
+            (std::array::from_fn(|c| qs[c]), u32::from(non_unit(shared_n2)) * NON_UNIT)
+        } else {
+            ([0.0; 4], 0)
+        };
         let w = 3 * LANES;
         let blocks = n / LANES;
-        simd(#[inline(always)] |io| {
+        simd(#[inline(always)] move |io| {
             for b in 0..blocks {
                 let r = b * w..(b + 1) * w;
                 let lanes = b * LANES..(b + 1) * LANES;
                 let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
                 let q = q_at(lanes.start, lanes.end);
-                let (any, lane) = quat_lanes::<LANES, ADD, SHARED, TS>(io, &pts[r.clone()], q, shared_n2, t, &mut out[r], &mut status[lanes.clone()]);
+                let (any, lane) = quat_lanes::<LANES, ADD, SHARED, TS>(io, &pts[r.clone()], q, shared, t, &mut out[r], &mut status[lanes.clone()]);
                 if any {
                     for (j, _) in lane.iter().enumerate().filter(|(_, &l)| l) {
                         let local = lanes.start + j;
@@ -391,7 +404,7 @@ crate::cpu::twin! {
             for i in blocks * LANES..n {
                 let r = 3 * i..3 * i + 3;
                 let t = t_each.map_or(&t_one[..], |e| &e[r.clone()]);
-                if quat_lanes::<1, ADD, SHARED, TS>(io, &pts[r.clone()], q_at(i, i + 1), shared_n2, t, &mut out[r], &mut status[i..i + 1]).0 {
+                if quat_lanes::<1, ADD, SHARED, TS>(io, &pts[r.clone()], q_at(i, i + 1), shared, t, &mut out[r], &mut status[i..i + 1]).0 {
                     redo(kernel, 0, ins, out, status, first + i, i);
                 }
             }

@@ -254,7 +254,58 @@ fn run_twin<R: Real>(
     }
 }
 
-/// Runs a kernel's CPU twin over `n` elements on `threads` threads.
+/// The CPU backend's worker threads: started at the first call that
+/// splits its elements, kept for the engine's life, so a call pays a
+/// wake-up (microseconds) instead of spawning threads (about 0.1 ms per
+/// call on the 2-core machines this was measured on).
+pub(crate) struct Workers {
+    threads: usize,
+    /// `None` inside when the threads could not be started: then every
+    /// call runs on its caller's thread.
+    pool: std::sync::OnceLock<Option<rayon::ThreadPool>>,
+}
+
+impl Workers {
+    /// Workers for `threads` threads (at least 1; with 1 none are started).
+    pub(crate) fn new(threads: usize) -> Workers {
+        Workers {
+            threads: threads.max(1),
+            pool: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The pool, started on first use.
+    fn pool(&self) -> Option<&rayon::ThreadPool> {
+        self.pool
+            .get_or_init(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(self.threads)
+                    .thread_name(|i| format!("orient-cpu-{i}"))
+                    .build()
+                    .ok()
+            })
+            .as_ref()
+    }
+}
+
+/// The fewest elements in a part of a split job.
+const MIN_PART: usize = 4096;
+
+/// How many elements each part of an `n`-element job on `threads`
+/// threads holds: about eight parts per thread, so that a thread the
+/// machine slows down (a shared host) is left fewer of them, each at
+/// least [`MIN_PART`] and a multiple of 64 (whole blocks of the lane
+/// loops). `n` itself when the job is not split.
+fn part_len(n: usize, threads: usize) -> usize {
+    if threads <= 1 || n <= MIN_PART {
+        return n;
+    }
+    n.div_ceil(threads * 8).max(MIN_PART).next_multiple_of(64)
+}
+
+/// Runs a kernel's CPU twin over `n` elements, on the calling thread when
+/// `workers` is `None`, else split into parts that `workers`' threads take
+/// in turn.
 pub(crate) fn run<R: Real>(
     flags: u32,
     spec: &KernelSpec,
@@ -262,19 +313,19 @@ pub(crate) fn run<R: Real>(
     inputs: &[Arg<'_, R>],
     outputs: &mut [&mut [R]],
     status: &mut [u32],
-    threads: usize,
+    workers: Option<&Workers>,
 ) {
     let n = status.len();
-    let threads = threads.clamp(1, n.div_ceil(4096).max(1));
-    if threads == 1 {
+    let per = part_len(n, workers.map_or(1, |w| w.threads));
+    let pool = workers.and_then(Workers::pool);
+    let Some(pool) = pool.filter(|_| per < n) else {
         run_twin(flags, twin, spec, inputs, outputs, status, 0);
         return;
-    }
-    let per = n.div_ceil(threads);
+    };
     let widths_out: Vec<usize> = spec.outputs.iter().map(|e| e.width()).collect();
     // Split every output and the status into the same element ranges.
     type Part<'a, R> = (usize, Vec<&'a mut [R]>, &'a mut [u32]);
-    let mut parts: Vec<Part<'_, R>> = Vec::new();
+    let mut parts: Vec<Part<'_, R>> = Vec::with_capacity(n.div_ceil(per));
     let mut rest_out: Vec<&mut [R]> = outputs.iter_mut().map(|o| &mut **o).collect();
     let mut rest_st = status;
     let mut first = 0;
@@ -282,7 +333,7 @@ pub(crate) fn run<R: Real>(
         let take = per.min(rest_st.len());
         let (st_head, st_tail) = std::mem::take(&mut rest_st).split_at_mut(take);
         rest_st = st_tail;
-        let mut heads = Vec::new();
+        let mut heads = Vec::with_capacity(rest_out.len());
         for (k, o) in rest_out.iter_mut().enumerate() {
             let (h, t) = std::mem::take(o).split_at_mut(take * widths_out[k]);
             heads.push(h);
@@ -291,9 +342,33 @@ pub(crate) fn run<R: Real>(
         parts.push((first, heads, st_head));
         first += take;
     }
-    std::thread::scope(|s| {
-        for (first, mut outs, st) in parts {
-            s.spawn(move || run_twin(flags, twin, spec, inputs, &mut outs, st, first));
+    // Each thread takes the next part when it is done with one, in order.
+    let queue = std::sync::Mutex::new(parts.into_iter());
+    let next = || queue.lock().unwrap_or_else(|e| e.into_inner()).next();
+    pool.scope(|s| {
+        for _ in 0..pool.current_num_threads() {
+            s.spawn(|_| {
+                while let Some((first, mut outs, st)) = next() {
+                    run_twin(flags, twin, spec, inputs, &mut outs, st, first);
+                }
+            });
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::part_len;
+
+    #[test]
+    fn parts_are_whole_blocks_and_cover_the_job() {
+        assert_eq!(part_len(0, 2), 0);
+        assert_eq!(part_len(4096, 2), 4096);
+        assert_eq!(part_len(1 << 20, 1), 1 << 20);
+        for n in [4097usize, 8191, 100_000, 1 << 20, (1 << 24) + 1] {
+            let per = part_len(n, 2);
+            assert!(per >= 4096 && per % 64 == 0 && per < n, "n {n}: {per}");
+            assert!(n.div_ceil(per) <= 16, "n {n}: {} parts", n.div_ceil(per));
+        }
+    }
 }
