@@ -257,7 +257,8 @@ fn run_twin<R: Real>(
 /// The CPU backend's worker threads: started at the first call that
 /// splits its elements, kept for the engine's life, so a call pays a
 /// wake-up (microseconds) instead of spawning threads (about 0.1 ms per
-/// call on the 2-core machines this was measured on).
+/// call on the 2-core machines this was measured on). A job on `threads`
+/// threads is run by `threads - 1` workers and the calling thread.
 pub(crate) struct Workers {
     threads: usize,
     /// `None` inside when the threads could not be started: then every
@@ -278,8 +279,9 @@ impl Workers {
     fn pool(&self) -> Option<&rayon::ThreadPool> {
         self.pool
             .get_or_init(|| {
+                // The calling thread takes parts too.
                 rayon::ThreadPoolBuilder::new()
-                    .num_threads(self.threads)
+                    .num_threads(self.threads - 1)
                     .thread_name(|i| format!("orient-cpu-{i}"))
                     .build()
                     .ok()
@@ -317,8 +319,10 @@ pub(crate) fn run<R: Real>(
 ) {
     let n = status.len();
     let per = part_len(n, workers.map_or(1, |w| w.threads));
-    let pool = workers.and_then(Workers::pool);
-    let Some(pool) = pool.filter(|_| per < n) else {
+    // A job split in parts has more than one thread (see part_len), so
+    // its pool has at least one worker.
+    let pool = workers.filter(|_| per < n).and_then(Workers::pool);
+    let Some(pool) = pool else {
         run_twin(flags, twin, spec, inputs, outputs, status, 0);
         return;
     };
@@ -345,14 +349,16 @@ pub(crate) fn run<R: Real>(
     // Each thread takes the next part when it is done with one, in order.
     let queue = std::sync::Mutex::new(parts.into_iter());
     let next = || queue.lock().unwrap_or_else(|e| e.into_inner()).next();
-    pool.scope(|s| {
-        for _ in 0..pool.current_num_threads() {
-            s.spawn(|_| {
-                while let Some((first, mut outs, st)) = next() {
-                    run_twin(flags, twin, spec, inputs, &mut outs, st, first);
-                }
-            });
+    let take_parts = || {
+        while let Some((first, mut outs, st)) = next() {
+            run_twin(flags, twin, spec, inputs, &mut outs, st, first);
         }
+    };
+    pool.in_place_scope(|s| {
+        for _ in 0..pool.current_num_threads() {
+            s.spawn(|_| take_parts());
+        }
+        take_parts();
     });
 }
 
