@@ -127,6 +127,9 @@ pub struct Point {
     pub elems_per_s: f64,
     pub gbs: f64,
     pub fraction_of_triad: f64,
+    /// The median of the GPU's own time (timestamps) in this backend's
+    /// calls, for the GPU backends.
+    pub kernel_secs: Option<f64>,
 }
 
 /// One benchmarked op: a kernel, with every input but the first broadcast
@@ -577,7 +580,7 @@ fn bench<R: Real>(
             progress(&format!("{name} n={n}: {}, taking turns", names.join(", ")));
             let vias: Vec<Via<'_>> = backends.iter().map(|b| b.1).collect();
             let times = time_interleaved(&mut job, &vias, reps)?;
-            let mut push = |backend: &'static str, t: Duration| {
+            let mut push = |backend: &'static str, t: Duration, kernel: Option<Duration>| {
                 let eps = n as f64 / t.as_secs_f64().max(1e-12);
                 let gbs = eps * bpe / 1e9;
                 points.push(Point {
@@ -587,14 +590,15 @@ fn bench<R: Real>(
                     elems_per_s: eps,
                     gbs,
                     fraction_of_triad: 0.0, // once the ceiling is known
+                    kernel_secs: kernel.map(|k| k.as_secs_f64()),
                 });
             };
             for (&(backend, _), (wall, kernel)) in backends.iter().zip(times) {
                 // The slice calls' timestamps: the GPU's own time.
                 if let ("gpu-slice", Some(k)) = (backend, kernel) {
-                    push("gpu-kernel", k);
+                    push("gpu-kernel", k, Some(k));
                 }
-                push(backend, wall);
+                push(backend, wall, kernel);
             }
         }
     }
@@ -764,8 +768,11 @@ fn print_table(r: &Report<'_>) {
 
 /// Two ratios per run, at their worst over the ops and sizes: `auto`'s
 /// elements/s against the better of `cpu` and `gpu-slice` (what a caller
-/// with slices could have chosen), and `gpu-e2e`'s time against the
-/// kernel's at the largest N.
+/// with slices could have chosen), and at the largest N `gpu-e2e`'s time
+/// against the GPU's own time in the same calls (their timestamps: the
+/// `gpu-kernel` column comes from the `gpu-slice` calls, taken in other
+/// turns, and a machine whose speed drifts between turns put that ratio
+/// anywhere from 0.76 to 1.36 in one stop's runs).
 fn summary(points: &[Point]) -> Vec<String> {
     let eps = |p: &Point, backend: &str| {
         points
@@ -792,12 +799,12 @@ fn summary(points: &[Point]) -> Vec<String> {
     }
     let top = points.iter().map(|p| p.n).max().unwrap_or(0);
     let e2e = |p: &Point| {
-        let k = eps(p, "gpu-kernel")?;
-        (p.backend == "gpu-e2e" && p.n == top).then(|| k / p.elems_per_s)
+        let k = p.kernel_secs.filter(|&k| k > 0.0)?;
+        (p.backend == "gpu-e2e" && p.n == top).then(|| p.n as f64 / p.elems_per_s / k)
     };
     if let Some((r, p)) = worst(&e2e, false) {
         lines.push(format!(
-            "gpu-e2e time against gpu-kernel at n={top}: worst {r:.2}x ({})",
+            "gpu-e2e time against the GPU's own time in the same calls at n={top}: worst {r:.2}x ({})",
             p.op
         ));
     }
@@ -867,4 +874,50 @@ fn print_json(r: &Report<'_>) {
         json::number(engine_create.as_secs_f64()),
         comp.join(",")
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{summary, Point};
+
+    fn point(backend: &'static str, n: usize, secs: f64, kernel: Option<f64>) -> Point {
+        Point {
+            op: "rotate".into(),
+            n,
+            backend,
+            elems_per_s: n as f64 / secs,
+            gbs: 0.0,
+            fraction_of_triad: 0.0,
+            kernel_secs: kernel,
+        }
+    }
+
+    /// `gpu-e2e`'s overhead is taken against the GPU time of its own
+    /// calls, not against the `gpu-kernel` column (other calls, other
+    /// turns), and `auto` against the better of `cpu` and `gpu-slice`.
+    #[test]
+    fn summary_takes_e2e_against_its_own_calls() {
+        let n = 1000;
+        let points = [
+            point("gpu-kernel", n, 0.2, Some(0.2)),
+            point("gpu-slice", n, 0.25, Some(0.2)),
+            point("gpu-e2e", n, 0.13, Some(0.1)),
+            point("cpu", n, 0.5, None),
+            point("auto", n, 0.3125, None),
+            // A smaller N is left out of the e2e check.
+            point("gpu-e2e", 10, 1.0, Some(0.1)),
+        ];
+        let lines = summary(&points);
+        assert_eq!(lines.len(), 2, "{lines:?}");
+        assert!(
+            lines[0].ends_with("worst 0.80x (rotate n=1000)"),
+            "{}",
+            lines[0]
+        );
+        assert!(
+            lines[1].ends_with("at n=1000: worst 1.30x (rotate)"),
+            "{}",
+            lines[1]
+        );
+    }
 }
