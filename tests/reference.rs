@@ -306,6 +306,58 @@ fn cpu_parts_give_the_one_thread_bits() {
     }
 }
 
+/// Callers on several threads share one CPU engine's workers: each call
+/// gets its own results, bit for bit those of a one-thread engine, and
+/// none waits for ever on parts another call holds.
+#[test]
+fn cpu_engine_shared_by_threads() {
+    let shared = cpu(2);
+    let one = cpu(1);
+    let n = 20_011;
+    let jobs: Vec<(Kernel, Vec<Vec<f32>>)> = [Kernel::Rotate, Kernel::Compose, Kernel::Interpolate]
+        .iter()
+        .enumerate()
+        .map(|(k, &kernel)| (kernel, kernel_inputs::<f32>(kernel, n, 40 + k as u64)))
+        .collect();
+    let run = |e: &Engine, kernel: Kernel, inputs: &[Vec<f32>]| {
+        let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
+        let mut out: Vec<Vec<f32>> = kernel
+            .spec()
+            .outputs
+            .iter()
+            .map(|el| vec![0.0; n * el.width()])
+            .collect();
+        let st = e
+            .run(
+                kernel,
+                &ins,
+                &mut out.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
+            )
+            .unwrap()
+            .status;
+        (out, st.bits().to_vec())
+    };
+    let want: Vec<_> = jobs.iter().map(|(k, i)| run(&one, *k, i)).collect();
+    std::thread::scope(|s| {
+        for _ in 0..3 {
+            s.spawn(|| {
+                for _ in 0..4 {
+                    for ((kernel, inputs), (w_out, w_st)) in jobs.iter().zip(&want) {
+                        let (out, st) = run(&shared, *kernel, inputs);
+                        assert_eq!(&st, w_st, "{kernel:?}");
+                        let same = out
+                            .iter()
+                            .flatten()
+                            .zip(w_out.iter().flatten())
+                            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()));
+                        assert!(same, "{kernel:?}: results differ from one thread's");
+                    }
+                }
+            });
+        }
+    });
+}
+
 /// The matrix → quaternion twin agrees with glam's own `from_mat3` on
 /// rotation matrices, the 180-degree hard cases included.
 #[test]
