@@ -198,6 +198,37 @@ const FAST: [Kernel; 21] = [
     Kernel::ConvertMat3Mat3,
 ];
 
+/// `kernel` on `engine` over `inputs` (`n` elements), into fresh zeroed
+/// outputs: the outputs and the status.
+fn run_fresh(
+    engine: &Engine,
+    kernel: Kernel,
+    inputs: &[Vec<f32>],
+    n: usize,
+) -> (Vec<Vec<f32>>, orient::Status) {
+    let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
+    let mut out: Vec<Vec<f32>> = kernel
+        .spec()
+        .outputs
+        .iter()
+        .map(|e| vec![0.0; n * e.width()])
+        .collect();
+    let st = engine
+        .run(
+            kernel,
+            &ins,
+            &mut out.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
+        )
+        .unwrap()
+        .status;
+    (out, st)
+}
+
+/// The same bits, or both NaN.
+fn same_bits(x: f32, y: f32) -> bool {
+    x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())
+}
+
 #[test]
 fn cpu_backend_equals_reference() {
     let cpu = Engine::with_config(
@@ -217,31 +248,11 @@ fn cpu_backend_equals_reference() {
             continue;
         }
         // Bit-identical: same twin, only the threading differs.
-        let spec = kernel.spec();
-        let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
-        let mut a: Vec<Vec<f32>> = spec
-            .outputs
-            .iter()
-            .map(|e| vec![0.0; n * e.width()])
-            .collect();
-        let mut b = a.clone();
-        let ra = cpu
-            .run(
-                kernel,
-                &ins,
-                &mut a.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
-            )
-            .unwrap();
-        let rb = reference()
-            .run(
-                kernel,
-                &ins,
-                &mut b.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
-            )
-            .unwrap();
-        assert_eq!(ra.status, rb.status);
+        let (a, sa) = run_fresh(&cpu, kernel, &inputs, n);
+        let (b, sb) = run_fresh(&reference(), kernel, &inputs, n);
+        assert_eq!(sa, sb);
         for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
-            assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()));
+            assert!(same_bits(*x, *y));
         }
     }
 }
@@ -260,36 +271,9 @@ fn cpu_parts_give_the_one_thread_bits() {
         }
         for n in [4095usize, 4096, 4097, 8191, 8193, 12_289] {
             let inputs = kernel_inputs::<f32>(kernel, n, 7 + n as u64);
-            let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
-            let spec = kernel.spec();
-            let fresh = || -> Vec<Vec<f32>> {
-                spec.outputs
-                    .iter()
-                    .map(|e| vec![0.0; n * e.width()])
-                    .collect()
-            };
-            let mut want = fresh();
-            let ws = one
-                .run(
-                    kernel,
-                    &ins,
-                    &mut want
-                        .iter_mut()
-                        .map(|v| v.as_mut_slice())
-                        .collect::<Vec<_>>(),
-                )
-                .unwrap()
-                .status;
+            let (want, ws) = run_fresh(&one, kernel, &inputs, n);
             for e in &many {
-                let mut got = fresh();
-                let gs = e
-                    .run(
-                        kernel,
-                        &ins,
-                        &mut got.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
-                    )
-                    .unwrap()
-                    .status;
+                let (got, gs) = run_fresh(e, kernel, &inputs, n);
                 let first_diff = gs.bits().iter().zip(ws.bits()).position(|(a, b)| a != b);
                 assert_eq!(
                     first_diff, None,
@@ -297,7 +281,7 @@ fn cpu_parts_give_the_one_thread_bits() {
                 );
                 for (i, (x, y)) in got.iter().flatten().zip(want.iter().flatten()).enumerate() {
                     assert!(
-                        x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                        same_bits(*x, *y),
                         "{kernel:?} n {n} scalar {i}: {x} against one thread's {y}"
                     );
                 }
@@ -319,37 +303,22 @@ fn cpu_engine_shared_by_threads() {
         .enumerate()
         .map(|(k, &kernel)| (kernel, kernel_inputs::<f32>(kernel, n, 40 + k as u64)))
         .collect();
-    let run = |e: &Engine, kernel: Kernel, inputs: &[Vec<f32>]| {
-        let ins: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
-        let mut out: Vec<Vec<f32>> = kernel
-            .spec()
-            .outputs
-            .iter()
-            .map(|el| vec![0.0; n * el.width()])
-            .collect();
-        let st = e
-            .run(
-                kernel,
-                &ins,
-                &mut out.iter_mut().map(|v| v.as_mut_slice()).collect::<Vec<_>>(),
-            )
-            .unwrap()
-            .status;
-        (out, st.bits().to_vec())
-    };
-    let want: Vec<_> = jobs.iter().map(|(k, i)| run(&one, *k, i)).collect();
+    let want: Vec<_> = jobs
+        .iter()
+        .map(|(k, i)| run_fresh(&one, *k, i, n))
+        .collect();
     std::thread::scope(|s| {
         for _ in 0..3 {
             s.spawn(|| {
                 for _ in 0..4 {
                     for ((kernel, inputs), (w_out, w_st)) in jobs.iter().zip(&want) {
-                        let (out, st) = run(&shared, *kernel, inputs);
+                        let (out, st) = run_fresh(&shared, *kernel, inputs, n);
                         assert_eq!(&st, w_st, "{kernel:?}");
                         let same = out
                             .iter()
                             .flatten()
                             .zip(w_out.iter().flatten())
-                            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()));
+                            .all(|(x, y)| same_bits(*x, *y));
                         assert!(same, "{kernel:?}: results differ from one thread's");
                     }
                 }
