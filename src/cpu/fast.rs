@@ -257,8 +257,9 @@ crate::cpu::twin! {
     /// `N` points by quaternions plus their translations `ts` when `ADD`
     /// (with `TS` one shared, 3 scalars, else 3 per point; a compile-time
     /// choice: the shared case 1.1-1.2x). With
-    /// `SHARED`, `qs` is one quaternion already through [`normalize`] with
-    /// |q|² `shared_n2`; else 4 raw scalars (x y z w) per point. Returns
+    /// `SHARED`, `shared` is one quaternion already through [`normalize`]
+    /// and its NON_UNIT bit (`qs` is not read); else `qs` holds 4 raw
+    /// scalars (x y z w) per point. Returns
     /// whether any lane must be redone by the twin (see [`undecided`]),
     /// and which.
     #[inline(always)]
@@ -351,23 +352,25 @@ crate::cpu::twin! {
                 return false;
             }
             let f = if ADD && ins[2].broadcast { quat_range::<ADD, true, true> } else { quat_range::<ADD, true, false> };
-            f(kernel, ins, &u, n2, out, status, first)
+            f(kernel, ins, &[], (u, u32::from(non_unit(n2)) * NON_UNIT), out, status, first)
         } else {
             let n = status.len();
             let qs = &ins[1].data[first * 4..(first + n) * 4];
             let f = if ADD && ins[2].broadcast { quat_range::<ADD, false, true> } else { quat_range::<ADD, false, false> };
-            f(kernel, ins, qs, 0.0, out, status, first)
+            f(kernel, ins, qs, ([0.0; 4], 0), out, status, first)
         }
         true
     }
 
-    /// [`quat_all`] with `qs` as [`quat_lanes`] takes it (the range's
-    /// quaternions, or the one normalized shared one).
+    /// [`quat_all`] with `qs` the range's quaternions, or with `SHARED`
+    /// `shared`: the one normalized shared quaternion and its status bit,
+    /// passed by value so the loop keeps them in registers (read through
+    /// the closure's captures, they were loaded again in every block).
     fn quat_range<const ADD: bool, const SHARED: bool, const TS: bool>(
         kernel: crate::Kernel,
         ins: &[Arg<'_, R>],
         qs: &[R],
-        shared_n2: R,
+        shared: ([R; 4], u32),
         out: &mut [R],
         status: &mut [u32],
         first: usize,
@@ -377,14 +380,6 @@ crate::cpu::twin! {
         let trans = if ADD { Some(ins[2]) } else { None };
         let (t_one, t_each) = translations(trans, first, n);
         let q_at = |a: usize, b: usize| if SHARED { qs } else { &qs[4 * a..4 * b] };
-        // The shared quaternion and its status bit, as values the loop
-        // keeps in registers (read through the closure's captures, they
-        // were loaded again in every block).
-        let shared = if SHARED {
-            (std::array::from_fn(|c| qs[c]), u32::from(non_unit(shared_n2)) * NON_UNIT)
-        } else {
-            ([0.0; 4], 0)
-        };
         let w = 3 * LANES;
         let blocks = n / LANES;
         simd(#[inline(always)] move |io| {
