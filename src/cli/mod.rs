@@ -71,6 +71,7 @@ examples:
 ";
 
 /// A failure with its exit code.
+#[derive(Debug)]
 pub struct Failure {
     pub code: i32,
     pub message: String,

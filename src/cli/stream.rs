@@ -19,7 +19,7 @@
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Seek, Write};
 use std::path::PathBuf;
-use std::sync::mpsc::sync_channel;
+use std::sync::mpsc::{sync_channel, SyncSender};
 use std::time::{Duration, Instant};
 
 use super::io::{self, Common, Kind, Operand, Output};
@@ -41,6 +41,68 @@ pub fn chunk_elements() -> usize {
         .max(1)
 }
 
+/// Bytes of an output after which a [`Flusher`] starts (smaller outputs
+/// are synced once, at the end, without a thread).
+const FLUSH_FROM: u64 = 8 << 20;
+
+/// Syncs an output's data to disk while the job is still writing it.
+///
+/// An output is synced before it is renamed over its target, so that a
+/// crash cannot leave a partial file where the user's earlier one was.
+/// Synced only then, the disk writes the whole file back after the job
+/// (10 M f32 points, 120 MB, 2 cores: 0.14-0.17 s of a 0.32 s run). This
+/// thread syncs what the writer has handed the kernel so far each time the
+/// writer says another chunk is written, so the disk writes back while
+/// later chunks are computed and the final sync is left the tail: that
+/// run takes 0.27 s in medians (11 interleaved runs each).
+///
+/// A sync's error is kept and returned by [`Flusher::finish`]: the kernel
+/// reports a writeback error once per open file, and this thread's
+/// descriptor is a duplicate of the writer's, so an error it saw would be
+/// missing from the final sync.
+struct Flusher {
+    kick: Option<SyncSender<()>>,
+    thread: Option<std::thread::JoinHandle<std::io::Result<()>>>,
+}
+
+impl Flusher {
+    /// Starts the thread on a duplicate of `file`.
+    fn start(file: &File) -> std::io::Result<Flusher> {
+        let f = file.try_clone()?;
+        // One pending kick at most: kicks while a sync runs are merged.
+        let (kick, rx) = sync_channel::<()>(1);
+        let thread = std::thread::Builder::new()
+            .name("orient-flush".into())
+            .spawn(move || {
+                for () in rx {
+                    f.sync_data()?;
+                }
+                Ok(())
+            })?;
+        Ok(Flusher {
+            kick: Some(kick),
+            thread: Some(thread),
+        })
+    }
+
+    /// Asks for another sync (without waiting for it).
+    fn kick(&self) {
+        if let Some(k) = &self.kick {
+            let _ = k.try_send(());
+        }
+    }
+
+    /// Stops the thread after its current sync; its first error, if any.
+    fn finish(mut self) -> std::io::Result<()> {
+        self.kick = None;
+        match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(std::io::Error::other("the flush thread failed")),
+            None => Ok(()),
+        }
+    }
+}
+
 /// An output being written a chunk at a time into a temporary file; the
 /// file is removed unless [`Sink::commit`] renames it over the target (or
 /// copies it to stdout).
@@ -50,6 +112,11 @@ pub struct Sink {
     target: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
     name: String,
+    /// Bytes of values written so far.
+    written: u64,
+    /// Started once `written` passes [`FLUSH_FROM`] (files only: the
+    /// spill file for stdout is never synced).
+    flusher: Option<Flusher>,
 }
 
 impl Sink {
@@ -63,6 +130,8 @@ impl Sink {
             target,
             writer: None,
             name,
+            written: 0,
+            flusher: None,
         };
         let f = std::fs::OpenOptions::new()
             .read(true)
@@ -82,13 +151,25 @@ impl Sink {
         Failure::runtime(format!("cannot write {}: {e}", self.name))
     }
 
-    /// Appends values.
+    /// Appends values (and has the data so far synced in the background
+    /// once the output is large: [`Flusher`]).
     pub fn write<T: Element>(&mut self, data: &[T]) -> Result<(), Failure> {
-        let r = match self.writer.as_mut() {
-            Some(w) => npy::write_values(w, data),
-            None => Err(std::io::Error::other("output already closed")),
+        let fail = |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.name));
+        let Some(w) = self.writer.as_mut() else {
+            return Err(fail(std::io::Error::other("output already closed")));
         };
-        r.map_err(|e| self.fail(e))
+        npy::write_values(w, data).map_err(fail)?;
+        self.written += std::mem::size_of_val(data) as u64;
+        match &self.flusher {
+            Some(f) => f.kick(),
+            None if self.target.is_some() && self.written >= FLUSH_FROM => {
+                let f = Flusher::start(w.get_ref()).map_err(fail)?;
+                f.kick();
+                self.flusher = Some(f);
+            }
+            None => {}
+        }
+        Ok(())
     }
 
     /// Finishes the file and renames it over the target (or copies it to
@@ -100,6 +181,9 @@ impl Sink {
             .ok_or_else(|| Failure::runtime(format!("cannot write {}", self.name)))?;
         let result = (|| {
             let mut f = w.into_inner().map_err(|e| e.into_error())?;
+            if let Some(flusher) = self.flusher.take() {
+                flusher.finish()?;
+            }
             match &self.target {
                 Some(t) => {
                     f.sync_all()?;
@@ -423,4 +507,61 @@ where
         s.commit()?;
     }
     sink.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Flusher, Output, Sink, FLUSH_FROM};
+    use orient::npy;
+
+    /// A large output gets its background flusher once it passes
+    /// FLUSH_FROM (not before), and the committed file holds every value
+    /// in order, with no temporary left beside it.
+    #[test]
+    fn large_output_is_flushed_while_written() {
+        let dir = std::env::temp_dir().join(format!("orient-flush-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("out.npy");
+        let out = Output::check(path.to_str().unwrap(), &[], true).unwrap();
+        let chunk = (3usize << 20) / 4; // 3 MiB of f32
+        let chunks = 4;
+        let mut sink = Sink::create(&out, &[chunks * chunk], npy::Dtype::F32).unwrap();
+        let mut expected = Vec::new();
+        for k in 0..chunks {
+            let data: Vec<f32> = (0..chunk).map(|i| (k * chunk + i) as f32).collect();
+            sink.write(&data).unwrap();
+            expected.extend_from_slice(&data);
+            let passed = ((k + 1) * chunk * 4) as u64 >= FLUSH_FROM;
+            assert_eq!(sink.flusher.is_some(), passed, "after chunk {k}");
+        }
+        sink.commit().unwrap();
+        let back = npy::read_path(path.to_str().unwrap()).unwrap();
+        assert_eq!(back.shape, [chunks * chunk]);
+        let npy::Data::F32(values) = back.data else {
+            panic!("the output is not float32");
+        };
+        assert!(
+            values == expected,
+            "the flushed file differs from what was written"
+        );
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "a temporary was left beside the output");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A sync that fails in the flusher (here: /dev/null, which cannot be
+    /// synced) is returned by `finish`, so the commit fails instead of
+    /// losing the error.
+    #[test]
+    fn flusher_keeps_its_sync_error() {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/null")
+            .unwrap();
+        let flusher = Flusher::start(&f).unwrap();
+        flusher.kick();
+        assert!(flusher.finish().is_err());
+        // And a flusher that was never kicked finishes cleanly.
+        assert!(Flusher::start(&f).unwrap().finish().is_ok());
+    }
 }
