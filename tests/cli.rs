@@ -279,6 +279,22 @@ fn outputs_are_never_clobbered() {
         a.data.to_f64(),
         vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     );
+    // --no-sync replaces it the same way, without waiting for the disk.
+    save(&d.p("q2.npy"), &[1, 4], &[0.0f32, 0.0, 3.0, 0.0]);
+    ok(&[
+        "normalize",
+        "-i",
+        &d.p("q2.npy"),
+        "-o",
+        &d.p("exists.npy"),
+        "--force",
+        "--no-sync",
+        "--quiet",
+    ]);
+    assert_eq!(
+        load(&d.p("exists.npy")).data.to_f64(),
+        vec![0.0, 0.0, 1.0, 0.0]
+    );
     // No temporary files are left behind.
     let names: Vec<String> = std::fs::read_dir(&d.0)
         .unwrap()

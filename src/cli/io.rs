@@ -17,6 +17,9 @@ pub struct Common {
     pub dtype: Option<npy::Dtype>,
     pub scalar_first: bool,
     pub force: bool,
+    /// Not `--no-sync`: outputs reach the disk before they are renamed
+    /// into place.
+    pub sync: bool,
     pub lenient: bool,
     pub quiet: bool,
     pub status_path: Option<String>,
@@ -61,6 +64,7 @@ impl Common {
             dtype,
             scalar_first: args.flag("--scalar-first"),
             force: args.flag("--force"),
+            sync: !args.flag("--no-sync"),
             lenient: args.flag("--lenient"),
             quiet: args.flag("--quiet"),
             status_path: args.value("--status")?,
@@ -469,6 +473,9 @@ pub fn use_f64(common: &Common, ops: &[&Operand]) -> bool {
 /// without `--force` and any path that is also an input.
 pub struct Output {
     path: String,
+    /// Whether the file is synced before it is renamed over the target
+    /// (true unless `--no-sync`).
+    sync: bool,
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -481,7 +488,10 @@ fn same_file(a: &Path, b: &Path) -> bool {
 impl Output {
     pub fn check(path: &str, inputs: &[&str], force: bool) -> Result<Output, Failure> {
         if path == "-" {
-            return Ok(Output { path: path.into() });
+            return Ok(Output {
+                path: path.into(),
+                sync: true,
+            });
         }
         let p = Path::new(path);
         for i in inputs.iter().filter(|i| **i != "-" && !i.starts_with("--")) {
@@ -499,7 +509,21 @@ impl Output {
         if p.is_dir() {
             return Err(Failure::usage(format!("output {path} is a directory")));
         }
-        Ok(Output { path: path.into() })
+        Ok(Output {
+            path: path.into(),
+            sync: true,
+        })
+    }
+
+    /// The same output, synced before its rename only when `sync` (see
+    /// [`Common::sync`]).
+    pub fn synced(self, sync: bool) -> Output {
+        Output { sync, ..self }
+    }
+
+    /// Whether the file is synced before it is renamed over the target.
+    pub fn sync(&self) -> bool {
+        self.sync
     }
 
     /// The path given (`-` for stdout).
@@ -560,8 +584,9 @@ impl Output {
         self.commit(|w| w.write_all(bytes)).map_err(fail)
     }
 
-    /// Runs `fill` on a temporary file beside the target, then syncs and
-    /// renames it over the target; on any error the temporary is removed.
+    /// Runs `fill` on a temporary file beside the target, then syncs it
+    /// (unless `--no-sync`) and renames it over the target; on any error
+    /// the temporary is removed.
     fn commit(
         &self,
         fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
@@ -574,7 +599,9 @@ impl Output {
             let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
             fill(&mut w)?;
             let f = w.into_inner().map_err(|e| e.into_error())?;
-            f.sync_all()?;
+            if self.sync {
+                f.sync_all()?;
+            }
             super::interrupt::commit(&tmp, &target)
         })();
         if result.is_err() {

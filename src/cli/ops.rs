@@ -223,13 +223,13 @@ pub(super) fn outputs(
     inputs: &[&str],
 ) -> Result<(Output, Option<Output>), Failure> {
     let o = required(args, "-o")?;
-    let dest = Output::check(&o, inputs, common.force)?;
+    let dest = Output::check(&o, inputs, common.force)?.synced(common.sync);
     let status_dest = match &common.status_path {
         Some(s) if *s == o => return Err(Failure::usage("--status and -o name the same file")),
         Some(s) if s == "-" && o == "-" => {
             return Err(Failure::usage("--status and -o cannot both be stdout"))
         }
-        Some(s) => Some(Output::check(s, inputs, common.force)?),
+        Some(s) => Some(Output::check(s, inputs, common.force)?.synced(common.sync)),
         None => None,
     };
     Ok((dest, status_dest))
@@ -274,6 +274,8 @@ options (every command):
   --status S.npy        write a uint32 status word per element (bits in the README)
   --lenient             write NaN for invalid elements instead of failing
   --force               replace an existing output file
+  --no-sync             rename outputs into place without waiting for the disk (faster for
+                        large files; a machine crash soon after may leave one empty or partial)
   --quiet               no notes on stderr
 exit codes: 0 ok, 2 usage, 3 invalid input, 4 device or write failure, 130 interrupted
 ";

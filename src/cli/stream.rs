@@ -117,6 +117,8 @@ pub struct Sink {
     /// Started once `written` passes [`FLUSH_FROM`] (files only: the
     /// spill file for stdout is never synced).
     flusher: Option<Flusher>,
+    /// Whether the file is synced before its rename (not `--no-sync`).
+    sync: bool,
 }
 
 impl Sink {
@@ -132,6 +134,7 @@ impl Sink {
             name,
             written: 0,
             flusher: None,
+            sync: out.sync(),
         };
         let f = std::fs::OpenOptions::new()
             .read(true)
@@ -162,7 +165,7 @@ impl Sink {
         self.written += std::mem::size_of_val(data) as u64;
         match &self.flusher {
             Some(f) => f.kick(),
-            None if self.target.is_some() && self.written >= FLUSH_FROM => {
+            None if self.sync && self.target.is_some() && self.written >= FLUSH_FROM => {
                 let f = Flusher::start(w.get_ref()).map_err(fail)?;
                 f.kick();
                 self.flusher = Some(f);
@@ -186,7 +189,9 @@ impl Sink {
             }
             match &self.target {
                 Some(t) => {
-                    f.sync_all()?;
+                    if self.sync {
+                        f.sync_all()?;
+                    }
                     super::interrupt::commit(&self.tmp, t)
                 }
                 None => {
@@ -515,38 +520,51 @@ mod tests {
     use orient::npy;
 
     /// A large output gets its background flusher once it passes
-    /// FLUSH_FROM (not before), and the committed file holds every value
-    /// in order, with no temporary left beside it.
+    /// FLUSH_FROM (not before; never with `--no-sync`), and the committed
+    /// file holds every value in order, with no temporary left beside it.
     #[test]
     fn large_output_is_flushed_while_written() {
-        let dir = std::env::temp_dir().join(format!("orient-flush-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("out.npy");
-        let out = Output::check(path.to_str().unwrap(), &[], true).unwrap();
-        let chunk = (3usize << 20) / 4; // 3 MiB of f32
-        let chunks = 4;
-        let mut sink = Sink::create(&out, &[chunks * chunk], npy::Dtype::F32).unwrap();
-        let mut expected = Vec::new();
-        for k in 0..chunks {
-            let data: Vec<f32> = (0..chunk).map(|i| (k * chunk + i) as f32).collect();
-            sink.write(&data).unwrap();
-            expected.extend_from_slice(&data);
-            let passed = ((k + 1) * chunk * 4) as u64 >= FLUSH_FROM;
-            assert_eq!(sink.flusher.is_some(), passed, "after chunk {k}");
+        for sync in [true, false] {
+            let dir =
+                std::env::temp_dir().join(format!("orient-flush-{}-{sync}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            let path = dir.join("out.npy");
+            let out = Output::check(path.to_str().unwrap(), &[], true)
+                .unwrap()
+                .synced(sync);
+            let chunk = (3usize << 20) / 4; // 3 MiB of f32
+            let chunks = 4;
+            let mut sink = Sink::create(&out, &[chunks * chunk], npy::Dtype::F32).unwrap();
+            let mut expected = Vec::new();
+            for k in 0..chunks {
+                let data: Vec<f32> = (0..chunk).map(|i| (k * chunk + i) as f32).collect();
+                sink.write(&data).unwrap();
+                expected.extend_from_slice(&data);
+                let passed = sync && ((k + 1) * chunk * 4) as u64 >= FLUSH_FROM;
+                assert_eq!(
+                    sink.flusher.is_some(),
+                    passed,
+                    "sync {sync}, after chunk {k}"
+                );
+            }
+            sink.commit().unwrap();
+            let back = npy::read_path(path.to_str().unwrap()).unwrap();
+            assert_eq!(back.shape, [chunks * chunk]);
+            let npy::Data::F32(values) = back.data else {
+                panic!("the output is not float32");
+            };
+            assert!(
+                values == expected,
+                "sync {sync}: the file differs from what was written"
+            );
+            let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+            assert_eq!(
+                left.len(),
+                1,
+                "sync {sync}: a temporary was left beside the output"
+            );
+            std::fs::remove_dir_all(&dir).unwrap();
         }
-        sink.commit().unwrap();
-        let back = npy::read_path(path.to_str().unwrap()).unwrap();
-        assert_eq!(back.shape, [chunks * chunk]);
-        let npy::Data::F32(values) = back.data else {
-            panic!("the output is not float32");
-        };
-        assert!(
-            values == expected,
-            "the flushed file differs from what was written"
-        );
-        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
-        assert_eq!(left.len(), 1, "a temporary was left beside the output");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// A sync that fails in the flusher (here: /dev/null, which cannot be
