@@ -585,8 +585,9 @@ impl Output {
     }
 
     /// Runs `fill` on a temporary file beside the target, then syncs it
-    /// (unless `--no-sync`) and renames it over the target; on any error
-    /// the temporary is removed.
+    /// (unless `--no-sync`), renames it over the target and syncs the
+    /// target's folder (unless `--no-sync`); on any error the temporary
+    /// is removed.
     fn commit(
         &self,
         fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
@@ -602,7 +603,11 @@ impl Output {
             if self.sync {
                 f.sync_all()?;
             }
-            super::interrupt::commit(&tmp, &target)
+            super::interrupt::commit(&tmp, &target)?;
+            if self.sync {
+                super::stream::sync_folder_of(&target)?;
+            }
+            Ok(())
         })();
         if result.is_err() {
             let _ = std::fs::remove_file(&tmp);

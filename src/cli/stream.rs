@@ -18,8 +18,8 @@
 
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Seek, Write};
-use std::path::PathBuf;
-use std::sync::mpsc::{sync_channel, SyncSender};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
 use std::time::{Duration, Instant};
 
 use super::io::{self, Common, Kind, Operand, Output};
@@ -41,8 +41,8 @@ pub fn chunk_elements() -> usize {
         .max(1)
 }
 
-/// Bytes of an output after which a [`Flusher`] starts (smaller outputs
-/// are synced once, at the end, without a thread).
+/// Bytes of an output from which a [`Flusher`] runs (smaller outputs are
+/// synced once, at the end, without a thread).
 const FLUSH_FROM: u64 = 8 << 20;
 
 /// Syncs an output's data to disk while the job is still writing it.
@@ -56,10 +56,12 @@ const FLUSH_FROM: u64 = 8 << 20;
 /// later chunks are computed and the final sync is left the tail: that
 /// run takes 0.27 s in medians (11 interleaved runs each).
 ///
-/// A sync's error is kept and returned by [`Flusher::finish`]: the kernel
-/// reports a writeback error once per open file, and this thread's
-/// descriptor is a duplicate of the writer's, so an error it saw would be
-/// missing from the final sync.
+/// A sync's error ends the thread and is returned by [`Flusher::finish`]:
+/// the kernel reports a writeback error once per open file, and this
+/// thread's descriptor is a duplicate of the writer's, so an error it saw
+/// would be missing from the final sync. A flusher dropped without
+/// `finish` (the job failed) lets its thread end after its current sync,
+/// unjoined, so an error exit does not wait for the disk.
 struct Flusher {
     kick: Option<SyncSender<()>>,
     thread: Option<std::thread::JoinHandle<std::io::Result<()>>>,
@@ -85,14 +87,17 @@ impl Flusher {
         })
     }
 
-    /// Asks for another sync (without waiting for it).
-    fn kick(&self) {
-        if let Some(k) = &self.kick {
-            let _ = k.try_send(());
+    /// Asks for another sync without waiting for it; false when the
+    /// thread has ended (on an error, which `finish` returns).
+    fn kick(&self) -> bool {
+        match &self.kick {
+            Some(k) => !matches!(k.try_send(()), Err(TrySendError::Disconnected(_))),
+            None => false,
         }
     }
 
-    /// Stops the thread after its current sync; its first error, if any.
+    /// Stops the thread after at most one more sync (a kick still
+    /// pending); its error, if any.
     fn finish(mut self) -> std::io::Result<()> {
         self.kick = None;
         match self.thread.take().map(|t| t.join()) {
@@ -103,6 +108,21 @@ impl Flusher {
     }
 }
 
+/// Syncs the folder holding `path`, so that a rename into it outlasts a
+/// crash of the machine too.
+pub(super) fn sync_folder_of(path: &Path) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    File::open(dir).and_then(|d| d.sync_all()).map_err(|e| {
+        std::io::Error::new(
+            e.kind(),
+            format!("renamed into place, but its folder could not be synced: {e}"),
+        )
+    })
+}
+
 /// An output being written a chunk at a time into a temporary file; the
 /// file is removed unless [`Sink::commit`] renames it over the target (or
 /// copies it to stdout).
@@ -111,14 +131,24 @@ pub struct Sink {
     /// None: stdout.
     target: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
+    /// The finished file, after [`Sink::prepare`].
+    ready: Option<File>,
     name: String,
     /// Bytes of values written so far.
     written: u64,
-    /// Started once `written` passes [`FLUSH_FROM`] (files only: the
-    /// spill file for stdout is never synced).
+    /// Runs from [`FLUSH_FROM`] bytes on (files only: the spill file for
+    /// stdout is never synced).
     flusher: Option<Flusher>,
+    /// Whether a flusher was started (or failed to start: then the final
+    /// sync does all the work, as for a small output).
+    flush_tried: bool,
     /// Whether the file is synced before its rename (not `--no-sync`).
     sync: bool,
+}
+
+/// The error for a failed write of the output named `name`.
+fn write_failure(name: &str, e: std::io::Error) -> Failure {
+    Failure::runtime(format!("cannot write {name}: {e}"))
 }
 
 impl Sink {
@@ -131,9 +161,11 @@ impl Sink {
             tmp,
             target,
             writer: None,
+            ready: None,
             name,
             written: 0,
             flusher: None,
+            flush_tried: false,
             sync: out.sync(),
         };
         let f = std::fs::OpenOptions::new()
@@ -142,68 +174,98 @@ impl Sink {
             .create(true)
             .truncate(true)
             .open(&sink.tmp)
-            .map_err(|e| sink.fail(e))?;
+            .map_err(|e| write_failure(&sink.name, e))?;
         let mut w = BufWriter::with_capacity(1 << 20, f);
         w.write_all(&npy::header(shape, dtype))
-            .map_err(|e| sink.fail(e))?;
+            .map_err(|e| write_failure(&sink.name, e))?;
         sink.writer = Some(w);
         Ok(sink)
     }
 
-    fn fail(&self, e: std::io::Error) -> Failure {
-        Failure::runtime(format!("cannot write {}: {e}", self.name))
-    }
-
-    /// Appends values (and has the data so far synced in the background
-    /// once the output is large: [`Flusher`]).
+    /// Appends values, and once the output is large has the data so far
+    /// synced in the background ([`Flusher`]; its error fails the next
+    /// write).
     pub fn write<T: Element>(&mut self, data: &[T]) -> Result<(), Failure> {
-        let fail = |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.name));
+        let name = &self.name;
         let Some(w) = self.writer.as_mut() else {
-            return Err(fail(std::io::Error::other("output already closed")));
+            return Err(write_failure(
+                name,
+                std::io::Error::other("output already closed"),
+            ));
         };
-        npy::write_values(w, data).map_err(fail)?;
+        npy::write_values(w, data).map_err(|e| write_failure(name, e))?;
         self.written += std::mem::size_of_val(data) as u64;
-        match &self.flusher {
-            Some(f) => f.kick(),
-            None if self.sync && self.target.is_some() && self.written >= FLUSH_FROM => {
-                let f = Flusher::start(w.get_ref()).map_err(fail)?;
+        if let Some(f) = &self.flusher {
+            if !f.kick() {
+                let e = self.flusher.take().map(Flusher::finish);
+                let e = e.and_then(|r| r.err());
+                let e = e.unwrap_or_else(|| std::io::Error::other("the flush thread stopped"));
+                return Err(write_failure(name, e));
+            }
+        } else if self.sync
+            && self.target.is_some()
+            && !self.flush_tried
+            && self.written >= FLUSH_FROM
+        {
+            self.flush_tried = true;
+            // Without the thread (no descriptor or thread to spare) the
+            // final sync does the whole work, as for a small output.
+            if let Ok(f) = Flusher::start(w.get_ref()) {
                 f.kick();
                 self.flusher = Some(f);
             }
-            None => {}
         }
         Ok(())
     }
 
-    /// Finishes the file and renames it over the target (or copies it to
-    /// stdout and removes it).
-    pub fn commit(mut self) -> Result<(), Failure> {
-        let w = self
-            .writer
-            .take()
-            .ok_or_else(|| Failure::runtime(format!("cannot write {}", self.name)))?;
+    /// Flushes the file and, when it has a target and not `--no-sync`,
+    /// syncs it (after the flusher's last sync and its error): every
+    /// output of a job is prepared before any is renamed, so a failure
+    /// leaves all the targets as they were.
+    pub fn prepare(&mut self) -> Result<(), Failure> {
+        if self.ready.is_some() {
+            return Ok(());
+        }
+        let w = self.writer.take().ok_or_else(|| {
+            write_failure(&self.name, std::io::Error::other("output already closed"))
+        })?;
         let result = (|| {
-            let mut f = w.into_inner().map_err(|e| e.into_error())?;
+            let f = w.into_inner().map_err(|e| e.into_error())?;
             if let Some(flusher) = self.flusher.take() {
                 flusher.finish()?;
             }
-            match &self.target {
-                Some(t) => {
-                    if self.sync {
-                        f.sync_all()?;
-                    }
-                    super::interrupt::commit(&self.tmp, t)
-                }
-                None => {
-                    f.rewind()?;
-                    let stdout = std::io::stdout();
-                    let mut out = stdout.lock();
-                    std::io::copy(&mut f, &mut out)?;
-                    out.flush()
-                }
+            if self.sync && self.target.is_some() {
+                f.sync_all()?;
             }
+            Ok(f)
         })();
-        result.map_err(|e| self.fail(e))
+        self.ready = Some(result.map_err(|e| write_failure(&self.name, e))?);
+        Ok(())
+    }
+
+    /// Prepares the file (if not yet) and renames it over the target,
+    /// then syncs the target's folder unless `--no-sync` (or copies it to
+    /// stdout and removes it).
+    pub fn commit(mut self) -> Result<(), Failure> {
+        self.prepare()?;
+        let mut f = self.ready.take().expect("prepared above");
+        let result = match &self.target {
+            Some(t) => super::interrupt::commit(&self.tmp, t).and_then(|()| {
+                if self.sync {
+                    sync_folder_of(t)
+                } else {
+                    Ok(())
+                }
+            }),
+            None => (|| {
+                f.rewind()?;
+                let stdout = std::io::stdout();
+                let mut out = stdout.lock();
+                std::io::copy(&mut f, &mut out)?;
+                out.flush()
+            })(),
+        };
+        result.map_err(|e| write_failure(&self.name, e))
     }
 }
 
@@ -508,6 +570,11 @@ where
     progress.clear();
     result?;
     tally.report(common);
+    // Both files are whole and synced before either is renamed.
+    if let Some(s) = status_sink.as_mut() {
+        s.prepare()?;
+    }
+    sink.prepare()?;
     if let Some(s) = status_sink {
         s.commit()?;
     }
@@ -567,19 +634,86 @@ mod tests {
         }
     }
 
+    /// A sink in a fresh folder of its own, for the tests below.
+    fn sink_in(tag: &str, values: usize) -> (std::path::PathBuf, Sink) {
+        let dir = std::env::temp_dir().join(format!("orient-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("out.npy");
+        let out = Output::check(path.to_str().unwrap(), &[], true).unwrap();
+        (dir, Sink::create(&out, &[values], npy::Dtype::F32).unwrap())
+    }
+
+    /// /dev/null opened for writing: it cannot be synced (EINVAL), so a
+    /// flusher on it fails at its first sync.
+    #[cfg(target_os = "linux")]
+    fn unsyncable() -> std::fs::File {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/null")
+            .unwrap()
+    }
+
     /// A sync that fails in the flusher (here: /dev/null, which cannot be
     /// synced) is returned by `finish`, so the commit fails instead of
     /// losing the error.
+    #[cfg(target_os = "linux")]
     #[test]
     fn flusher_keeps_its_sync_error() {
-        let f = std::fs::OpenOptions::new()
-            .write(true)
-            .open("/dev/null")
-            .unwrap();
+        let f = unsyncable();
         let flusher = Flusher::start(&f).unwrap();
         flusher.kick();
         assert!(flusher.finish().is_err());
         // And a flusher that was never kicked finishes cleanly.
         assert!(Flusher::start(&f).unwrap().finish().is_ok());
+    }
+
+    /// The flusher's error fails the commit: the target is not created
+    /// and no temporary is left.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_failed_background_sync_fails_the_commit() {
+        let (dir, mut sink) = sink_in("flush-commit", 4);
+        sink.write(&[1.0f32, 2.0, 3.0, 4.0]).unwrap();
+        let flusher = Flusher::start(&unsyncable()).unwrap();
+        flusher.kick();
+        sink.flusher = Some(flusher);
+        sink.flush_tried = true;
+        let e = sink
+            .commit()
+            .expect_err("the flusher's error must fail the commit");
+        assert!(e.message.contains("cannot write"), "{}", e.message);
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            0,
+            "something was left"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Once the flusher has stopped on an error, the next write fails
+    /// with it, instead of the job running on to the commit.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_failed_background_sync_fails_the_next_write() {
+        let (dir, mut sink) = sink_in("flush-write", 1 << 20);
+        let flusher = Flusher::start(&unsyncable()).unwrap();
+        flusher.kick();
+        sink.flusher = Some(flusher);
+        sink.flush_tried = true;
+        let start = std::time::Instant::now();
+        let failed = loop {
+            if let Err(e) = sink.write(&[0.0f32]) {
+                break e;
+            }
+            assert!(start.elapsed().as_secs() < 10, "the writes never failed");
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        };
+        assert!(
+            failed.message.contains("cannot write"),
+            "{}",
+            failed.message
+        );
+        drop(sink);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
