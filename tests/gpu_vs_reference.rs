@@ -134,6 +134,27 @@ fn broadcast_across_chunks() {
     diff_kernel::<f32>(&engine, Kernel::RigidQuat, &[pts, q, t], n);
 }
 
+/// Caller slices of 4 MiB and more are copied into and out of mapped
+/// memory in parts by the engine's copy threads (`copy_bytes` in
+/// src/vk): a job past that size, on two and on three threads, whose last
+/// part is shorter than the others, must still match the reference
+/// everywhere. Per-point rotation: 12 + 16 bytes in, 12 out per point.
+#[test]
+fn slices_copied_in_parts() {
+    let n = (1 << 19) + 3;
+    let inputs = kernel_inputs::<f32>(Kernel::Rotate, n, 23);
+    assert!(inputs[0].len() * 4 > 4 << 20, "the points pass 4 MiB");
+    for threads in [2, 3] {
+        let engine = gpu(EngineConfig {
+            threads: Some(threads),
+            ..Default::default()
+        });
+        let chunk = engine.chunk_elements::<f32>(Kernel::Rotate);
+        assert!(chunk.is_some_and(|c| c >= n), "one chunk: {chunk:?}");
+        diff_kernel::<f32>(&engine, Kernel::Rotate, &inputs, n);
+    }
+}
+
 /// Every set of a point kernel's inputs after the points broadcast, with
 /// the broadcast elements ordinary, one of them all zero (an invalid
 /// rotation) or one with a NaN: the kernels run one rotation with one

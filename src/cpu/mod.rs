@@ -254,11 +254,12 @@ fn run_twin<R: Real>(
     }
 }
 
-/// The CPU backend's worker threads: started at the first call that
-/// splits its elements, kept for the engine's life, so a call pays a
-/// wake-up (microseconds) instead of spawning threads (about 0.1 ms per
-/// call on the 2-core machines this was measured on). A job on `threads`
-/// threads is run by `threads - 1` workers and the calling thread.
+/// Worker threads (the CPU backend's, and the GPU backend's for its host
+/// copies): started at the first call that splits its work, kept for the
+/// engine's life, so a call pays a wake-up (microseconds) instead of
+/// spawning threads (about 0.1 ms per call on the 2-core machines this
+/// was measured on). A job on `threads` threads is run by `threads - 1`
+/// workers and the calling thread.
 pub(crate) struct Workers {
     threads: usize,
     /// `None` inside when the threads could not be started: then every
@@ -287,6 +288,41 @@ impl Workers {
                     .ok()
             })
             .as_ref()
+    }
+
+    /// The threads a job is split for (the calling thread included).
+    pub(crate) fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Runs `f` on each of `parts`: the pool's threads and the calling
+    /// thread take the next part, in order, each time they are done with
+    /// one, so a thread the machine slows down is left fewer of them. With
+    /// one thread, one part, or a pool that could not be started, the
+    /// calling thread runs them all.
+    pub(crate) fn run_parts<T: Send>(&self, parts: Vec<T>, f: impl Fn(T) + Sync) {
+        let pool = if self.threads > 1 && parts.len() > 1 {
+            self.pool()
+        } else {
+            None
+        };
+        let Some(pool) = pool else {
+            parts.into_iter().for_each(f);
+            return;
+        };
+        let queue = std::sync::Mutex::new(parts.into_iter());
+        let next = || queue.lock().unwrap_or_else(|e| e.into_inner()).next();
+        let take_parts = || {
+            while let Some(part) = next() {
+                f(part);
+            }
+        };
+        pool.in_place_scope(|s| {
+            for _ in 0..pool.current_num_threads() {
+                s.spawn(|_| take_parts());
+            }
+            take_parts();
+        });
     }
 }
 
@@ -319,10 +355,7 @@ pub(crate) fn run<R: Real>(
 ) {
     let n = status.len();
     let per = part_len(n, workers.map_or(1, |w| w.threads));
-    // A job split in parts has more than one thread (see part_len), so
-    // its pool has at least one worker.
-    let pool = workers.filter(|_| per < n).and_then(Workers::pool);
-    let Some(pool) = pool else {
+    let Some(workers) = workers.filter(|_| per < n) else {
         run_twin(flags, twin, spec, inputs, outputs, status, 0);
         return;
     };
@@ -346,19 +379,8 @@ pub(crate) fn run<R: Real>(
         parts.push((first, heads, st_head));
         first += take;
     }
-    // Each thread takes the next part when it is done with one, in order.
-    let queue = std::sync::Mutex::new(parts.into_iter());
-    let next = || queue.lock().unwrap_or_else(|e| e.into_inner()).next();
-    let take_parts = || {
-        while let Some((first, mut outs, st)) = next() {
-            run_twin(flags, twin, spec, inputs, &mut outs, st, first);
-        }
-    };
-    pool.in_place_scope(|s| {
-        for _ in 0..pool.current_num_threads() {
-            s.spawn(|_| take_parts());
-        }
-        take_parts();
+    workers.run_parts(parts, |(first, mut outs, st)| {
+        run_twin(flags, twin, spec, inputs, &mut outs, st, first)
     });
 }
 

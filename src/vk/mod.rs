@@ -561,8 +561,9 @@ struct State {
     record_pools: Vec<vk::DescriptorPool>,
     record_sets: HashMap<embed::RecordKey, vk::DescriptorSet>,
     /// Threads for host copies into and out of the slots (see
-    /// `copy_bytes`): `EngineConfig::thread_count`, at most 4.
-    copy_threads: usize,
+    /// `copy_bytes`): `EngineConfig::thread_count`, at most 4, kept for
+    /// the backend's life.
+    copy_workers: crate::cpu::Workers,
 }
 
 // SAFETY: the raw mapped pointers in `Buffer` are only dereferenced while
@@ -668,7 +669,7 @@ impl Gpu {
                 slots: Vec::new(),
                 record_pools: Vec::new(),
                 record_sets: HashMap::new(),
-                copy_threads: config.thread_count().min(4),
+                copy_workers: crate::cpu::Workers::new(config.thread_count().min(4)),
             };
             let gpu_err = |s: State, e: Error| {
                 destroy_state(&device.raw, s);
@@ -1707,7 +1708,7 @@ fn write_slot(state: &State, k: usize, bytes: &[u8]) {
     // engine's state mutex for the whole job), and the assert keeps the
     // slice inside it.
     let dst = unsafe { std::slice::from_raw_parts_mut(buf.ptr, bytes.len()) };
-    copy_bytes(bytes, dst, state.copy_threads);
+    copy_bytes(bytes, dst, &state.copy_workers);
 }
 
 /// Copies the start of slot `k`'s mapped memory into `out`.
@@ -1717,28 +1718,23 @@ fn read_slot(state: &State, k: usize, out: &mut [u8]) {
     // SAFETY: as in `write_slot`; the fence wait and the shader-to-host
     // barrier make the kernel's writes visible here.
     let src = unsafe { std::slice::from_raw_parts(buf.ptr, out.len()) };
-    copy_bytes(src, out, state.copy_threads);
+    copy_bytes(src, out, &state.copy_workers);
 }
 
-/// Copies `src` into `dst` (equal lengths), split over `threads` from
-/// 4 MiB on: one thread copies into and out of mapped memory at only
-/// 7-11 GB/s here, and the device is idle while the host copies.
-fn copy_bytes(src: &[u8], dst: &mut [u8], threads: usize) {
+/// Copies `src` into `dst` (equal lengths), split over `workers`' threads
+/// from 4 MiB on: one thread copies into and out of mapped memory at only
+/// 7-11 GB/s here, and the device is idle while the host copies. Two
+/// parts per thread, in whole cache lines.
+fn copy_bytes(src: &[u8], dst: &mut [u8], workers: &crate::cpu::Workers) {
     const SPLIT: usize = 4 << 20;
+    let threads = workers.threads();
     if src.len() < SPLIT || threads <= 1 {
         dst.copy_from_slice(src);
         return;
     }
-    let per = src.len().div_ceil(threads).next_multiple_of(64);
-    let mut parts = dst.chunks_mut(per).zip(src.chunks(per));
-    let (d0, c0) = parts.next().expect("src is not empty");
-    std::thread::scope(|s| {
-        for (d, c) in parts {
-            s.spawn(move || d.copy_from_slice(c));
-        }
-        // The calling thread copies the first part itself.
-        d0.copy_from_slice(c0);
-    });
+    let per = src.len().div_ceil(2 * threads).next_multiple_of(64);
+    let parts: Vec<(&mut [u8], &[u8])> = dst.chunks_mut(per).zip(src.chunks(per)).collect();
+    workers.run_parts(parts, |(d, c)| d.copy_from_slice(c));
 }
 
 /// Destroys a buffer and frees its memory.
@@ -1803,7 +1799,7 @@ fn empty_state() -> State {
         slots: Vec::new(),
         record_pools: Vec::new(),
         record_sets: HashMap::new(),
-        copy_threads: 1,
+        copy_workers: crate::cpu::Workers::new(1),
     }
 }
 
