@@ -303,6 +303,46 @@ fn outputs_are_never_clobbered() {
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
 }
 
+/// With `--status`, a job whose main output cannot be written leaves an
+/// existing status file as it was, with no temporary left: `random`
+/// stages both outputs (whole, synced) before renaming either; `rotate`
+/// (streamed) fails here before any work, and its own ordering of the two
+/// renames is tested in src/cli/stream.rs.
+#[test]
+fn a_failed_output_leaves_the_status_file_alone() {
+    let d = Dir::new("staged");
+    save(
+        &d.p("p.npy"),
+        &[3, 3],
+        &[1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+    );
+    // The output's folder does not exist, so its temporary cannot be made.
+    let missing = d.p("missing/out.npy");
+    for args in [
+        vec!["rotate", "-i", &d.p("p.npy"), "--quat", "0,0,0.6,0.8"],
+        vec!["random", "--n", "5"],
+    ] {
+        std::fs::write(d.p("st.npy"), b"precious").unwrap();
+        let status = d.p("st.npy");
+        let mut a = args.clone();
+        a.extend(["-o", &missing, "--status", &status, "--force"]);
+        let o = run(&a);
+        assert_eq!(code(&o), 4, "{}: {}", args[0], stderr(&o));
+        assert!(stderr(&o).contains("missing/out.npy"), "{}", stderr(&o));
+        assert_eq!(
+            std::fs::read(d.p("st.npy")).unwrap(),
+            b"precious",
+            "{}: the status file was replaced though the output failed",
+            args[0]
+        );
+        let names: Vec<String> = std::fs::read_dir(&d.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+    }
+}
+
 #[test]
 fn invalid_elements_strict_and_lenient() {
     let d = Dir::new("invalid");

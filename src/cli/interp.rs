@@ -331,10 +331,12 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
         if !matrix && common.scalar_first {
             io::to_scalar_first(&mut out);
         }
-        if let Some(sd) = paths.2 {
-            sd.write(shapes.1, st.bits())?;
-        }
-        paths.1.write(shapes.0, &out)
+        io::write_with_status(
+            paths.1,
+            shapes.0,
+            &out,
+            paths.2.as_ref().map(|sd| (sd, shapes.1, st.bits())),
+        )
     }
     let dims = (tracks, m, shared_at);
     let paths = (kt_path.as_str(), &dest, &status_dest);

@@ -557,17 +557,23 @@ impl Output {
         )
     }
 
-    /// Writes the array: to a temporary file beside the target, then
-    /// renamed over it, so the target is never partial.
-    pub fn write<T: Element>(&self, shape: &[usize], data: &[T]) -> Result<(), Failure> {
-        let fail = |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.path));
+    /// Writes the array to stdout for `-` (None), else to a temporary file
+    /// beside the target, synced unless `--no-sync`, that
+    /// [`Staged::commit`] renames over the target.
+    pub fn stage<T: Element>(
+        &self,
+        shape: &[usize],
+        data: &[T],
+    ) -> Result<Option<Staged>, Failure> {
         if self.path == "-" {
+            let fail =
+                |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.path));
             let stdout = std::io::stdout();
             let mut w = std::io::BufWriter::new(stdout.lock());
             npy::write(&mut w, shape, data).map_err(fail)?;
-            return w.flush().map_err(fail);
+            return w.flush().map(|()| None).map_err(fail);
         }
-        self.commit(|w| npy::write(w, shape, data)).map_err(fail)
+        self.stage_with(|w| npy::write(w, shape, data)).map(Some)
     }
 
     /// Writes `bytes` (a plot, a shader) the same way: to stdout for `-`,
@@ -581,40 +587,97 @@ impl Output {
                 .and_then(|()| out.flush())
                 .map_err(fail);
         }
-        self.commit(|w| w.write_all(bytes)).map_err(fail)
+        self.stage_with(|w| w.write_all(bytes))?.commit()
     }
 
-    /// Runs `fill` on a temporary file beside the target, then syncs it
-    /// (unless `--no-sync`), renames it over the target and syncs the
-    /// target's folder (unless `--no-sync`); on any error the temporary
-    /// is removed.
-    fn commit(
+    /// Runs `fill` on a temporary file beside the target and syncs it
+    /// (unless `--no-sync`); on any error the temporary is removed.
+    fn stage_with(
         &self,
         fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-    ) -> std::io::Result<()> {
+    ) -> Result<Staged, Failure> {
         let (tmp, target) = self.temporary();
-        let target = target.unwrap_or_default();
         super::interrupt::register(&tmp);
+        let staged = Staged {
+            tmp,
+            target: target.unwrap_or_default(),
+            sync: self.sync,
+            name: self.path.clone(),
+        };
         let result = (|| {
-            let f = std::fs::File::create(&tmp)?;
+            let f = std::fs::File::create(&staged.tmp)?;
             let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
             fill(&mut w)?;
             let f = w.into_inner().map_err(|e| e.into_error())?;
             if self.sync {
                 f.sync_all()?;
             }
-            super::interrupt::commit(&tmp, &target)?;
-            if self.sync {
-                super::stream::sync_folder_of(&target)?;
-            }
             Ok(())
         })();
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        super::interrupt::unregister(&tmp);
-        result
+        result.map_err(|e| staged.fail(e))?;
+        Ok(staged)
     }
+}
+
+/// An output written whole to its temporary file (and synced unless
+/// `--no-sync`) but not yet renamed over its target, so that a job's
+/// outputs can all be staged before any is renamed; dropped uncommitted,
+/// the temporary is removed.
+pub struct Staged {
+    tmp: PathBuf,
+    target: PathBuf,
+    sync: bool,
+    name: String,
+}
+
+impl Staged {
+    fn fail(&self, e: std::io::Error) -> Failure {
+        Failure::runtime(format!("cannot write {}: {e}", self.name))
+    }
+
+    /// Renames the file over its target, then syncs the target's folder
+    /// (unless `--no-sync`).
+    pub fn commit(self) -> Result<(), Failure> {
+        let result = super::interrupt::commit(&self.tmp, &self.target).and_then(|()| {
+            if self.sync {
+                super::stream::sync_folder_of(&self.target)
+            } else {
+                Ok(())
+            }
+        });
+        result.map_err(|e| self.fail(e))
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        // Renamed: nothing there any more; otherwise never left behind.
+        let _ = std::fs::remove_file(&self.tmp);
+        super::interrupt::unregister(&self.tmp);
+    }
+}
+
+/// Writes a job's array and, with `--status`, its status words: both
+/// staged (whole, and synced unless `--no-sync`) before either is
+/// renamed, so a failure leaves both targets as they were.
+pub fn write_with_status<T: Element>(
+    dest: &Output,
+    shape: &[usize],
+    data: &[T],
+    status: Option<(&Output, &[usize], &[u32])>,
+) -> Result<(), Failure> {
+    let staged_status = match status {
+        Some((o, st_shape, bits)) => o.stage(st_shape, bits)?,
+        None => None,
+    };
+    let staged = dest.stage(shape, data)?;
+    if let Some(s) = staged_status {
+        s.commit()?;
+    }
+    if let Some(s) = staged {
+        s.commit()?;
+    }
+    Ok(())
 }
 
 /// Output shape: `elem` with a leading N unless every input was bare.
@@ -705,19 +768,6 @@ pub fn element_bits(o: &Operand, i: usize) -> u32 {
             orient::cpu::rep::f64::rep_to_quat(flags, &e).1
         }),
     }
-}
-
-/// Writes `--status` if asked (uint32 per element).
-pub fn write_status(
-    bits: &[u32],
-    n: usize,
-    bare: bool,
-    out: &Option<Output>,
-) -> Result<(), Failure> {
-    if let Some(o) = out {
-        o.write(&out_shape(n, bare, &[]), bits)?;
-    }
-    Ok(())
 }
 
 /// ORs a stage's status into the job's (`into` has N entries; `other` has

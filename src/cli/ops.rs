@@ -212,8 +212,15 @@ fn finish<R: Real + Element>(
     if kind == Kind::Quat && common.scalar_first {
         io::to_scalar_first(&mut out);
     }
-    io::write_status(status.bits(), n, bare, status_dest)?;
-    dest.write(&io::out_shape(n, bare, kind.elem_shape()), &out)
+    let st_shape = io::out_shape(n, bare, &[]);
+    io::write_with_status(
+        dest,
+        &io::out_shape(n, bare, kind.elem_shape()),
+        &out,
+        status_dest
+            .as_ref()
+            .map(|o| (o, &st_shape[..], status.bits())),
+    )
 }
 
 /// Checks `-o` and `--status` against the inputs before any work is done.

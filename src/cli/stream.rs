@@ -570,7 +570,13 @@ where
     progress.clear();
     result?;
     tally.report(common);
-    // Both files are whole and synced before either is renamed.
+    commit_all(sink, status_sink)
+}
+
+/// Renames a job's output and status file into place, both prepared
+/// (whole, synced) before either is renamed, so a failure leaves both
+/// targets as they were.
+fn commit_all(mut sink: Sink, mut status_sink: Option<Sink>) -> Result<(), Failure> {
     if let Some(s) = status_sink.as_mut() {
         s.prepare()?;
     }
@@ -583,7 +589,7 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::{Flusher, Output, Sink, FLUSH_FROM};
+    use super::{commit_all, Flusher, Output, Sink, FLUSH_FROM};
     use orient::npy;
 
     /// A large output gets its background flusher once it passes
@@ -686,6 +692,34 @@ mod tests {
             std::fs::read_dir(&dir).unwrap().count(),
             0,
             "something was left"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A status file and an output whose background sync failed: neither
+    /// target is replaced (the status file is prepared, not renamed,
+    /// before the output fails).
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_failed_output_leaves_its_status_target_alone() {
+        let (dir, mut sink) = sink_in("flush-pair", 4);
+        sink.write(&[1.0f32, 2.0, 3.0, 4.0]).unwrap();
+        let flusher = Flusher::start(&unsyncable()).unwrap();
+        flusher.kick();
+        sink.flusher = Some(flusher);
+        sink.flush_tried = true;
+        let st_path = dir.join("st.npy");
+        std::fs::write(&st_path, b"precious").unwrap();
+        let st_out = Output::check(st_path.to_str().unwrap(), &[], true).unwrap();
+        let mut st_sink = Sink::create(&st_out, &[4], npy::Dtype::U32).unwrap();
+        st_sink.write(&[0u32; 4]).unwrap();
+        assert!(commit_all(sink, Some(st_sink)).is_err());
+        assert_eq!(std::fs::read(&st_path).unwrap(), b"precious");
+        assert!(!dir.join("out.npy").exists());
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "a temporary was left"
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
