@@ -702,15 +702,22 @@ pub fn header(shape: &[usize], dtype: Dtype) -> Vec<u8> {
 
 /// Writes `data` as a `.npy` array of `shape` (little-endian, C order).
 pub fn write<T: Element>(w: &mut impl Write, shape: &[usize], data: &[T]) -> std::io::Result<()> {
-    let count: usize = shape.iter().product();
-    if count != data.len() {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("shape {shape:?} holds {count} values, got {}", data.len()),
-        ));
-    }
+    check_count(shape, data.len())?;
     w.write_all(&header(shape, T::DTYPE))?;
     write_values(w, data)
+}
+
+/// Whether `shape` holds `len` values (an `InvalidInput` error naming
+/// both if not), as [`write()`] checks before writing anything.
+pub fn check_count(shape: &[usize], len: usize) -> std::io::Result<()> {
+    let count: usize = shape.iter().product();
+    if count != len {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("shape {shape:?} holds {count} values, got {len}"),
+        ));
+    }
+    Ok(())
 }
 
 /// Writes values little-endian, as the data after a [`header`] (for

@@ -558,8 +558,9 @@ impl Output {
     }
 
     /// Writes the array to stdout for `-` (None), else to a temporary file
-    /// beside the target, synced unless `--no-sync`, that
-    /// [`Staged::commit`] renames over the target.
+    /// beside the target, synced unless `--no-sync` (a large one in the
+    /// background while it is written), that [`Staged::commit`] renames
+    /// over the target.
     pub fn stage<T: Element>(
         &self,
         shape: &[usize],
@@ -573,7 +574,21 @@ impl Output {
             npy::write(&mut w, shape, data).map_err(fail)?;
             return w.flush().map(|()| None).map_err(fail);
         }
-        self.stage_with(|w| npy::write(w, shape, data)).map(Some)
+        // In parts, so that a large output is synced in the background
+        // while the rest is written (stream.rs: Background).
+        const PART: usize = 1 << 20;
+        let mut background = super::stream::Background::new(self.sync);
+        self.stage_with(|w| {
+            npy::check_count(shape, data.len())?;
+            w.write_all(&npy::header(shape, T::DTYPE))?;
+            for part in data.chunks(PART) {
+                npy::write_values(w, part)?;
+                background.wrote(w.get_ref(), std::mem::size_of_val(part) as u64)?;
+            }
+            w.flush()?;
+            background.finish()
+        })
+        .map(Some)
     }
 
     /// Writes `bytes` (a plot, a shader) the same way: to stdout for `-`,
@@ -776,5 +791,43 @@ pub fn merge(into: &mut [u32], other: &Status) {
     match other.bits() {
         [one] => into.iter_mut().for_each(|b| *b |= one),
         bits => into.iter_mut().zip(bits).for_each(|(a, b)| *a |= b),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Output;
+    use orient::npy;
+
+    /// A whole array written in parts (several, the last one short, with
+    /// the background sync running past 8 MiB) reads back whole and in
+    /// order, synced or not, with no temporary left beside it.
+    #[test]
+    fn staged_arrays_are_written_whole() {
+        for sync in [true, false] {
+            let dir =
+                std::env::temp_dir().join(format!("orient-stage-{}-{sync}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            let path = dir.join("a.npy");
+            let out = Output::check(path.to_str().unwrap(), &[], true)
+                .unwrap()
+                .synced(sync);
+            let n = 3 * (1 << 20) + 7;
+            let data: Vec<f32> = (0..n).map(|i| i as f32).collect();
+            out.stage(&[n], &data).unwrap().unwrap().commit().unwrap();
+            let back = npy::read_path(path.to_str().unwrap()).unwrap();
+            assert_eq!(back.shape, [n]);
+            let npy::Data::F32(values) = back.data else {
+                panic!("not float32");
+            };
+            assert!(values == data, "sync {sync}: the file differs");
+            assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+            std::fs::remove_dir_all(&dir).unwrap();
+            // A shape that does not hold the values is refused, nothing left.
+            std::fs::create_dir_all(&dir).unwrap();
+            assert!(out.stage(&[n + 1], &data).is_err());
+            assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
     }
 }

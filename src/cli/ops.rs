@@ -774,8 +774,7 @@ pub fn random(mut args: Args) -> Result<(), Failure> {
         dest: &Output,
         status_dest: &Option<Output>,
     ) -> Result<(), Failure> {
-        let mut rng = super::rng::Rng::new(seed);
-        let mut q: Vec<R> = (0..n).flat_map(|_| rng.quat()).map(R::from_f64).collect();
+        let mut q: Vec<R> = super::rng::quats(n, seed);
         canonicalize(&mut q);
         let mut status = vec![0u32; n];
         let out = from_quat(engine, kind, q, common, &mut status)?;

@@ -108,6 +108,60 @@ impl Flusher {
     }
 }
 
+/// The background syncing of one output file while it is written: a
+/// [`Flusher`] from [`FLUSH_FROM`] bytes on, for outputs that are synced
+/// at all (a file target, not `--no-sync`). Where the thread cannot be
+/// started (no descriptor or thread to spare), the final sync does all
+/// the work, as for a small output.
+pub(super) struct Background {
+    on: bool,
+    written: u64,
+    flusher: Option<Flusher>,
+    tried: bool,
+}
+
+impl Background {
+    /// Background syncing for an output that is synced (`on`), else none.
+    pub(super) fn new(on: bool) -> Background {
+        Background {
+            on,
+            written: 0,
+            flusher: None,
+            tried: false,
+        }
+    }
+
+    /// Notes `bytes` more handed to `file`: starts the flusher once the
+    /// output reaches [`FLUSH_FROM`], else asks it for another sync; the
+    /// error of a flusher that has stopped on one.
+    pub(super) fn wrote(&mut self, file: &File, bytes: u64) -> std::io::Result<()> {
+        self.written += bytes;
+        if let Some(f) = &self.flusher {
+            if !f.kick() {
+                let stopped = self.flusher.take().map(Flusher::finish);
+                return Err(stopped
+                    .and_then(|r| r.err())
+                    .unwrap_or_else(|| std::io::Error::other("the flush thread stopped")));
+            }
+        } else if self.on && !self.tried && self.written >= FLUSH_FROM {
+            self.tried = true;
+            if let Ok(f) = Flusher::start(file) {
+                f.kick();
+                self.flusher = Some(f);
+            }
+        }
+        Ok(())
+    }
+
+    /// Stops the flusher after its last sync; its error, if any.
+    pub(super) fn finish(&mut self) -> std::io::Result<()> {
+        match self.flusher.take() {
+            Some(f) => f.finish(),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Syncs the folder holding `path`, so that a rename into it outlasts a
 /// crash of the machine too.
 pub(super) fn sync_folder_of(path: &Path) -> std::io::Result<()> {
@@ -134,14 +188,9 @@ pub struct Sink {
     /// The finished file, after [`Sink::prepare`].
     ready: Option<File>,
     name: String,
-    /// Bytes of values written so far.
-    written: u64,
-    /// Runs from [`FLUSH_FROM`] bytes on (files only: the spill file for
-    /// stdout is never synced).
-    flusher: Option<Flusher>,
-    /// Whether a flusher was started (or failed to start: then the final
-    /// sync does all the work, as for a small output).
-    flush_tried: bool,
+    /// The file's syncing while it is written (files only: the spill file
+    /// for stdout is never synced).
+    background: Background,
     /// Whether the file is synced before its rename (not `--no-sync`).
     sync: bool,
 }
@@ -157,15 +206,14 @@ impl Sink {
         let (tmp, target) = out.temporary();
         let name = out.path().to_string();
         super::interrupt::register(&tmp);
+        let background = Background::new(out.sync() && target.is_some());
         let mut sink = Sink {
             tmp,
             target,
             writer: None,
             ready: None,
             name,
-            written: 0,
-            flusher: None,
-            flush_tried: false,
+            background,
             sync: out.sync(),
         };
         let f = std::fs::OpenOptions::new()
@@ -194,27 +242,10 @@ impl Sink {
             ));
         };
         npy::write_values(w, data).map_err(|e| write_failure(name, e))?;
-        self.written += std::mem::size_of_val(data) as u64;
-        if let Some(f) = &self.flusher {
-            if !f.kick() {
-                let e = self.flusher.take().map(Flusher::finish);
-                let e = e.and_then(|r| r.err());
-                let e = e.unwrap_or_else(|| std::io::Error::other("the flush thread stopped"));
-                return Err(write_failure(name, e));
-            }
-        } else if self.sync
-            && self.target.is_some()
-            && !self.flush_tried
-            && self.written >= FLUSH_FROM
-        {
-            self.flush_tried = true;
-            // Without the thread (no descriptor or thread to spare) the
-            // final sync does the whole work, as for a small output.
-            if let Ok(f) = Flusher::start(w.get_ref()) {
-                f.kick();
-                self.flusher = Some(f);
-            }
-        }
+        let bytes = std::mem::size_of_val(data) as u64;
+        self.background
+            .wrote(w.get_ref(), bytes)
+            .map_err(|e| write_failure(name, e))?;
         Ok(())
     }
 
@@ -231,9 +262,7 @@ impl Sink {
         })?;
         let result = (|| {
             let f = w.into_inner().map_err(|e| e.into_error())?;
-            if let Some(flusher) = self.flusher.take() {
-                flusher.finish()?;
-            }
+            self.background.finish()?;
             if self.sync && self.target.is_some() {
                 f.sync_all()?;
             }
@@ -615,7 +644,7 @@ mod tests {
                 expected.extend_from_slice(&data);
                 let passed = sync && ((k + 1) * chunk * 4) as u64 >= FLUSH_FROM;
                 assert_eq!(
-                    sink.flusher.is_some(),
+                    sink.background.flusher.is_some(),
                     passed,
                     "sync {sync}, after chunk {k}"
                 );
@@ -682,8 +711,8 @@ mod tests {
         sink.write(&[1.0f32, 2.0, 3.0, 4.0]).unwrap();
         let flusher = Flusher::start(&unsyncable()).unwrap();
         flusher.kick();
-        sink.flusher = Some(flusher);
-        sink.flush_tried = true;
+        sink.background.flusher = Some(flusher);
+        sink.background.tried = true;
         let e = sink
             .commit()
             .expect_err("the flusher's error must fail the commit");
@@ -706,8 +735,8 @@ mod tests {
         sink.write(&[1.0f32, 2.0, 3.0, 4.0]).unwrap();
         let flusher = Flusher::start(&unsyncable()).unwrap();
         flusher.kick();
-        sink.flusher = Some(flusher);
-        sink.flush_tried = true;
+        sink.background.flusher = Some(flusher);
+        sink.background.tried = true;
         let st_path = dir.join("st.npy");
         std::fs::write(&st_path, b"precious").unwrap();
         let st_out = Output::check(st_path.to_str().unwrap(), &[], true).unwrap();
@@ -732,8 +761,8 @@ mod tests {
         let (dir, mut sink) = sink_in("flush-write", 1 << 20);
         let flusher = Flusher::start(&unsyncable()).unwrap();
         flusher.kick();
-        sink.flusher = Some(flusher);
-        sink.flush_tried = true;
+        sink.background.flusher = Some(flusher);
+        sink.background.tried = true;
         let start = std::time::Instant::now();
         let failed = loop {
             if let Err(e) = sink.write(&[0.0f32]) {
