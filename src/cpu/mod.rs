@@ -354,7 +354,7 @@ pub(crate) fn run<R: Real>(
     workers: Option<&Workers>,
 ) {
     let n = status.len();
-    let per = part_len(n, workers.map_or(1, |w| w.threads));
+    let per = part_len(n, workers.map_or(1, Workers::threads));
     let Some(workers) = workers.filter(|_| per < n) else {
         run_twin(flags, twin, spec, inputs, outputs, status, 0);
         return;
