@@ -40,14 +40,14 @@ pub fn install() {
 }
 
 /// Registers a temporary file to delete on interrupt.
-pub fn register(path: &Path) {
+fn register(path: &Path) {
     if let Ok(mut p) = PENDING.lock() {
         p.files.push(path.to_path_buf());
     }
 }
 
 /// Unregisters a temporary file (removed, or copied to stdout).
-pub fn unregister(path: &Path) {
+fn unregister(path: &Path) {
     if let Ok(mut p) = PENDING.lock() {
         p.files.retain(|q| q != path);
     }
@@ -57,7 +57,7 @@ pub fn unregister(path: &Path) {
 /// step for the handler: an interrupt sees either the temporary pending
 /// (removed, target untouched) or the output in place, never the output
 /// renamed but reported as not written.
-pub fn commit(tmp: &Path, target: &Path) -> std::io::Result<()> {
+fn commit(tmp: &Path, target: &Path) -> std::io::Result<()> {
     let mut p = PENDING.lock().unwrap_or_else(|e| e.into_inner());
     let r = std::fs::rename(tmp, target);
     p.files.retain(|q| q != tmp);
@@ -65,4 +65,52 @@ pub fn commit(tmp: &Path, target: &Path) -> std::io::Result<()> {
         p.committed = true;
     }
     r
+}
+
+/// A temporary output file, registered for the handler from creation to
+/// drop. Dropped, it is removed and unregistered (once renamed into place
+/// there is nothing left to remove), so an output that fails or is
+/// abandoned never leaves it behind.
+pub struct Temporary(PathBuf);
+
+impl Temporary {
+    /// Registers `path` (the file is created by the caller).
+    pub fn new(path: PathBuf) -> Temporary {
+        register(&path);
+        Temporary(path)
+    }
+
+    /// The temporary file's path.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+
+    /// Renames the file over `target` (see [`commit`]), then, when `sync`,
+    /// syncs the target's folder, so that the rename outlasts a crash of
+    /// the machine too.
+    pub fn rename_over(&self, target: &Path, sync: bool) -> std::io::Result<()> {
+        commit(&self.0, target)?;
+        if !sync {
+            return Ok(());
+        }
+        let dir = target
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        std::fs::File::open(dir)
+            .and_then(|d| d.sync_all())
+            .map_err(|e| {
+                std::io::Error::new(
+                    e.kind(),
+                    format!("renamed into place, but its folder could not be synced: {e}"),
+                )
+            })
+    }
+}
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+        unregister(&self.0);
+    }
 }

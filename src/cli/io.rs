@@ -5,6 +5,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::interrupt::Temporary;
 use super::{Args, Failure};
 use orient::npy::{self, shape_text, Data, Element};
 use orient::rep::{ConvertOptions, EulerSeq, Orthonormalize, Rep};
@@ -567,8 +568,7 @@ impl Output {
         data: &[T],
     ) -> Result<Option<Staged>, Failure> {
         if self.path == "-" {
-            let fail =
-                |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.path));
+            let fail = |e| write_failure(&self.path, e);
             let stdout = std::io::stdout();
             let mut w = std::io::BufWriter::new(stdout.lock());
             npy::write(&mut w, shape, data).map_err(fail)?;
@@ -594,7 +594,7 @@ impl Output {
     /// Writes `bytes` (a plot, a shader) the same way: to stdout for `-`,
     /// else a temporary file beside the target, renamed over it.
     pub fn write_bytes(&self, bytes: &[u8]) -> Result<(), Failure> {
-        let fail = |e: std::io::Error| Failure::runtime(format!("cannot write {}: {e}", self.path));
+        let fail = |e| write_failure(&self.path, e);
         if self.path == "-" {
             let mut out = std::io::stdout().lock();
             return out
@@ -612,15 +612,14 @@ impl Output {
         fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
     ) -> Result<Staged, Failure> {
         let (tmp, target) = self.temporary();
-        super::interrupt::register(&tmp);
         let staged = Staged {
-            tmp,
+            tmp: Temporary::new(tmp),
             target: target.unwrap_or_default(),
             sync: self.sync,
             name: self.path.clone(),
         };
         let result = (|| {
-            let f = std::fs::File::create(&staged.tmp)?;
+            let f = std::fs::File::create(staged.tmp.path())?;
             let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
             fill(&mut w)?;
             let f = w.into_inner().map_err(|e| e.into_error())?;
@@ -629,7 +628,7 @@ impl Output {
             }
             Ok(())
         })();
-        result.map_err(|e| staged.fail(e))?;
+        result.map_err(|e| write_failure(&staged.name, e))?;
         Ok(staged)
     }
 }
@@ -639,37 +638,25 @@ impl Output {
 /// outputs can all be staged before any is renamed; dropped uncommitted,
 /// the temporary is removed.
 pub struct Staged {
-    tmp: PathBuf,
+    tmp: Temporary,
     target: PathBuf,
     sync: bool,
     name: String,
 }
 
 impl Staged {
-    fn fail(&self, e: std::io::Error) -> Failure {
-        Failure::runtime(format!("cannot write {}: {e}", self.name))
-    }
-
     /// Renames the file over its target, then syncs the target's folder
     /// (unless `--no-sync`).
     pub fn commit(self) -> Result<(), Failure> {
-        let result = super::interrupt::commit(&self.tmp, &self.target).and_then(|()| {
-            if self.sync {
-                super::stream::sync_folder_of(&self.target)
-            } else {
-                Ok(())
-            }
-        });
-        result.map_err(|e| self.fail(e))
+        self.tmp
+            .rename_over(&self.target, self.sync)
+            .map_err(|e| write_failure(&self.name, e))
     }
 }
 
-impl Drop for Staged {
-    fn drop(&mut self) {
-        // Renamed: nothing there any more; otherwise never left behind.
-        let _ = std::fs::remove_file(&self.tmp);
-        super::interrupt::unregister(&self.tmp);
-    }
+/// The error for a failed write of the output named `name`.
+pub fn write_failure(name: &str, e: std::io::Error) -> Failure {
+    Failure::runtime(format!("cannot write {name}: {e}"))
 }
 
 /// Writes a job's array and, with `--status`, its status words: both
@@ -795,9 +782,26 @@ pub fn merge(into: &mut [u32], other: &Status) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::Output;
     use orient::npy;
+
+    /// An empty folder of this process's own for a test's files.
+    pub fn scratch_folder(tag: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("orient-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// The shape and values of the float32 `.npy` at `path`.
+    pub fn read_f32(path: &std::path::Path) -> (Vec<usize>, Vec<f32>) {
+        let a = npy::read_path(path.to_str().unwrap()).unwrap();
+        let npy::Data::F32(values) = a.data else {
+            panic!("{} is not float32", path.display());
+        };
+        (a.shape, values)
+    }
 
     /// A whole array written in parts (several, the last one short, with
     /// the background sync running past 8 MiB) reads back whole and in
@@ -805,9 +809,7 @@ mod tests {
     #[test]
     fn staged_arrays_are_written_whole() {
         for sync in [true, false] {
-            let dir =
-                std::env::temp_dir().join(format!("orient-stage-{}-{sync}", std::process::id()));
-            std::fs::create_dir_all(&dir).unwrap();
+            let dir = scratch_folder(&format!("stage-{sync}"));
             let path = dir.join("a.npy");
             let out = Output::check(path.to_str().unwrap(), &[], true)
                 .unwrap()
@@ -815,16 +817,12 @@ mod tests {
             let n = 3 * (1 << 20) + 7;
             let data: Vec<f32> = (0..n).map(|i| i as f32).collect();
             out.stage(&[n], &data).unwrap().unwrap().commit().unwrap();
-            let back = npy::read_path(path.to_str().unwrap()).unwrap();
-            assert_eq!(back.shape, [n]);
-            let npy::Data::F32(values) = back.data else {
-                panic!("not float32");
-            };
+            let (shape, values) = read_f32(&path);
+            assert_eq!(shape, [n]);
             assert!(values == data, "sync {sync}: the file differs");
             assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
-            std::fs::remove_dir_all(&dir).unwrap();
+            std::fs::remove_file(&path).unwrap();
             // A shape that does not hold the values is refused, nothing left.
-            std::fs::create_dir_all(&dir).unwrap();
             assert!(out.stage(&[n + 1], &data).is_err());
             assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
             std::fs::remove_dir_all(&dir).unwrap();

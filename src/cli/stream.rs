@@ -18,11 +18,12 @@
 
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Seek, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
 use std::time::{Duration, Instant};
 
-use super::io::{self, Common, Kind, Operand, Output};
+use super::interrupt::Temporary;
+use super::io::{self, write_failure, Common, Kind, Operand, Output};
 use super::Failure;
 use orient::npy::{self, Element};
 use orient::status;
@@ -162,26 +163,11 @@ impl Background {
     }
 }
 
-/// Syncs the folder holding `path`, so that a rename into it outlasts a
-/// crash of the machine too.
-pub(super) fn sync_folder_of(path: &Path) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    File::open(dir).and_then(|d| d.sync_all()).map_err(|e| {
-        std::io::Error::new(
-            e.kind(),
-            format!("renamed into place, but its folder could not be synced: {e}"),
-        )
-    })
-}
-
 /// An output being written a chunk at a time into a temporary file; the
 /// file is removed unless [`Sink::commit`] renames it over the target (or
 /// copies it to stdout).
 pub struct Sink {
-    tmp: PathBuf,
+    tmp: Temporary,
     /// None: stdout.
     target: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
@@ -195,20 +181,14 @@ pub struct Sink {
     sync: bool,
 }
 
-/// The error for a failed write of the output named `name`.
-fn write_failure(name: &str, e: std::io::Error) -> Failure {
-    Failure::runtime(format!("cannot write {name}: {e}"))
-}
-
 impl Sink {
     /// Creates the temporary file for `out` and writes the header.
     pub fn create(out: &Output, shape: &[usize], dtype: npy::Dtype) -> Result<Sink, Failure> {
         let (tmp, target) = out.temporary();
         let name = out.path().to_string();
-        super::interrupt::register(&tmp);
         let background = Background::new(out.sync() && target.is_some());
         let mut sink = Sink {
-            tmp,
+            tmp: Temporary::new(tmp),
             target,
             writer: None,
             ready: None,
@@ -221,7 +201,7 @@ impl Sink {
             .write(true)
             .create(true)
             .truncate(true)
-            .open(&sink.tmp)
+            .open(sink.tmp.path())
             .map_err(|e| write_failure(&sink.name, e))?;
         let mut w = BufWriter::with_capacity(1 << 20, f);
         w.write_all(&npy::header(shape, dtype))
@@ -279,13 +259,7 @@ impl Sink {
         self.prepare()?;
         let mut f = self.ready.take().expect("prepared above");
         let result = match &self.target {
-            Some(t) => super::interrupt::commit(&self.tmp, t).and_then(|()| {
-                if self.sync {
-                    sync_folder_of(t)
-                } else {
-                    Ok(())
-                }
-            }),
+            Some(t) => self.tmp.rename_over(t, self.sync),
             None => (|| {
                 f.rewind()?;
                 let stdout = std::io::stdout();
@@ -295,14 +269,6 @@ impl Sink {
             })(),
         };
         result.map_err(|e| write_failure(&self.name, e))
-    }
-}
-
-impl Drop for Sink {
-    fn drop(&mut self) {
-        // Renamed: nothing there any more; otherwise never left behind.
-        let _ = std::fs::remove_file(&self.tmp);
-        super::interrupt::unregister(&self.tmp);
     }
 }
 
@@ -619,6 +585,7 @@ fn commit_all(mut sink: Sink, mut status_sink: Option<Sink>) -> Result<(), Failu
 #[cfg(test)]
 mod tests {
     use super::{commit_all, Flusher, Output, Sink, FLUSH_FROM};
+    use crate::cli::io::tests::{read_f32, scratch_folder};
     use orient::npy;
 
     /// A large output gets its background flusher once it passes
@@ -627,9 +594,7 @@ mod tests {
     #[test]
     fn large_output_is_flushed_while_written() {
         for sync in [true, false] {
-            let dir =
-                std::env::temp_dir().join(format!("orient-flush-{}-{sync}", std::process::id()));
-            std::fs::create_dir_all(&dir).unwrap();
+            let dir = scratch_folder(&format!("flush-{sync}"));
             let path = dir.join("out.npy");
             let out = Output::check(path.to_str().unwrap(), &[], true)
                 .unwrap()
@@ -650,11 +615,8 @@ mod tests {
                 );
             }
             sink.commit().unwrap();
-            let back = npy::read_path(path.to_str().unwrap()).unwrap();
-            assert_eq!(back.shape, [chunks * chunk]);
-            let npy::Data::F32(values) = back.data else {
-                panic!("the output is not float32");
-            };
+            let (shape, values) = read_f32(&path);
+            assert_eq!(shape, [chunks * chunk]);
             assert!(
                 values == expected,
                 "sync {sync}: the file differs from what was written"
@@ -671,8 +633,7 @@ mod tests {
 
     /// A sink in a fresh folder of its own, for the tests below.
     fn sink_in(tag: &str, values: usize) -> (std::path::PathBuf, Sink) {
-        let dir = std::env::temp_dir().join(format!("orient-{tag}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch_folder(tag);
         let path = dir.join("out.npy");
         let out = Output::check(path.to_str().unwrap(), &[], true).unwrap();
         (dir, Sink::create(&out, &[values], npy::Dtype::F32).unwrap())
@@ -686,6 +647,16 @@ mod tests {
             .write(true)
             .open("/dev/null")
             .unwrap()
+    }
+
+    /// Gives `sink` a flusher whose syncs fail (on [`unsyncable`]),
+    /// already kicked.
+    #[cfg(target_os = "linux")]
+    fn fail_its_syncs(sink: &mut Sink) {
+        let flusher = Flusher::start(&unsyncable()).unwrap();
+        flusher.kick();
+        sink.background.flusher = Some(flusher);
+        sink.background.tried = true;
     }
 
     /// A sync that fails in the flusher (here: /dev/null, which cannot be
@@ -709,10 +680,7 @@ mod tests {
     fn a_failed_background_sync_fails_the_commit() {
         let (dir, mut sink) = sink_in("flush-commit", 4);
         sink.write(&[1.0f32, 2.0, 3.0, 4.0]).unwrap();
-        let flusher = Flusher::start(&unsyncable()).unwrap();
-        flusher.kick();
-        sink.background.flusher = Some(flusher);
-        sink.background.tried = true;
+        fail_its_syncs(&mut sink);
         let e = sink
             .commit()
             .expect_err("the flusher's error must fail the commit");
@@ -733,10 +701,7 @@ mod tests {
     fn a_failed_output_leaves_its_status_target_alone() {
         let (dir, mut sink) = sink_in("flush-pair", 4);
         sink.write(&[1.0f32, 2.0, 3.0, 4.0]).unwrap();
-        let flusher = Flusher::start(&unsyncable()).unwrap();
-        flusher.kick();
-        sink.background.flusher = Some(flusher);
-        sink.background.tried = true;
+        fail_its_syncs(&mut sink);
         let st_path = dir.join("st.npy");
         std::fs::write(&st_path, b"precious").unwrap();
         let st_out = Output::check(st_path.to_str().unwrap(), &[], true).unwrap();
@@ -759,10 +724,7 @@ mod tests {
     #[test]
     fn a_failed_background_sync_fails_the_next_write() {
         let (dir, mut sink) = sink_in("flush-write", 1 << 20);
-        let flusher = Flusher::start(&unsyncable()).unwrap();
-        flusher.kick();
-        sink.background.flusher = Some(flusher);
-        sink.background.tried = true;
+        fail_its_syncs(&mut sink);
         let start = std::time::Instant::now();
         let failed = loop {
             if let Err(e) = sink.write(&[0.0f32]) {
