@@ -161,19 +161,33 @@ pub struct Array {
     pub data: Data,
 }
 
-/// Reads and parses the `.npy` file at `path` (`-` reads stdin whole).
+/// Reads and parses the `.npy` file at `path` (`-` reads stdin whole, as
+/// any [stream](is_stream)).
 /// A file's header is checked against its size before any data is read.
 pub fn read_path(path: &str) -> Result<Array, NpyError> {
     let io = |error| NpyError::Io {
         source_name: path.to_string(),
         error,
     };
-    if path != "-" {
+    if !is_stream(path) {
         return NpyFile::open(path)?.read_all();
     }
     let mut bytes = Vec::new();
-    std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut bytes).map_err(io)?;
+    if path == "-" {
+        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut bytes).map_err(io)?;
+    } else {
+        std::io::Read::read_to_end(&mut std::fs::File::open(path).map_err(io)?, &mut bytes)
+            .map_err(io)?;
+    }
     parse(&bytes, path)
+}
+
+/// Whether `path` is read as a stream, whole, in order and once: `-`
+/// (stdin) or a file that is not a regular one (a pipe, `/dev/stdin`,
+/// a shell's process substitution), which has no size to check a header
+/// against and cannot be read at offsets.
+pub fn is_stream(path: &str) -> bool {
+    path == "-" || std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
 }
 
 /// Where an array's values lie in its file, from the header: everything
@@ -449,6 +463,15 @@ impl NpyFile {
         };
         // Every value is overwritten: keep the old ones, only add.
         out.truncate(count * w);
+        out.try_reserve_exact(count * w - out.len()).map_err(|_| {
+            io(std::io::Error::new(
+                std::io::ErrorKind::OutOfMemory,
+                format!(
+                    "out of memory: {} values of {size} bytes do not fit",
+                    count * w
+                ),
+            ))
+        })?;
         out.resize(count * w, T::default());
         if !l.fortran || l.shape.len() < 2 {
             let off = l.data_offset + (start * w * size) as u64;

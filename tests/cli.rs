@@ -866,3 +866,233 @@ fn interrupt_never_leaves_partial_output() {
         }
     }
 }
+
+/// An output named by another spelling, a link or a device: `--status`
+/// and `-o` naming one file by two spellings, or `-o` a hard link to an
+/// input, are refused; a dangling symbolic link is not replaced; a link
+/// to a file is kept and its target replaced, with the target's
+/// permissions; a named pipe (as `/dev/null` or `/dev/stdout` would be)
+/// is written through, never replaced; a file name near the 255-byte
+/// limit still gets its temporary file.
+#[test]
+fn outputs_by_other_spellings_links_and_pipes() {
+    use std::os::unix::fs::{FileTypeExt, PermissionsExt};
+    let d = Dir::new("spellings");
+    save(
+        &d.p("q.npy"),
+        &[2, 4],
+        &[0.0f32, 0.0, 0.0, 2.0, 0.0, 3.0, 0.0, 0.0],
+    );
+    let normalized = vec![0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0];
+    let q = d.p("q.npy");
+    let dotted = format!("{}/./o.npy", d.0.display());
+    let o = run(&[
+        "normalize",
+        "-i",
+        &q,
+        "-o",
+        &d.p("o.npy"),
+        "--status",
+        &dotted,
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("same file"), "{}", stderr(&o));
+    std::fs::hard_link(&q, d.p("h.npy")).unwrap();
+    let o = run(&["normalize", "-i", &q, "-o", &d.p("h.npy"), "--force"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("also an input"), "{}", stderr(&o));
+    std::os::unix::fs::symlink("nowhere.npy", d.p("dangling.npy")).unwrap();
+    let dangling = d.p("dangling.npy");
+    for force in [&[][..], &["--force"][..]] {
+        let o = run(&[&["normalize", "-i", &q, "-o", &dangling][..], force].concat());
+        assert_eq!(code(&o), 2, "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("symbolic link to nothing"),
+            "{}",
+            stderr(&o)
+        );
+        let kind = std::fs::symlink_metadata(d.p("dangling.npy")).unwrap();
+        assert!(kind.file_type().is_symlink());
+    }
+    std::fs::write(d.p("target.npy"), b"old").unwrap();
+    std::fs::set_permissions(d.p("target.npy"), std::fs::Permissions::from_mode(0o600)).unwrap();
+    std::os::unix::fs::symlink("target.npy", d.p("link.npy")).unwrap();
+    ok(&[
+        "normalize",
+        "-i",
+        &q,
+        "-o",
+        &d.p("link.npy"),
+        "--force",
+        "--quiet",
+    ]);
+    let link = std::fs::symlink_metadata(d.p("link.npy")).unwrap();
+    assert!(link.file_type().is_symlink(), "the link is kept");
+    assert_eq!(load(&d.p("target.npy")).data.to_f64(), normalized);
+    let mode = std::fs::metadata(d.p("target.npy"))
+        .unwrap()
+        .permissions()
+        .mode();
+    assert_eq!(
+        mode & 0o777,
+        0o600,
+        "the replaced file's permissions are kept"
+    );
+    // A named pipe: written through (no --force needed: nothing is replaced).
+    let fifo = d.p("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    ok(&["normalize", "-i", &q, "-o", &fifo, "--quiet"]);
+    let bytes = reader.join().unwrap();
+    assert_eq!(
+        npy::parse(&bytes, "pipe").unwrap().data.to_f64(),
+        normalized
+    );
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    let long = d.p(&format!("{}.npy", "a".repeat(250)));
+    ok(&["normalize", "-i", &q, "-o", &long, "--quiet"]);
+    assert_eq!(load(&long).data.to_f64(), normalized);
+    let names = d.names();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}
+
+/// Inputs that are streams: `/dev/stdin` and a named pipe are read whole,
+/// like `-`; stdin named for two inputs is refused before any work.
+#[test]
+fn inputs_from_pipes() {
+    use std::io::Write as _;
+    let d = Dir::new("pipes");
+    save(
+        &d.p("q.npy"),
+        &[2, 4],
+        &[0.0f32, 0.0, 0.0, 2.0, 0.0, 3.0, 0.0, 0.0],
+    );
+    let bytes = std::fs::read(d.p("q.npy")).unwrap();
+    let normalized = vec![0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0];
+    let mut child = bin()
+        .args([
+            "normalize",
+            "-i",
+            "/dev/stdin",
+            "-o",
+            &d.p("a.npy"),
+            "--quiet",
+        ])
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(&bytes).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(load(&d.p("a.npy")).data.to_f64(), normalized);
+    let fifo = d.p("in-pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let writer = {
+        let (fifo, bytes) = (fifo.clone(), bytes.clone());
+        std::thread::spawn(move || std::fs::write(fifo, bytes).unwrap())
+    };
+    ok(&["normalize", "-i", &fifo, "-o", &d.p("b.npy"), "--quiet"]);
+    writer.join().unwrap();
+    assert_eq!(load(&d.p("b.npy")).data.to_f64(), normalized);
+    let o = run(&["compose", "-a", "-", "-b", "-", "-o", &d.p("c.npy")]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("one input only"), "{}", stderr(&o));
+}
+
+/// Arguments that are not UTF-8, numbers that are not finite or overflow
+/// float32, and jobs too large for memory: one line, the right exit code,
+/// no panic or abort.
+#[test]
+fn odd_arguments_and_sizes() {
+    use std::os::unix::ffi::OsStrExt;
+    let d = Dir::new("odd");
+    save(&d.p("q.npy"), &[3, 4], &[0.0f32, 0.0, 0.0, 1.0].repeat(3));
+    save(
+        &d.p("big.npy"),
+        &[3, 4],
+        &[1e300f64, 0.0, 0.0, 1.0].repeat(3),
+    );
+    let raw = std::ffi::OsStr::from_bytes(b"\xff.npy");
+    let o = bin()
+        .args(["normalize".as_ref(), "-i".as_ref(), raw])
+        .args(["-o", &d.p("x.npy")])
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("argument 3 is not valid UTF-8"),
+        "{}",
+        stderr(&o)
+    );
+    let q = d.p("q.npy");
+    let cases: [(&[&str], i32, &str); 4] = [
+        (
+            &["rotate", "-i", &q, "--quat", "1e400,0,0,1"],
+            2,
+            "finite numbers",
+        ),
+        (
+            &["power", "-i", &q, "--t", "1e39"],
+            3,
+            "--t (a value beyond float32's range",
+        ),
+        (
+            &["normalize", "-i", &d.p("big.npy"), "--dtype", "f32"],
+            3,
+            "big.npy (a value beyond float32's range",
+        ),
+        (&["random", "--n", "1000000000000"], 4, "out of memory"),
+    ];
+    for (args, want, text) in cases {
+        let out = d.p("x.npy");
+        let o = bin().args(args).args(["-o", &out]).output().unwrap();
+        assert_eq!(code(&o), want, "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(text), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    }
+    assert_eq!(d.names(), ["big.npy", "q.npy"]);
+}
+
+/// SIGTERM and SIGHUP stop a job like Ctrl-C: exit 130, nothing left.
+#[test]
+fn terminate_and_hangup_leave_nothing() {
+    for signal in ["-TERM", "-HUP"] {
+        let d = Dir::new(&format!("signal{signal}"));
+        let mut child = bin()
+            .args([
+                "rotate",
+                "-i",
+                "-",
+                "--quat",
+                "0,0,0,1",
+                "-o",
+                &d.p("o.npy"),
+            ])
+            .stdin(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let _stdin = child.stdin.take(); // held open: the command waits for data
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        assert!(Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(code(&o), 130, "{signal}: {}", stderr(&o));
+        assert_eq!(std::fs::read_dir(&d.0).unwrap().count(), 0);
+    }
+}

@@ -452,6 +452,43 @@ fn sample_shapes_methods_matrix_and_key_order() {
     ]);
     let (_, v) = load_f64(&d.p("x.npy"));
     assert!(v[m * 4].is_nan() && v[0].is_finite() && v[2 * m * 4].is_finite());
+    // A key time or sample time that is not finite names its file and
+    // place (a NaN key time is not reported as out of order).
+    let mut nan_times = bad_times.clone();
+    nan_times[k + 3] = f64::NAN;
+    save(&d.p("nan_kt.npy"), &[t, k], &nan_times);
+    let mut nan_at: Vec<f64> = all_at.clone();
+    nan_at[2 * m + 4] = f64::INFINITY;
+    save(&d.p("nan_s.npy"), &[t, m], &nan_at);
+    for (times, at, text) in [
+        (
+            "nan_kt.npy",
+            "s.npy",
+            "nan_kt.npy: key time 3 of track 1 is not finite",
+        ),
+        (
+            "kt.npy",
+            "nan_s.npy",
+            "nan_s.npy: sample time 4 of track 2 is not finite",
+        ),
+    ] {
+        fails(
+            &[
+                "sample",
+                "--times",
+                &d.p(times),
+                "--keys",
+                &d.p("kq.npy"),
+                "--at",
+                &d.p(at),
+                "-o",
+                &d.p("x.npy"),
+                "--force",
+            ],
+            3,
+            text,
+        );
+    }
     // An invalid key names the file, track and key.
     let mut zero = keys.clone();
     zero[k + 2] = [0.0; 4];

@@ -176,7 +176,7 @@ pub fn power(mut args: Args) -> Result<(), Failure> {
 }
 
 fn load_float(path: &str) -> Result<npy::Array, Failure> {
-    let a = npy::read_path(path).map_err(|e| Failure::invalid(e.to_string()))?;
+    let a = npy::read_path(path).map_err(Failure::from)?;
     if matches!(a.data, Data::U32(_)) {
         return Err(Failure::invalid(format!(
             "{path}: dtype uint32 is not a float array (supported: float32, float64)"
@@ -276,6 +276,28 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
     }
     let times = kt.data.to_f64();
     let at = s.data.to_f64();
+    if !common.lenient {
+        let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
+        if let Some(i) = bad(&times) {
+            return Err(Failure::invalid(format!(
+                "{kt_path}: key time {} of track {} is not finite ({})",
+                i % k,
+                i / k,
+                times[i]
+            )));
+        }
+        if let Some(i) = bad(&at) {
+            let place = if shared_at {
+                format!("sample time {i}")
+            } else {
+                format!("sample time {} of track {}", i % m, i / m)
+            };
+            return Err(Failure::invalid(format!(
+                "{s_path}: {place} is not finite ({}) (pass --lenient to write NaN instead)",
+                at[i]
+            )));
+        }
+    }
     let mut out_shape = if single { vec![m] } else { vec![tracks, m] };
     let status_shape = out_shape.clone();
     out_shape.extend_from_slice(if matrix { &[3, 3][..] } else { &[4][..] });
@@ -286,7 +308,7 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
         times: &[f64],
         keys: &[f64],
         at: &[f64],
-        (tracks, m, shared_at): (usize, usize, bool),
+        (tracks, m): (usize, usize),
         method: SampleMethod,
         matrix: bool,
         common: &Common,
@@ -308,26 +330,24 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
                 return Err(Failure::invalid(msg));
             }
         }
-        let at: Vec<R> = if shared_at && tracks > 1 {
-            at.iter()
-                .cycle()
-                .take(tracks * m)
-                .map(|&x| R::from_f64(x))
-                .collect()
-        } else {
-            at.iter().map(|&x| R::from_f64(x)).collect()
-        };
+        // Every sample time of every track (one list repeated for each
+        // track when they share it).
+        let mut all_at: Vec<R> = io::zeroed(tracks * m, "the sample times")?;
+        for (x, &s) in all_at.iter_mut().zip(at.iter().cycle()) {
+            *x = R::from_f64(s);
+        }
+        let at = all_at;
         let offsets: Vec<usize> = (0..=tracks).map(|i| i * m).collect();
         let (mut out, st) = if matrix {
-            let mut o = vec![[R::default(); 9]; at.len()];
+            let mut o: Vec<[R; 9]> = io::zeroed(at.len(), "the sampled matrices")?;
             let st = engine.sample_matrix(&tr, method, &at, &offsets, &mut o)?;
             (o.into_flattened(), st)
         } else {
-            let mut o = vec![[R::default(); 4]; at.len()];
+            let mut o: Vec<[R; 4]> = io::zeroed(at.len(), "the sampled quaternions")?;
             let st = engine.sample(&tr, method, &at, &offsets, &mut o)?;
             (o.into_flattened(), st)
         };
-        io::check_status(&st, &[], common)?;
+        io::check_status(&st, &[], common, R::IS_F64)?;
         if !matrix && common.scalar_first {
             io::to_scalar_first(&mut out);
         }
@@ -338,7 +358,7 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
             paths.2.as_ref().map(|sd| (sd, shapes.1, st.bits())),
         )
     }
-    let dims = (tracks, m, shared_at);
+    let dims = (tracks, m);
     let paths = (kt_path.as_str(), &dest, &status_dest);
     let shapes = (out_shape.as_slice(), status_shape.as_slice());
     if f64 {

@@ -1,4 +1,4 @@
-//! Ctrl-C (SIGINT/SIGTERM): stop cleanly, leave nothing partial behind.
+//! Ctrl-C, SIGTERM and SIGHUP: stop cleanly, leave nothing partial behind.
 //!
 //! Outputs are written to temporary files that are renamed only when
 //! complete; the handler removes every temporary file still registered and
@@ -53,18 +53,44 @@ fn unregister(path: &Path) {
     }
 }
 
-/// Renames the temporary `tmp` over `target` and unregisters it, as one
-/// step for the handler: an interrupt sees either the temporary pending
+/// Moves the temporary `tmp` to `target` and unregisters it, as one step
+/// for the handler: an interrupt sees either the temporary pending
 /// (removed, target untouched) or the output in place, never the output
-/// renamed but reported as not written.
-fn commit(tmp: &Path, target: &Path) -> std::io::Result<()> {
+/// placed but reported as not written. With `replace` it is renamed over
+/// whatever is there; without, it takes the name only if none holds it
+/// (see [`place_new`]).
+fn commit(tmp: &Path, target: &Path, replace: bool) -> std::io::Result<()> {
     let mut p = PENDING.lock().unwrap_or_else(|e| e.into_inner());
-    let r = std::fs::rename(tmp, target);
+    let r = if replace {
+        std::fs::rename(tmp, target)
+    } else {
+        place_new(tmp, target)
+    };
     p.files.retain(|q| q != tmp);
     if r.is_ok() {
         p.committed = true;
     }
     r
+}
+
+/// Gives `tmp` the name `target` unless a file holds it already (one made
+/// while the job ran, since its output was checked): a hard link, which
+/// the file system refuses atomically when the name is taken, then the
+/// temporary name removed. On a file system without hard links it is a
+/// check, then a rename.
+fn place_new(tmp: &Path, target: &Path) -> std::io::Result<()> {
+    let taken = || {
+        std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            "a file of that name appeared while the job ran; pass --force to replace it",
+        )
+    };
+    match std::fs::hard_link(tmp, target) {
+        Ok(()) => std::fs::remove_file(tmp),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Err(taken()),
+        Err(_) if std::fs::symlink_metadata(target).is_ok() => Err(taken()),
+        Err(_) => std::fs::rename(tmp, target),
+    }
 }
 
 /// A temporary output file, registered for the handler from creation to
@@ -85,11 +111,11 @@ impl Temporary {
         &self.0
     }
 
-    /// Renames the file over `target` (see [`commit`]), then, when `sync`,
-    /// syncs the target's folder, so that the rename outlasts a crash of
-    /// the machine too.
-    pub fn rename_over(&self, target: &Path, sync: bool) -> std::io::Result<()> {
-        commit(&self.0, target)?;
+    /// Moves the file to `target` (see [`commit`]: over an existing file
+    /// only when `replace`), then, when `sync`, syncs the target's folder,
+    /// so that the rename outlasts a crash of the machine too.
+    pub fn rename_over(&self, target: &Path, replace: bool, sync: bool) -> std::io::Result<()> {
+        commit(&self.0, target, replace)?;
         if !sync {
             return Ok(());
         }
@@ -112,5 +138,39 @@ impl Drop for Temporary {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.0);
         unregister(&self.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Temporary;
+    use crate::cli::io::tests::scratch_folder;
+
+    /// Without `replace`, a temporary takes its target's name only while
+    /// no file holds it: a file that appeared meanwhile is kept, and so is
+    /// the temporary (for its guard to remove); with `replace` it is
+    /// renamed over it.
+    #[test]
+    fn a_file_that_appeared_is_kept_unless_replaced() {
+        let dir = scratch_folder("place");
+        let (tmp, target) = (dir.join(".t.tmp"), dir.join("t.npy"));
+        std::fs::write(&tmp, b"new").unwrap();
+        std::fs::write(&target, b"appeared").unwrap();
+        let t = Temporary::new(tmp.clone());
+        let e = t.rename_over(&target, false, true).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read(&target).unwrap(), b"appeared");
+        assert!(tmp.exists());
+        t.rename_over(&target, true, true).unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"new");
+        assert!(!tmp.exists());
+        std::fs::remove_file(&target).unwrap();
+        std::fs::write(&tmp, b"newer").unwrap();
+        let t = Temporary::new(tmp.clone());
+        t.rename_over(&target, false, false).unwrap();
+        drop(t);
+        assert_eq!(std::fs::read(&target).unwrap(), b"newer");
+        assert!(!tmp.exists());
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

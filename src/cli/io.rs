@@ -2,7 +2,7 @@
 //! representation's shape, broadcasting, dtype choice, scalar-first order,
 //! strict/lenient status handling and atomic output.
 
-use std::io::Write;
+use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
 
 use super::interrupt::Temporary;
@@ -228,7 +228,7 @@ impl Operand {
     /// Loads `path` as an array of `kind` elements; `what` names the
     /// option for messages (e.g. `--rep quat`).
     pub fn load(path: &str, kind: Kind, what: &str, common: &Common) -> Result<Operand, Failure> {
-        let array = npy::read_path(path).map_err(|e| Failure::invalid(e.to_string()))?;
+        let array = npy::read_path(path).map_err(Failure::from)?;
         if matches!(array.data, Data::U32(_)) {
             return Err(Failure::invalid(format!(
                 "{path}: dtype uint32 is not a float array (supported: float32, float64)"
@@ -240,12 +240,12 @@ impl Operand {
     /// Like [`Operand::load`], but a file with more than one element is
     /// only opened (header checked against the file size): its values are
     /// read later, a range at a time, by [`Operand::chunk`]. Stdin (`-`)
-    /// is read whole.
+    /// and other streams (pipes) are read whole.
     pub fn open(path: &str, kind: Kind, what: &str, common: &Common) -> Result<Operand, Failure> {
-        if path == "-" {
+        if npy::is_stream(path) {
             return Operand::load(path, kind, what, common);
         }
-        let file = npy::NpyFile::open(path).map_err(|e| Failure::invalid(e.to_string()))?;
+        let file = npy::NpyFile::open(path).map_err(Failure::from)?;
         let layout = file.layout();
         let empty = match layout.dtype {
             npy::Dtype::F32 => Data::F32(Vec::new()),
@@ -258,9 +258,7 @@ impl Operand {
         };
         let probe = Operand::from_array(path, layout.shape.clone(), empty, kind, what, common)?;
         if probe.len <= 1 {
-            let array = file
-                .read_all()
-                .map_err(|e| Failure::invalid(e.to_string()))?;
+            let array = file.read_all().map_err(Failure::from)?;
             return Operand::from_array(path, array.shape, array.data, kind, what, common);
         }
         Ok(Operand {
@@ -286,7 +284,7 @@ impl Operand {
         let mut data = match &self.source {
             Some(f) => f
                 .read_rows_into(start, count, reuse.map(|o| o.data))
-                .map_err(|e| Failure::invalid(e.to_string()))?,
+                .map_err(Failure::from)?,
             None => {
                 let r = start * w..(start + count) * w;
                 match &self.data {
@@ -374,12 +372,15 @@ impl Operand {
     ) -> Result<Operand, Failure> {
         let values: Result<Vec<f64>, _> =
             text.split(',').map(|s| s.trim().parse::<f64>()).collect();
-        let values = values.map_err(|_| {
-            Failure::usage(format!(
-                "{flag} expects {} comma-separated numbers, got {text:?}",
-                kind.width()
-            ))
-        })?;
+        let values = values
+            .ok()
+            .filter(|v| v.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| {
+                Failure::usage(format!(
+                    "{flag} expects {} comma-separated finite numbers, got {text:?}",
+                    kind.width()
+                ))
+            })?;
         if values.len() != kind.width() {
             return Err(Failure::usage(format!(
                 "{flag} expects {} comma-separated numbers, got {}",
@@ -470,49 +471,137 @@ pub fn use_f64(common: &Common, ops: &[&Operand]) -> bool {
     }
 }
 
+/// Where a checked output goes.
+#[derive(Clone, Debug)]
+enum Dest {
+    /// `-`: standard output, written once every check has passed.
+    Stdout,
+    /// An existing file that is not a regular one (a character device such
+    /// as `/dev/null`, a named pipe): written through, like stdout, once
+    /// every check has passed; never replaced.
+    Through(PathBuf),
+    /// A regular file, or none yet: written to a temporary file beside
+    /// `target` and renamed over it.
+    File {
+        /// The file to replace or create (a symbolic link's own target, so
+        /// the link is kept).
+        target: PathBuf,
+        /// `--force`: an existing file may be replaced. Without it, a file
+        /// that appears while the job runs is kept and the job fails.
+        replace: bool,
+        /// The permissions of the file replaced, which its replacement keeps.
+        permissions: Option<std::fs::Permissions>,
+    },
+}
+
 /// A checked output destination: refuses to replace an existing file
 /// without `--force` and any path that is also an input.
+#[derive(Clone, Debug)]
 pub struct Output {
+    /// The path as given, for messages (`-` for stdout).
     path: String,
+    dest: Dest,
     /// Whether the file is synced before it is renamed over the target
     /// (true unless `--no-sync`).
     sync: bool,
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
+/// `path` with its folder's symbolic links and `.`/`..` resolved (and the
+/// file's own, when it exists), for telling whether two spellings name one
+/// file; None when its folder cannot be resolved.
+fn resolved(path: &Path) -> Option<PathBuf> {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return Some(p);
     }
+    let name = path.file_name()?;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    Some(
+        std::fs::canonicalize(dir.unwrap_or(Path::new(".")))
+            .ok()?
+            .join(name),
+    )
+}
+
+/// Whether `a` and `b` name the same file: the same resolved path, or (for
+/// files that exist) the same file by device and inode, which also catches
+/// a hard link.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    if a == b {
+        return true;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+    }
+    matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y)
 }
 
 impl Output {
+    /// Checks `path` (`-`: stdout) as an output of a job reading `inputs`:
+    /// it must not be one of them (by any spelling, or a hard link); an
+    /// existing file is replaced only with `force`, a directory never; an
+    /// existing file that is not a regular one (`/dev/null`, a named pipe)
+    /// is written through.
     pub fn check(path: &str, inputs: &[&str], force: bool) -> Result<Output, Failure> {
-        if path == "-" {
-            return Ok(Output {
+        let output = |dest| {
+            Ok(Output {
                 path: path.into(),
+                dest,
                 sync: true,
-            });
+            })
+        };
+        if path == "-" {
+            return output(Dest::Stdout);
         }
         let p = Path::new(path);
         for i in inputs.iter().filter(|i| **i != "-" && !i.starts_with("--")) {
-            if same_file(p, Path::new(i)) || p == Path::new(i) {
+            if same_file(p, Path::new(i)) {
                 return Err(Failure::usage(format!(
                     "output {path} is also an input; inputs are never overwritten"
                 )));
             }
         }
-        if p.exists() && !force {
+        let Ok(own) = std::fs::symlink_metadata(p) else {
+            return output(Dest::File {
+                target: p.to_path_buf(),
+                replace: force,
+                permissions: None,
+            });
+        };
+        let Ok(meta) = std::fs::metadata(p) else {
+            return Err(Failure::usage(if force {
+                format!("output {path} is a symbolic link to nothing; remove it, or name a file")
+            } else {
+                format!(
+                    "output {path} exists (a symbolic link to nothing); pass --force to replace it"
+                )
+            }));
+        };
+        if meta.is_dir() {
+            return Err(Failure::usage(format!("output {path} is a directory")));
+        }
+        if !meta.is_file() {
+            return output(Dest::Through(p.to_path_buf()));
+        }
+        if !force {
             return Err(Failure::usage(format!(
                 "output {path} exists; pass --force to replace it"
             )));
         }
-        if p.is_dir() {
-            return Err(Failure::usage(format!("output {path} is a directory")));
-        }
-        Ok(Output {
-            path: path.into(),
-            sync: true,
+        let target = if own.file_type().is_symlink() {
+            std::fs::canonicalize(p).map_err(|e| {
+                Failure::usage(format!("output {path}: cannot resolve its link: {e}"))
+            })?
+        } else {
+            p.to_path_buf()
+        };
+        output(Dest::File {
+            target,
+            replace: true,
+            permissions: Some(meta.permissions()),
         })
     }
 
@@ -522,9 +611,10 @@ impl Output {
         Output { sync, ..self }
     }
 
-    /// Whether the file is synced before it is renamed over the target.
+    /// Whether the file is synced before it is renamed over the target
+    /// (a file written through, like stdout, is not).
     pub fn sync(&self) -> bool {
-        self.sync
+        self.sync && matches!(self.dest, Dest::File { .. })
     }
 
     /// The path given (`-` for stdout).
@@ -532,52 +622,110 @@ impl Output {
         &self.path
     }
 
-    /// The temporary file to write, and the target to rename it to: beside
-    /// the target, or for stdout (None) in the system's temporary folder.
-    pub fn temporary(&self) -> (PathBuf, Option<PathBuf>) {
+    /// Whether `self` and `other` are one destination (by any spelling),
+    /// other than two files written through, such as `/dev/null` twice.
+    pub fn same_as(&self, other: &Output) -> bool {
+        match (&self.dest, &other.dest) {
+            (Dest::Stdout, Dest::Stdout) => true,
+            (Dest::File { target: a, .. }, Dest::File { target: b, .. }) => same_file(a, b),
+            _ => false,
+        }
+    }
+
+    /// Creates the temporary file to fill: beside the target, with the
+    /// permissions of the file it will replace; for stdout and a file
+    /// written through, in the system's temporary folder (see
+    /// [`Output::finish`]).
+    pub fn create_temporary(&self) -> Result<(Temporary, std::fs::File), Failure> {
         static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let pid = std::process::id();
-        if self.path == "-" {
-            return (
-                std::env::temp_dir().join(format!("orient-stdout-{pid}-{k}.tmp")),
-                None,
-            );
-        }
-        let target = PathBuf::from(&self.path);
-        let dir = target
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let name = target
-            .file_name()
-            .map_or("out".into(), |n| n.to_string_lossy().into_owned());
-        (
-            dir.join(format!(".{name}.orient-{pid}-{k}.tmp")),
-            Some(target),
-        )
+        let path = match &self.dest {
+            Dest::File { target, .. } => {
+                let dir = target
+                    .parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .unwrap_or(Path::new("."));
+                let mut name = target
+                    .file_name()
+                    .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+                // File names have at most 255 bytes; the suffix needs 40.
+                while name.len() > 200 {
+                    name.pop();
+                }
+                dir.join(format!(".{name}.orient-{pid}-{k}.tmp"))
+            }
+            Dest::Stdout | Dest::Through(_) => {
+                std::env::temp_dir().join(format!("orient-stdout-{pid}-{k}.tmp"))
+            }
+        };
+        let tmp = Temporary::new(path);
+        let file = (|| {
+            let f = std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(true)
+                .open(tmp.path())?;
+            if let Dest::File {
+                permissions: Some(p),
+                ..
+            } = &self.dest
+            {
+                f.set_permissions(p.clone())?;
+            }
+            Ok(f)
+        })()
+        .map_err(|e| write_failure(&self.path, e))?;
+        Ok((tmp, file))
     }
 
-    /// Writes the array to stdout for `-` (None), else to a temporary file
-    /// beside the target, synced unless `--no-sync` (a large one in the
-    /// background while it is written), that [`Staged::commit`] renames
-    /// over the target.
+    /// Puts a finished temporary file from [`Output::create_temporary`] in
+    /// place: renamed over the target (then the folder synced, unless
+    /// `--no-sync`), or for stdout and a file written through, copied there
+    /// from its start.
+    pub fn finish(&self, tmp: &Temporary, file: &mut std::fs::File) -> Result<(), Failure> {
+        let result = match &self.dest {
+            Dest::File {
+                target, replace, ..
+            } => tmp.rename_over(target, *replace, self.sync),
+            Dest::Stdout | Dest::Through(_) => (|| {
+                file.rewind()?;
+                let mut out = self.open_through()?;
+                std::io::copy(file, &mut out)?;
+                out.flush()
+            })(),
+        };
+        result.map_err(|e| write_failure(&self.path, e))
+    }
+
+    /// Stdout, or the file written through (neither is a [`Dest::File`]).
+    fn open_through(&self) -> std::io::Result<Box<dyn Write>> {
+        Ok(match &self.dest {
+            Dest::Through(p) => Box::new(std::fs::OpenOptions::new().write(true).open(p)?),
+            _ => Box::new(std::io::stdout().lock()),
+        })
+    }
+
+    /// Writes the array to stdout or through a non-regular file (None),
+    /// else to a temporary file beside the target, synced unless
+    /// `--no-sync` (a large one in the background while it is written),
+    /// that [`Staged::commit`] renames over the target.
     pub fn stage<T: Element>(
         &self,
         shape: &[usize],
         data: &[T],
     ) -> Result<Option<Staged>, Failure> {
-        if self.path == "-" {
+        if !matches!(self.dest, Dest::File { .. }) {
             let fail = |e| write_failure(&self.path, e);
-            let stdout = std::io::stdout();
-            let mut w = std::io::BufWriter::new(stdout.lock());
+            let mut w = std::io::BufWriter::new(self.open_through().map_err(fail)?);
             npy::write(&mut w, shape, data).map_err(fail)?;
             return w.flush().map(|()| None).map_err(fail);
         }
         // In parts, so that a large output is synced in the background
         // while the rest is written (stream.rs: Background).
         const PART: usize = 1 << 20;
-        let mut background = super::stream::Background::new(self.sync);
+        let mut background = super::stream::Background::new(self.sync());
         self.stage_with(|w| {
             npy::check_count(shape, data.len())?;
             w.write_all(&npy::header(shape, T::DTYPE))?;
@@ -591,12 +739,13 @@ impl Output {
         .map(Some)
     }
 
-    /// Writes `bytes` (a plot, a shader) the same way: to stdout for `-`,
-    /// else a temporary file beside the target, renamed over it.
+    /// Writes `bytes` (a plot, a shader) the same way: to stdout or through
+    /// a non-regular file, else a temporary file beside the target, renamed
+    /// over it.
     pub fn write_bytes(&self, bytes: &[u8]) -> Result<(), Failure> {
-        let fail = |e| write_failure(&self.path, e);
-        if self.path == "-" {
-            let mut out = std::io::stdout().lock();
+        if !matches!(self.dest, Dest::File { .. }) {
+            let fail = |e| write_failure(&self.path, e);
+            let mut out = self.open_through().map_err(fail)?;
             return out
                 .write_all(bytes)
                 .and_then(|()| out.flush())
@@ -611,25 +760,26 @@ impl Output {
         &self,
         fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
     ) -> Result<Staged, Failure> {
-        let (tmp, target) = self.temporary();
+        let (tmp, f) = self.create_temporary()?;
         let staged = Staged {
-            tmp: Temporary::new(tmp),
-            target: target.unwrap_or_default(),
-            sync: self.sync,
-            name: self.path.clone(),
+            tmp,
+            file: None,
+            out: self.clone(),
         };
         let result = (|| {
-            let f = std::fs::File::create(staged.tmp.path())?;
             let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
             fill(&mut w)?;
             let f = w.into_inner().map_err(|e| e.into_error())?;
-            if self.sync {
+            if self.sync() {
                 f.sync_all()?;
             }
-            Ok(())
+            Ok(f)
         })();
-        result.map_err(|e| write_failure(&staged.name, e))?;
-        Ok(staged)
+        let file = result.map_err(|e| write_failure(&self.path, e))?;
+        Ok(Staged {
+            file: Some(file),
+            ..staged
+        })
     }
 }
 
@@ -639,24 +789,43 @@ impl Output {
 /// the temporary is removed.
 pub struct Staged {
     tmp: Temporary,
-    target: PathBuf,
-    sync: bool,
-    name: String,
+    file: Option<std::fs::File>,
+    out: Output,
 }
 
 impl Staged {
     /// Renames the file over its target, then syncs the target's folder
     /// (unless `--no-sync`).
-    pub fn commit(self) -> Result<(), Failure> {
-        self.tmp
-            .rename_over(&self.target, self.sync)
-            .map_err(|e| write_failure(&self.name, e))
+    pub fn commit(mut self) -> Result<(), Failure> {
+        let mut file = self.file.take().expect("staged files are whole");
+        self.out.finish(&self.tmp, &mut file)
     }
 }
 
-/// The error for a failed write of the output named `name`.
+/// The error for a failed write of the output named `name` (exit 4; a
+/// file that appeared in its place while the job ran, exit 2, as for one
+/// there before).
 pub fn write_failure(name: &str, e: std::io::Error) -> Failure {
-    Failure::runtime(format!("cannot write {name}: {e}"))
+    let message = format!("cannot write {name}: {e}");
+    if e.kind() == std::io::ErrorKind::AlreadyExists {
+        Failure::usage(message)
+    } else {
+        Failure::runtime(message)
+    }
+}
+
+/// `len` default values for a buffer the job holds whole, or the
+/// out-of-memory failure (exit 4) naming `what` when they do not fit.
+pub fn zeroed<T: Clone + Default>(len: usize, what: &str) -> Result<Vec<T>, Failure> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| {
+        Failure::runtime(format!(
+            "out of memory: {} bytes for {what} do not fit",
+            len.saturating_mul(std::mem::size_of::<T>())
+        ))
+    })?;
+    v.resize(len, T::default());
+    Ok(v)
 }
 
 /// Writes a job's array and, with `--status`, its status words: both
@@ -692,13 +861,30 @@ pub fn out_shape(n: usize, bare: bool, elem: &[usize]) -> Vec<usize> {
 }
 
 /// ` in A.npy, B.npy`: the operands whose element `i` alone has any of
-/// `bits` (empty when none does), for messages about invalid elements.
-pub fn culprits<O: std::borrow::Borrow<Operand>>(ops: &[O], i: usize, bits: u32) -> String {
-    let names: Vec<&str> = ops
+/// `bits` (empty when none does) when computed in f64 (`f64`) or f32, for
+/// messages about invalid elements. A value that is finite but beyond
+/// float32's range is named as such.
+pub fn culprits<O: std::borrow::Borrow<Operand>>(
+    ops: &[O],
+    i: usize,
+    bits: u32,
+    f64: bool,
+) -> String {
+    let names: Vec<String> = ops
         .iter()
         .map(|o| o.borrow())
-        .filter(|o| element_bits(o, i) & bits != 0)
-        .map(|o| o.name.as_str())
+        .filter(|o| element_bits(o, i, f64) & bits != 0)
+        .map(|o| {
+            let e = o.element_f64(i);
+            if e.iter().all(|x| x.is_finite()) && e.iter().any(|x| x.abs() > f64::from(f32::MAX)) {
+                format!(
+                    "{} (a value beyond float32's range; pass --dtype f64)",
+                    o.name
+                )
+            } else {
+                o.name.clone()
+            }
+        })
         .collect();
     if names.is_empty() {
         String::new()
@@ -710,11 +896,17 @@ pub fn culprits<O: std::borrow::Borrow<Operand>>(ops: &[O], i: usize, bits: u32)
 /// Applies the strict/lenient policy: fails (exit 3) on any invalid element
 /// unless `--lenient`, naming the count, the first index, the reason and
 /// the operand it came from; prints the warning summary unless `--quiet`.
-pub fn check_status(status: &Status, ops: &[&Operand], common: &Common) -> Result<(), Failure> {
+/// `f64` says the precision the job computed in.
+pub fn check_status(
+    status: &Status,
+    ops: &[&Operand],
+    common: &Common,
+    f64: bool,
+) -> Result<(), Failure> {
     if let Some(first) = status.first_invalid() {
         let count = status.count(status::INVALID);
         let bits = status.bits()[first] & status::INVALID;
-        let whose = culprits(ops, first, bits);
+        let whose = culprits(ops, first, bits, f64);
         if !common.lenient {
             return Err(Failure::invalid(format!(
                 "{count} invalid element(s); first at index {first}{whose}: {} (pass --lenient to write NaN there instead)",
@@ -747,10 +939,12 @@ pub fn check_status(status: &Status, ops: &[&Operand], common: &Common) -> Resul
     Ok(())
 }
 
-/// The status bits of one operand's element on its own (for messages).
-pub fn element_bits(o: &Operand, i: usize) -> u32 {
+/// The status bits of one operand's element on its own, computed in f64
+/// or f32 (for messages).
+pub fn element_bits(o: &Operand, i: usize, f64: bool) -> u32 {
     let e = o.element_f64(i);
-    if e.iter().any(|x| !x.is_finite()) {
+    let overflows = |x: &f64| !f64 && x.abs() > f64::from(f32::MAX);
+    if e.iter().any(|x| !x.is_finite() || overflows(x)) {
         return status::NONFINITE;
     }
     match o.kind {

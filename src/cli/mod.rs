@@ -117,6 +117,21 @@ impl From<Error> for Failure {
     }
 }
 
+/// A file that cannot be read is invalid input (exit 3), unless memory
+/// ran out holding it (exit 4, as [`Error::OutOfMemory`]).
+impl From<orient::npy::NpyError> for Failure {
+    fn from(e: orient::npy::NpyError) -> Self {
+        match &e {
+            orient::npy::NpyError::Io { error, .. }
+                if error.kind() == std::io::ErrorKind::OutOfMemory =>
+            {
+                Failure::runtime(e.to_string())
+            }
+            _ => Failure::invalid(e.to_string()),
+        }
+    }
+}
+
 /// A tiny flag parser: `--name value`, `--name=value` and bare `--flag`.
 pub struct Args {
     items: Vec<String>,

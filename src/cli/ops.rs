@@ -208,7 +208,7 @@ fn finish<R: Real + Element>(
     status_dest: &Option<Output>,
 ) -> Result<(), Failure> {
     let status = orient::status::Status::new(status);
-    io::check_status(&status, ops, common)?;
+    io::check_status(&status, ops, common, R::IS_F64)?;
     if kind == Kind::Quat && common.scalar_first {
         io::to_scalar_first(&mut out);
     }
@@ -230,15 +230,25 @@ pub(super) fn outputs(
     inputs: &[&str],
 ) -> Result<(Output, Option<Output>), Failure> {
     let o = required(args, "-o")?;
+    if inputs.iter().filter(|i| **i == "-").count() > 1 {
+        return Err(Failure::usage(
+            "stdin (-) can be given for one input only: it is read once",
+        ));
+    }
     let dest = Output::check(&o, inputs, common.force)?.synced(common.sync);
     let status_dest = match &common.status_path {
-        Some(s) if *s == o => return Err(Failure::usage("--status and -o name the same file")),
-        Some(s) if s == "-" && o == "-" => {
-            return Err(Failure::usage("--status and -o cannot both be stdout"))
-        }
         Some(s) => Some(Output::check(s, inputs, common.force)?.synced(common.sync)),
         None => None,
     };
+    if let Some(s) = &status_dest {
+        if s.same_as(&dest) {
+            return Err(Failure::usage(if o == "-" {
+                "--status and -o cannot both be stdout".to_string()
+            } else {
+                format!("--status and -o name the same file ({o})")
+            }));
+        }
+    }
     Ok((dest, status_dest))
 }
 
@@ -774,7 +784,7 @@ pub fn random(mut args: Args) -> Result<(), Failure> {
         dest: &Output,
         status_dest: &Option<Output>,
     ) -> Result<(), Failure> {
-        let mut q: Vec<R> = super::rng::quats(n, seed);
+        let mut q: Vec<R> = super::rng::quats(n, seed)?;
         canonicalize(&mut q);
         let mut status = vec![0u32; n];
         let out = from_quat(engine, kind, q, common, &mut status)?;

@@ -51,11 +51,12 @@ impl Rng {
 /// `n` rotations uniform over SO(3) from `seed`, x, y, z, w each, flat:
 /// the same values, bit for bit, as `n` calls of [`Rng::quat`] on
 /// `Rng::new(seed)` (then rounded to `R`), drawn in parts on every core
-/// (each quaternion takes three draws).
-pub fn quats<R: orient::Real>(n: usize, seed: u64) -> Vec<R> {
+/// (each quaternion takes three draws). Fails (exit 4) when they do not
+/// fit in memory.
+pub fn quats<R: orient::Real>(n: usize, seed: u64) -> Result<Vec<R>, super::Failure> {
     use rayon::prelude::*;
     const PART: usize = 8192;
-    let mut q = vec![R::default(); 4 * n];
+    let mut q = super::io::zeroed(n.saturating_mul(4), "the rotations")?;
     q.par_chunks_mut(4 * PART)
         .enumerate()
         .for_each(|(k, part)| {
@@ -67,7 +68,7 @@ pub fn quats<R: orient::Real>(n: usize, seed: u64) -> Vec<R> {
                 }
             }
         });
-    q
+    Ok(q)
 }
 
 #[cfg(test)]
@@ -90,7 +91,7 @@ mod tests {
         let n = 3 * 8192 + 5;
         let mut seq = Rng::new(42);
         let want: Vec<[f64; 4]> = (0..n).map(|_| seq.quat()).collect();
-        let got: Vec<f64> = quats(n, 42);
+        let got: Vec<f64> = quats(n, 42).unwrap();
         assert_eq!(got.len(), 4 * n);
         for (i, (g, w)) in got.chunks(4).zip(&want).enumerate() {
             let g: Vec<u64> = g.iter().map(|x| x.to_bits()).collect();

@@ -17,8 +17,7 @@
 //! strict check has finished, and memory stays bounded).
 
 use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Seek, Write};
-use std::path::PathBuf;
+use std::io::{BufWriter, IsTerminal, Write};
 use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
 use std::time::{Duration, Instant};
 
@@ -165,11 +164,10 @@ impl Background {
 
 /// An output being written a chunk at a time into a temporary file; the
 /// file is removed unless [`Sink::commit`] renames it over the target (or
-/// copies it to stdout).
+/// copies it to stdout, or through a non-regular file).
 pub struct Sink {
     tmp: Temporary,
-    /// None: stdout.
-    target: Option<PathBuf>,
+    out: Output,
     writer: Option<BufWriter<File>>,
     /// The finished file, after [`Sink::prepare`].
     ready: Option<File>,
@@ -177,32 +175,20 @@ pub struct Sink {
     /// The file's syncing while it is written (files only: the spill file
     /// for stdout is never synced).
     background: Background,
-    /// Whether the file is synced before its rename (not `--no-sync`).
-    sync: bool,
 }
 
 impl Sink {
     /// Creates the temporary file for `out` and writes the header.
     pub fn create(out: &Output, shape: &[usize], dtype: npy::Dtype) -> Result<Sink, Failure> {
-        let (tmp, target) = out.temporary();
-        let name = out.path().to_string();
-        let background = Background::new(out.sync() && target.is_some());
+        let (tmp, f) = out.create_temporary()?;
         let mut sink = Sink {
-            tmp: Temporary::new(tmp),
-            target,
+            tmp,
+            out: out.clone(),
             writer: None,
             ready: None,
-            name,
-            background,
-            sync: out.sync(),
+            name: out.path().to_string(),
+            background: Background::new(out.sync()),
         };
-        let f = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(sink.tmp.path())
-            .map_err(|e| write_failure(&sink.name, e))?;
         let mut w = BufWriter::with_capacity(1 << 20, f);
         w.write_all(&npy::header(shape, dtype))
             .map_err(|e| write_failure(&sink.name, e))?;
@@ -243,7 +229,7 @@ impl Sink {
         let result = (|| {
             let f = w.into_inner().map_err(|e| e.into_error())?;
             self.background.finish()?;
-            if self.sync && self.target.is_some() {
+            if self.out.sync() {
                 f.sync_all()?;
             }
             Ok(f)
@@ -254,21 +240,11 @@ impl Sink {
 
     /// Prepares the file (if not yet) and renames it over the target,
     /// then syncs the target's folder unless `--no-sync` (or copies it to
-    /// stdout and removes it).
+    /// stdout, or through a non-regular file, and removes it).
     pub fn commit(mut self) -> Result<(), Failure> {
         self.prepare()?;
         let mut f = self.ready.take().expect("prepared above");
-        let result = match &self.target {
-            Some(t) => self.tmp.rename_over(t, self.sync),
-            None => (|| {
-                f.rewind()?;
-                let stdout = std::io::stdout();
-                let mut out = stdout.lock();
-                std::io::copy(&mut f, &mut out)?;
-                out.flush()
-            })(),
-        };
-        result.map_err(|e| write_failure(&self.name, e))
+        self.out.finish(&self.tmp, &mut f)
     }
 }
 
@@ -325,6 +301,8 @@ struct Tally {
     counts: [u64; 10],
     invalid: u64,
     first: Option<(usize, u32, String)>,
+    /// Whether the job computes in f64 (for naming the culprits).
+    f64: bool,
 }
 
 impl Tally {
@@ -354,7 +332,7 @@ impl Tally {
                 self.invalid += 1;
                 if self.first.is_none() {
                     let bits = b & status::INVALID;
-                    let whose = io::culprits(ops, i, bits);
+                    let whose = io::culprits(ops, i, bits, self.f64);
                     self.first = Some((start + i, bits, whose));
                 }
             }
@@ -477,7 +455,10 @@ where
         n,
         in_bytes + elem.iter().product::<usize>() * std::mem::size_of::<R>(),
     );
-    let mut tally = Tally::default();
+    let mut tally = Tally {
+        f64: R::IS_F64,
+        ..Tally::default()
+    };
     let result = std::thread::scope(|s| -> Result<(), Failure> {
         // Reader: the next chunk of every operand, one chunk ahead.
         let (tx_in, rx_in) = sync_channel::<Result<Vec<Operand>, Failure>>(1);
