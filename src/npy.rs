@@ -281,7 +281,11 @@ fn layout(text: &[u8], end: usize, total: u64, name: &str) -> Result<Layout, Npy
         .shape
         .iter()
         .try_fold(1usize, |a, &d| a.checked_mul(d))
-        .ok_or_else(|| bad("shape overflows"))?;
+        .filter(|c| {
+            c.checked_mul(dtype.size())
+                .is_some_and(|b| b <= isize::MAX as usize)
+        })
+        .ok_or_else(|| bad("shape overflows: its bytes exceed the address space"))?;
     let need = (count as u128) * dtype.size() as u128;
     let have = u128::from(total.saturating_sub(end as u64));
     if need > have {

@@ -305,9 +305,10 @@ fn outputs_are_never_clobbered() {
 
 /// With `--status`, a job whose main output cannot be written leaves an
 /// existing status file as it was, with no temporary left: `random`
-/// stages both outputs (whole, synced) before renaming either; `rotate`
-/// (streamed) fails here before any work, and its own ordering of the two
-/// renames is tested in src/cli/stream.rs.
+/// stages its status file before it writes the array through the device
+/// and renames the status only after; `rotate` (streamed) copies its
+/// output to the device before it renames the status file. The ordering
+/// of two renamed files is tested in src/cli/stream.rs.
 #[test]
 fn a_failed_output_leaves_the_status_file_alone() {
     let d = Dir::new("staged");
@@ -316,8 +317,13 @@ fn a_failed_output_leaves_the_status_file_alone() {
         &[3, 3],
         &[1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
     );
-    // The output's folder does not exist, so its temporary cannot be made.
+    // An output whose folder does not exist is refused before any work.
     let missing = d.p("missing/out.npy");
+    let o = run(&["random", "--n", "5", "-o", &missing]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    // A full device (written through, not replaced) fails the write.
+    let full = "/dev/full";
     for args in [
         vec!["rotate", "-i", &d.p("p.npy"), "--quat", "0,0,0.6,0.8"],
         vec!["random", "--n", "5"],
@@ -325,10 +331,10 @@ fn a_failed_output_leaves_the_status_file_alone() {
         std::fs::write(d.p("st.npy"), b"precious").unwrap();
         let status = d.p("st.npy");
         let mut a = args.clone();
-        a.extend(["-o", &missing, "--status", &status, "--force"]);
+        a.extend(["-o", full, "--status", &status, "--force"]);
         let o = run(&a);
         assert_eq!(code(&o), 4, "{}: {}", args[0], stderr(&o));
-        assert!(stderr(&o).contains("missing/out.npy"), "{}", stderr(&o));
+        assert!(stderr(&o).contains("/dev/full"), "{}", stderr(&o));
         assert_eq!(
             std::fs::read(d.p("st.npy")).unwrap(),
             b"precious",

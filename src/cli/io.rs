@@ -541,7 +541,8 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 
 impl Output {
     /// Checks `path` (`-`: stdout) as an output of a job reading `inputs`:
-    /// it must not be one of them (by any spelling, or a hard link); an
+    /// it must not be one of them (by any spelling, or a hard link), and a
+    /// new file's folder must exist; an
     /// existing file is replaced only with `force`, a directory never; an
     /// existing file that is not a regular one (`/dev/null`, a named pipe)
     /// is written through.
@@ -565,6 +566,16 @@ impl Output {
             }
         }
         let Ok(own) = std::fs::symlink_metadata(p) else {
+            let dir = p
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            if !dir.is_dir() {
+                return Err(Failure::usage(format!(
+                    "output {path}: its folder {} does not exist",
+                    dir.display()
+                )));
+            }
             return output(Dest::File {
                 target: p.to_path_buf(),
                 replace: force,
@@ -614,12 +625,18 @@ impl Output {
     /// Whether the file is synced before it is renamed over the target
     /// (a file written through, like stdout, is not).
     pub fn sync(&self) -> bool {
-        self.sync && matches!(self.dest, Dest::File { .. })
+        self.sync && self.is_file()
     }
 
     /// The path given (`-` for stdout).
     pub fn path(&self) -> &str {
         &self.path
+    }
+
+    /// Whether the output is a file renamed into place (not stdout, not a
+    /// file written through).
+    pub fn is_file(&self) -> bool {
+        matches!(self.dest, Dest::File { .. })
     }
 
     /// Whether `self` and `other` are one destination (by any spelling),
@@ -716,7 +733,7 @@ impl Output {
         shape: &[usize],
         data: &[T],
     ) -> Result<Option<Staged>, Failure> {
-        if !matches!(self.dest, Dest::File { .. }) {
+        if !self.is_file() {
             let fail = |e| write_failure(&self.path, e);
             let mut w = std::io::BufWriter::new(self.open_through().map_err(fail)?);
             npy::write(&mut w, shape, data).map_err(fail)?;
@@ -743,7 +760,7 @@ impl Output {
     /// a non-regular file, else a temporary file beside the target, renamed
     /// over it.
     pub fn write_bytes(&self, bytes: &[u8]) -> Result<(), Failure> {
-        if !matches!(self.dest, Dest::File { .. }) {
+        if !self.is_file() {
             let fail = |e| write_failure(&self.path, e);
             let mut out = self.open_through().map_err(fail)?;
             return out
@@ -830,18 +847,22 @@ pub fn zeroed<T: Clone + Default>(len: usize, what: &str) -> Result<Vec<T>, Fail
 
 /// Writes a job's array and, with `--status`, its status words: both
 /// staged (whole, and synced unless `--no-sync`) before either is
-/// renamed, so a failure leaves both targets as they were.
+/// renamed, so a failure leaves both targets as they were. One that goes
+/// to stdout or through a non-regular file is written after the files are
+/// staged and before they are renamed.
 pub fn write_with_status<T: Element>(
     dest: &Output,
     shape: &[usize],
     data: &[T],
     status: Option<(&Output, &[usize], &[u32])>,
 ) -> Result<(), Failure> {
-    let staged_status = match status {
-        Some((o, st_shape, bits)) => o.stage(st_shape, bits)?,
-        None => None,
+    let stage_status = |files: bool| match status {
+        Some((o, st_shape, bits)) if o.is_file() == files => o.stage(st_shape, bits),
+        _ => Ok(None),
     };
+    let staged_status = stage_status(true)?;
     let staged = dest.stage(shape, data)?;
+    stage_status(false)?;
     if let Some(s) = staged_status {
         s.commit()?;
     }

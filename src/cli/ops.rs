@@ -281,7 +281,8 @@ representations (--rep, --from, --to):
   rigid (N,4,4) or (N,3,4) [R | t] (rotate, compose, invert, normalize, magnitude, distance)
 
 options (every command):
-  --rep REP             how rotations are stored (default quat)
+  --rep REP             how rotations are stored (default quat; rotate, compose, invert,
+                        normalize, magnitude and distance: convert has --from and --to)
   --degrees             angles read and written in degrees (Euler, axis-angle, rotvec, angles)
   --orthonormalize M    matrix input: svd (default, nearest rotation), cross (the lecture's
                         cross-product method), none (as given; bit 8 still warns)
@@ -486,6 +487,7 @@ Euler angles in scipy's ranges: first and third in [-pi, pi], second in [-pi/2, 
 or [0, pi] for proper orders; at gimbal lock the third is 0 and status bit 64 is set)
 
 usage: orient convert --from REP --to REP -i IN.npy -o OUT.npy [--unwrap] [options]
+  --from, --to REP      the input and output representations (each quat when not given)
   --unwrap              with --to euler:SEQ: make consecutive rows continuous (each row
                         takes the equivalent angles nearest the previous row)
 example: orient convert --from matrix --to euler:ZYX --degrees -i R.npy -o ypr.npy

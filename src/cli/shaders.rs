@@ -28,6 +28,12 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     let quiet = args.flag("--quiet");
     args.finish()?;
     let dir = std::path::PathBuf::from(dir);
+    if dir.exists() && !dir.is_dir() {
+        return Err(Failure::usage(format!(
+            "-o {}: not a folder (shaders writes one file per kernel into a folder)",
+            dir.display()
+        )));
+    }
     let (shaders, skipped) = export(format);
     let mut files: Vec<(String, Vec<u8>)> = shaders
         .iter()

@@ -551,16 +551,25 @@ where
 
 /// Renames a job's output and status file into place, both prepared
 /// (whole, synced) before either is renamed, so a failure leaves both
-/// targets as they were.
+/// targets as they were. An output copied to stdout or through a
+/// non-regular file goes first: that copy can fail midway (a closed
+/// pipe), a rename of a prepared file hardly.
 fn commit_all(mut sink: Sink, mut status_sink: Option<Sink>) -> Result<(), Failure> {
     if let Some(s) = status_sink.as_mut() {
         s.prepare()?;
     }
     sink.prepare()?;
-    if let Some(s) = status_sink {
-        s.commit()?;
+    match status_sink {
+        Some(s) if sink.out.is_file() => {
+            s.commit()?;
+            sink.commit()
+        }
+        Some(s) => {
+            sink.commit()?;
+            s.commit()
+        }
+        None => sink.commit(),
     }
-    sink.commit()
 }
 
 #[cfg(test)]
