@@ -771,3 +771,77 @@ fn scipy_dump() {
         .unwrap();
     save("mnq", &[n, 4], &mq);
 }
+
+/// Matrices M = U diag(σ) Vᵀ of large condition numbers and det > 0, whose
+/// nearest rotation (the polar factor) is U Vᵀ: every backend returns it,
+/// within the precision the condition allows, and none calls a matrix a
+/// reflection. The determinant by cofactors in plain arithmetic lost its
+/// sign here (condition 1e12 in f64, 1e6 in f32), which sent the polar
+/// iteration to a rotation about π away or flagged bit 16.
+fn ill_conditioned<R: Real>(engine: &Engine) {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut quat = || {
+        let v: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        glam::DQuat::from_array(v.map(|x| x / n))
+    };
+    let (spectra, eps): (&[[f64; 3]], f64) = if R::IS_F64 {
+        let s: &[[f64; 3]] = &[[1e10, 1e2, 1e-2], [1e11, 10.0, 1.0], [1e12, 1e6, 1.0]];
+        (s, f64::EPSILON / 2.0)
+    } else {
+        (
+            &[[1e3, 1.0, 1e-3], [1e5, 1.0, 0.1]],
+            f64::from(f32::EPSILON) / 2.0,
+        )
+    };
+    for &sigma in spectra {
+        let tol = 8.0 * eps * sigma[0] / (sigma[1] + sigma[2]);
+        let (mut m, mut want) = (Vec::new(), Vec::new());
+        for _ in 0..40 {
+            let (u, v) = (
+                glam::DMat3::from_quat(quat()),
+                glam::DMat3::from_quat(quat()),
+            );
+            let a = u * glam::DMat3::from_diagonal(glam::DVec3::from(sigma)) * v.transpose();
+            // Row-major scalars of a (glam is column-major).
+            m.extend(a.transpose().to_cols_array());
+            let q = glam::DQuat::from_mat3(&(u * v.transpose())).to_array();
+            want.extend(q);
+        }
+        let (q, st) = engine
+            .convert_vec(Rep::Matrix, Rep::Quat, &opts(), &cast::<R>(&m))
+            .unwrap();
+        let q: Vec<f64> = q.iter().map(|x| x.to_f64()).collect();
+        for i in 0..40 {
+            let bits = st.bits()[i];
+            assert_eq!(
+                bits & !NON_ORTHOGONAL,
+                0,
+                "σ {sigma:?} {} element {i}: status {bits}",
+                R::NAME
+            );
+            let e = angle_between(&q[4 * i..4 * i + 4], &want[4 * i..4 * i + 4]);
+            assert!(
+                e < tol,
+                "σ {sigma:?} {} element {i}: {e:.2e} rad from U Vᵀ",
+                R::NAME
+            );
+        }
+    }
+}
+
+#[test]
+fn ill_conditioned_matrices_keep_their_rotation() {
+    for backend in [orient::Backend::Reference, orient::Backend::Cpu] {
+        let engine = Engine::new(backend).unwrap();
+        ill_conditioned::<f32>(&engine);
+        ill_conditioned::<f64>(&engine);
+    }
+    #[cfg(feature = "gpu")]
+    {
+        let g = gpu(Default::default());
+        ill_conditioned::<f32>(&g);
+        ill_conditioned::<f64>(&g);
+        assert_no_validation_messages(&g);
+    }
+}

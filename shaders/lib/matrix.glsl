@@ -15,6 +15,52 @@
     BUF[J].v[3] = R1.x; BUF[J].v[4] = R1.y; BUF[J].v[5] = R1.z; \
     BUF[J].v[6] = R2.x; BUF[J].v[7] = R2.y; BUF[J].v[8] = R2.z; }
 
+// Veltkamp's splitting constant 2^s + 1, s = half the significand's bits
+// rounded up: a = hi + lo exactly, each half short enough that the
+// product of two halves is exact.
+#ifdef ORIENT_F64
+const REAL SPLITTER = REAL(134217729.0);
+#else
+const REAL SPLITTER = REAL(4097.0);
+#endif
+
+// a*b - c*d to within about two roundings of the result, also where the
+// products cancel. Each product is split exactly into its rounded value and
+// its rounding error (Dekker's two-product, T. J. Dekker, "A floating-point
+// technique for extending the available precision", Numer. Math. 18, 1971;
+// plain multiplies and adds, `precise` so that none is contracted or
+// reordered: Vulkan does not promise a fused fma, and lavapipe's is not).
+// The rounded values are within a factor of two of each other where they
+// cancel, so their difference is exact (Sterbenz) and the errors' difference
+// is added back. Where a split overflows (entries near the range's top),
+// the plain expression. The CPU twin, common::diff_of_products, gets the
+// same accuracy from its fused fma.
+REAL diff_of_products(REAL a, REAL b, REAL c, REAL d) {
+    precise REAL ta = SPLITTER * a, tb = SPLITTER * b, tc = SPLITTER * c, td = SPLITTER * d;
+    precise REAL ah = ta - (ta - a), bh = tb - (tb - b), ch = tc - (tc - c), dh = td - (td - d);
+    precise REAL al = a - ah, bl = b - bh, cl = c - ch, dl = d - dh;
+    precise REAL p = a * b, q = c * d;
+    precise REAL ep = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+    precise REAL eq = ((ch * dh - q) + ch * dl + cl * dh) + cl * dl;
+    precise REAL r = (p - q) + (ep - eq);
+    return isnan(r) || isinf(r) ? p - q : r;
+}
+
+// x cross y, each component by diff_of_products.
+VEC3 cross_accurate(VEC3 x, VEC3 y) {
+    return VEC3(diff_of_products(x.y, y.z, y.y, x.z),
+                diff_of_products(x.z, y.x, y.z, x.x),
+                diff_of_products(x.x, y.y, y.x, x.y));
+}
+
+// The determinant r0 . (r1 x r2) with accurate cofactors: its relative
+// error stays near the unit roundoff times the condition number, where
+// plain arithmetic gave the wrong sign to rotations of condition 1e12
+// (f64) and 1e6 (f32). The CPU twin is common::det_rows.
+REAL det_rows(VEC3 r0, VEC3 r1, VEC3 r2) {
+    return dot(r0, cross_accurate(r1, r2));
+}
+
 // Checks a matrix read as a rotation: non-finite, singular, reflection,
 // non-orthogonal (see the thresholds in common.glsl).
 uint matrix_check(VEC3 r0, VEC3 r1, VEC3 r2) {
@@ -22,7 +68,7 @@ uint matrix_check(VEC3 r0, VEC3 r1, VEC3 r2) {
     // in the order non-finite, singular, reflection, non-orthogonal: no
     // branch. (Non-finite rows make det and e NaN or infinite, whose
     // comparisons the non-finite test then overrides.)
-    REAL det = dot(r0, cross(r1, r2));
+    REAL det = det_rows(r0, r1, r2);
     // M M^T = I is equivalent to M^T M = I for square M; rows are at hand.
     REAL e = max(max(abs(dot(r0, r0) - REAL(1)), abs(dot(r1, r1) - REAL(1))),
                  abs(dot(r2, r2) - REAL(1)));
@@ -77,7 +123,7 @@ const REAL POLAR_TOL2 = REAL(1e-8);
 // Rows r0, r1, r2; X^-T has rows (r1 x r2, r2 x r0, r0 x r1) / det.
 void polar_rows(inout VEC3 r0, inout VEC3 r1, inout VEC3 r2) {
     for (int it = 0; it < 20; ++it) {
-        VEC3 c0 = cross(r1, r2), c1 = cross(r2, r0), c2 = cross(r0, r1);
+        VEC3 c0 = cross_accurate(r1, r2), c1 = cross_accurate(r2, r0), c2 = cross_accurate(r0, r1);
         REAL det = dot(r0, c0);
         REAL nx = dot(r0, r0) + dot(r1, r1) + dot(r2, r2);
         REAL nc = dot(c0, c0) + dot(c1, c1) + dot(c2, c2);

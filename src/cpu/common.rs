@@ -68,12 +68,55 @@ crate::cpu::twin! { @base
         out.copy_from_slice(&m.transpose().to_cols_array());
     }
 
+    /// `a b - c d` to within about two roundings of the result, also where
+    /// the two products cancel: the rounding error of `c d`, recovered
+    /// exactly by a fused multiply-add, is added back (W. Kahan's method;
+    /// C.-P. Jeannerod, N. Louvet, J.-M. Muller, "Further analysis of
+    /// Kahan's algorithm for the accurate computation of 2x2
+    /// determinants", Math. Comp. 82, 2013). The shaders' twin,
+    /// `diff_of_products` in matrix.glsl, gets the same accuracy from
+    /// Dekker's two-product in plain arithmetic, as Vulkan does not
+    /// promise a fused fma.
+    #[inline(always)]
+    pub fn diff_of_products(a: R, b: R, c: R, d: R) -> R {
+        let w = d * c;
+        let e = (-d).mul_add(c, w);
+        let f = a.mul_add(b, -w);
+        let r = f + e;
+        // A product that overflows: the plain expression, as the shaders.
+        if r.is_finite() { r } else { a * b - w }
+    }
+
+    /// `x × y`, each component by [`diff_of_products`].
+    #[inline(always)]
+    pub fn cross_accurate(x: [R; 3], y: [R; 3]) -> [R; 3] {
+        [
+            diff_of_products(x[1], y[2], y[1], x[2]),
+            diff_of_products(x[2], y[0], y[2], x[0]),
+            diff_of_products(x[0], y[1], y[0], x[1]),
+        ]
+    }
+
+    /// The determinant of the matrix with rows `r`, `r0 · (r1 × r2)` with
+    /// the cofactors by [`cross_accurate`]: its relative error stays near
+    /// the unit roundoff times the condition number, where plain
+    /// arithmetic's grows with the largest singular value squared over
+    /// the two others' product and gave the wrong sign to well-defined
+    /// rotations of condition 1e12 (f64) and 1e6 (f32). See `det_rows` in
+    /// matrix.glsl.
+    #[inline(always)]
+    pub fn det_rows(r: [[R; 3]; 3]) -> R {
+        let c = cross_accurate(r[1], r[2]);
+        r[0][0] * c[0] + r[0][1] * c[1] + r[0][2] * c[2]
+    }
+
     /// Checks a matrix read as a rotation (see `matrix_check` in matrix.glsl).
     pub fn matrix_check(m: M3) -> u32 {
         if !m.is_finite() {
             return NONFINITE;
         }
-        let det = m.determinant();
+        let t = m.transpose();
+        let det = det_rows([t.x_axis.to_array(), t.y_axis.to_array(), t.z_axis.to_array()]);
         if det.abs() < SINGULAR_TOL as R {
             return SINGULAR;
         }
@@ -125,13 +168,13 @@ crate::cpu::twin! { @base
 
     /// One step of [`polar_rows`] on the rows `r`: (g r + h cof(r)) / 2,
     /// scaled by g = (|cof r| / |r| / |det r|)^½ and h = 1 / (g det r), with
-    /// the step's squared change (Frobenius). On scalars, without
+    /// the step's squared change (Frobenius). The cofactors, and so the
+    /// determinant, are those of [`det_rows`]. On scalars, without
     /// branches, so the CPU's lane loop runs this very function.
     #[inline(always)]
     pub fn polar_step(r: [[R; 3]; 3]) -> ([[R; 3]; 3], R) {
-        let cross = |a: [R; 3], b: [R; 3]| [a[1] * b[2] - b[1] * a[2], a[2] * b[0] - b[2] * a[0], a[0] * b[1] - b[0] * a[1]];
         let dot = |a: [R; 3], b: [R; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let c = [cross(r[1], r[2]), cross(r[2], r[0]), cross(r[0], r[1])];
+        let c = [cross_accurate(r[1], r[2]), cross_accurate(r[2], r[0]), cross_accurate(r[0], r[1])];
         let det = dot(r[0], c[0]);
         let nx = dot(r[0], r[0]) + dot(r[1], r[1]) + dot(r[2], r[2]);
         let nc = dot(c[0], c[0]) + dot(c[1], c[1]) + dot(c[2], c[2]);

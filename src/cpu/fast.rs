@@ -1036,11 +1036,9 @@ crate::cpu::twin! {
         for j in 0..N {
             let rows: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| m[3 * i + k][j]));
             let pr = rows.iter().flatten().fold(0.0, |a, &x| a + probe(x));
-            // matrix_check: glam's z_axis · (x_axis × y_axis) on the
-            // columns, and max |M Mᵀ - I| (entry (i, k) is row i · row k).
-            let (x, y, z) = (rows.map(|r| r[0]), rows.map(|r| r[1]), rows.map(|r| r[2]));
-            let c = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
-            let det = z[0] * c[0] + z[1] * c[1] + z[2] * c[2];
+            // matrix_check: det_rows, and max |M Mᵀ - I| (entry (i, k) is
+            // row i · row k).
+            let det = det_rows(rows);
             // (Bitwise | and &, and a select for max, below: branch-free,
             // so the lanes stay in vectors.)
             let mut e: R = 0.0;
