@@ -17,7 +17,7 @@ void main() {
         if (nonfinite(t)) st |= ST_NONFINITE;
         VEC4 r = nan4();
         if ((st & ST_INVALID) == 0u) {
-            VEC4 c = q.w < REAL(0) ? -q : q;
+            VEC4 c = quat_canonical(q);
             REAL f, ch;
             power_weights(length(c.xyz), c.w, t, f, ch);
             r = VEC4(c.xyz * f, ch);

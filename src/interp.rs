@@ -26,7 +26,10 @@
 //! truncation error 8.6e-9 / 1.0e-17). So it is finite
 //! and unit for identical, nearly identical, opposite-sign and near-180°
 //! pairs, and it returns a and b exactly at t = 0 and 1. `t` outside
-//! [0, 1] is clamped (bit 512).
+//! [0, 1] is clamped (bit 512). Ends exactly 180° apart (a · b = 0), where
+//! both arcs are shortest, take the arc of the canonical rotation from a
+//! to b (the first nonzero of conj(a) b's vector part positive), as scipy's
+//! `Slerp` does, so either sign of either end gives one path.
 //!
 //! Thresholds (f32 / f64): the long arc is undefined for Ω < 1e-3 / 1e-7;
 //! axes are (anti)parallel for |n₁ × n₂| < 1e-3 / 1e-7; Euler gimbal lock
@@ -36,7 +39,8 @@
 //!
 //! Sampling ([`Engine::sample`]): each sample finds its segment by binary
 //! search on the device; keys are sign-aligned along each track (each into
-//! its predecessor's hemisphere) when the [`Tracks`] are built; times outside
+//! its predecessor's hemisphere, a tie at 180° broken as for slerp's ends)
+//! when the [`Tracks`] are built; times outside
 //! a track clamp to its end keys (bit 512). `squad` is Shoemake's, with the
 //! control points `sᵢ = qᵢ exp(−(log(qᵢ⁻¹qᵢ₊₁) + log(qᵢ⁻¹qᵢ₋₁))/4)` and **the
 //! end keys as their own neighbours** (q₋₁ = q₀, q_K = q_{K−1}); like
@@ -194,8 +198,17 @@ impl<R: Real> Tracks<R> {
             let mut prev: Option<[f64; 4]> = None;
             for k in w[0]..w[1] {
                 let q = keys[k].map(|c| c.to_f64());
+                // Into the predecessor's hemisphere, by the rule of
+                // `slerp`'s ends (a tie at 180° broken by the rotation
+                // between them, so the path is a function of the keys).
                 let q = match prev {
-                    Some(p) if p.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>() < 0.0 => {
+                    Some(p)
+                        if code::joins_negated(
+                            p,
+                            q,
+                            p.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>(),
+                        ) =>
+                    {
                         q.map(|c| -c)
                     }
                     _ => q,
@@ -367,7 +380,8 @@ impl Engine {
     }
 
     /// The rotations raised to `t`: the angle scaled by t on the shortest
-    /// branch, as scipy's `Rotation.__pow__` (`p (p⁻¹ q)^t` is slerp).
+    /// branch (q canonical, so q and −q give one result), as scipy's
+    /// `Rotation.__pow__` (`p (p⁻¹ q)^t` is slerp).
     pub fn power<R: Real>(&self, q: &[[R; 4]], t: &[R], out: &mut [[R; 4]]) -> Result<Status> {
         let info = self.run(Kernel::Power, &[flat(q), t], &mut [out.as_flattened_mut()])?;
         Ok(info.status)

@@ -386,3 +386,71 @@ fn gpu_vs_reference_every_method_f32() {
 fn gpu_vs_reference_every_method_f64() {
     gpu_vs_reference::<f64>(1e-12);
 }
+
+/// At exactly 180° (w = 0 for `power`, a · b = 0 for slerp and for a track's
+/// keys) both signs of a quaternion are one rotation and both arcs are
+/// shortest: every backend takes the one of the canonical rotation (as
+/// scipy does), so q and −q give one result. Square roots of a half turn
+/// about x are +90° about x; slerp halfway from either sign of the
+/// identity to either sign of that half turn, and a track's sample there,
+/// are too.
+#[test]
+fn half_turns_give_one_result_for_both_signs() {
+    let x_half = [1.0, 0.0, 0.0, 0.0];
+    let id = [0.0, 0.0, 0.0, 1.0];
+    let want = axis_angle([1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2);
+    let neg = |q: [f64; 4]| q.map(|c| -c);
+    let mut engines = vec![
+        common::reference(),
+        Engine::new(orient::Backend::Cpu).unwrap(),
+    ];
+    #[cfg(feature = "gpu")]
+    engines.push(common::gpu(Default::default()));
+    for engine in &engines {
+        let mut out = [[0.0; 4]; 4];
+        engine
+            .power(
+                &[
+                    x_half,
+                    neg(x_half),
+                    [0.0, -1.0, 0.0, 0.0],
+                    [0.0, 0.0, -1.0, -0.0],
+                ],
+                &[0.5; 4],
+                &mut out,
+            )
+            .unwrap();
+        let roots = [
+            want,
+            want,
+            axis_angle([0.0, 1.0, 0.0], std::f64::consts::FRAC_PI_2),
+            axis_angle([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2),
+        ];
+        for (o, w) in out.iter().zip(roots) {
+            assert!(angle_between(*o, w) < 1e-12, "power: {o:?}, want {w:?}");
+        }
+        for (a, b) in [
+            (id, x_half),
+            (neg(id), x_half),
+            (id, neg(x_half)),
+            (neg(id), neg(x_half)),
+        ] {
+            let (q, _) = interp(engine, a, b, 0.5, Method::Slerp);
+            assert!(angle_between(q, want) < 1e-12, "slerp {a:?} {b:?}: {q:?}");
+        }
+        let tracks = orient::interp::Tracks::new(&[0.0, 1.0], &[id, neg(x_half)], &[0, 2]).unwrap();
+        let mut s = [[0.0; 4]];
+        engine
+            .sample(
+                &tracks,
+                orient::interp::SampleMethod::Slerp,
+                &[0.5],
+                &[0, 1],
+                &mut s,
+            )
+            .unwrap();
+        assert!(angle_between(s[0], want) < 1e-12, "sample: {:?}", s[0]);
+        #[cfg(feature = "gpu")]
+        common::assert_no_validation_messages(engine);
+    }
+}

@@ -94,7 +94,15 @@ VEC4 slerp_arc(VEC4 a, VEC4 b, REAL t) {
     return (a * (sin_w * c - cos_w * s) + b * s) / sin_w;
 }
 
-VEC4 align(VEC4 a, VEC4 b) { return dot(a, b) < REAL(0) ? -b : b; }
+// b, or -b, whichever makes the rotation from a to it, conj(a) b, canonical:
+// a . b >= 0, and at a . b = 0 (ends 180 degrees apart, where both arcs are
+// shortest) the first nonzero of its vector part positive, so that the path
+// is a function of the two rotations, as scipy's Slerp (the canonical
+// rotation vector of a^-1 b). The CPU twin is interp::align.
+VEC4 align(VEC4 a, VEC4 b) {
+    VEC3 v = a.w * b.xyz - b.w * a.xyz - cross(a.xyz, b.xyz);
+    return quat_flips(VEC4(v, dot(a, b))) ? -b : b;
+}
 VEC4 normalized(VEC4 v) { return v / sqrt(dot(v, v)); }
 
 // One step of sin_ratios, for term I with its factor scaled by N / D (see
@@ -271,9 +279,10 @@ VEC4 interpolate_unit(VEC4 a, VEC4 b, REAL t, uint flags, inout uint st) {
     return dot(q, h) < REAL(0) ? -q : q;
 }
 
-// log of a unit quaternion on its shortest branch, as a vector.
+// log of a unit quaternion on its shortest branch (canonical: at w = 0 the
+// first nonzero of x, y, z positive), as a vector.
 VEC3 qlog(VEC4 q) {
-    if (q.w < REAL(0)) q = -q;
+    q = quat_canonical(q);
     REAL h = atan2_poly(length(q.xyz), q.w);
     return q.xyz / sinc(h);
 }

@@ -46,12 +46,16 @@ uint quat_check(VEC4 q, out VEC4 unit) {
     return ST_NON_UNIT;
 }
 
-// Canonical sign: w > 0, or at w == 0 the first nonzero of x, y, z positive.
-VEC4 quat_canonical(VEC4 q) {
-    bool flip = q.w < REAL(0) ||
+// Whether quat_canonical negates q.
+bool quat_flips(VEC4 q) {
+    return q.w < REAL(0) ||
         (q.w == REAL(0) && (q.x < REAL(0) || (q.x == REAL(0) && (q.y < REAL(0) ||
         (q.y == REAL(0) && q.z < REAL(0))))));
-    return flip ? -q : q;
+}
+
+// Canonical sign: w > 0, or at w == 0 the first nonzero of x, y, z positive.
+VEC4 quat_canonical(VEC4 q) {
+    return quat_flips(q) ? -q : q;
 }
 
 // Unit quaternion to the rotation matrix, returned as three rows.

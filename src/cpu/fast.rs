@@ -468,7 +468,7 @@ crate::cpu::twin! {
         let mut any = false;
         for j in 0..N {
             let (u, n2) = normalize([rq[0][j], rq[1][j], rq[2][j], rq[3][j]]);
-            let c = if u[3] < 0.0 { u.map(|x| -x) } else { u };
+            let c = if flips(u[0], u[1], u[2], u[3]) { u.map(|x| -x) } else { u };
             // |v| summed as glam's Vec3 length.
             let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
             let (f, ch) = interp::power_weights(len, c[3], t[j]);
@@ -866,7 +866,7 @@ crate::cpu::twin! {
             let (ub, nb2) = normalize([rb[0][j], rb[1][j], rb[2][j], rb[3][j]]);
             // b into a's hemisphere, then the twin's slerp_arc.
             let d = (ua[0] * ub[0] + ua[1] * ub[1]) + (ua[2] * ub[2] + ua[3] * ub[3]);
-            let ub = if d < 0.0 { ub.map(|c| -c) } else { ub };
+            let ub = if interp::joins_negated(ua, ub, d) { ub.map(|c| -c) } else { ub };
             // The twin's half arc: the midpoint, cos H - 1 and the weights.
             let mut p2 = 0.0;
             for c in 0..4 {
@@ -928,7 +928,7 @@ crate::cpu::twin! {
             let (ua, na2) = normalize([ra[0][j], ra[1][j], ra[2][j], ra[3][j]]);
             let (ub, nb2) = normalize([rb[0][j], rb[1][j], rb[2][j], rb[3][j]]);
             let d = (ua[0] * ub[0] + ua[1] * ub[1]) + (ua[2] * ub[2] + ua[3] * ub[3]);
-            let ub = if NORM && d < 0.0 { ub.map(|c| -c) } else { ub };
+            let ub = if NORM && interp::joins_negated(ua, ub, d) { ub.map(|c| -c) } else { ub };
             let tc = t[j].clamp(0.0, 1.0);
             let v: [R; 4] = std::array::from_fn(|k| ua[k] * (1.0 - tc) + ub[k] * tc);
             let n2 = norm2(v);

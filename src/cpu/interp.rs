@@ -121,8 +121,25 @@ crate::cpu::twin! {
         r
     }
 
-    /// b flipped into a's hemisphere.
-    pub fn align(a: V4, b: V4) -> V4 { if a.dot(b) < 0.0 { -b } else { b } }
+    /// b, or −b, whichever makes the rotation from a to it, conj(a) b,
+    /// canonical: a · b ≥ 0, and at a · b = 0 (ends 180° apart, where both
+    /// arcs are shortest) the first nonzero of its vector part positive, so
+    /// that the path is a function of the two rotations, as scipy's Slerp
+    /// (the canonical rotation vector of a⁻¹ b). See align in interp.glsl.
+    pub fn align(a: V4, b: V4) -> V4 { if joins_negated(a.to_array(), b.to_array(), a.dot(b)) { -b } else { b } }
+
+    /// Whether [`align`] negates b, given d = a · b as the caller summed
+    /// it (the CPU's lane loops sum it in their own order): the vector part
+    /// of conj(a) b is a_w b_v − b_w a_v − a_v × b_v, its w is d.
+    #[inline(always)]
+    pub fn joins_negated(a: [R; 4], b: [R; 4], d: R) -> bool {
+        let v = [
+            a[3] * b[0] - b[3] * a[0] - (a[1] * b[2] - a[2] * b[1]),
+            a[3] * b[1] - b[3] * a[1] - (a[2] * b[0] - a[0] * b[2]),
+            a[3] * b[2] - b[3] * a[2] - (a[0] * b[1] - a[1] * b[0]),
+        ];
+        flips(v[0], v[1], v[2], d)
+    }
 
     fn normalized(v: V4) -> V4 { v / v.dot(v).sqrt() }
 
@@ -330,22 +347,25 @@ crate::cpu::twin! {
     }
 
     /// Element of `power`: q^t, the angle scaled by t on q's shortest
-    /// branch (w ≥ 0, as scipy's `Rotation.__pow__`).
+    /// branch (q canonical: w ≥ 0, and at w = 0 the first nonzero of x, y,
+    /// z positive, so that q and −q give one result, as scipy's
+    /// `Rotation.__pow__`).
     pub fn power(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {
         let (q, mut st) = quat_check(load4(i[0]));
         let t = i[1][0];
         if !t.is_finite() { st |= NONFINITE; }
         let q = v4(q);
-        let c = if q.w < 0.0 { -q } else { q };
+        let c = v4(canonical(Q::from_vec4(q)));
         let v = c.truncate();
         let (f, ch) = power_weights(v.length(), c.w, t);
         store(o[0], &[v.x * f, v.y * f, v.z * f, ch]);
         st
     }
 
-    /// log of a unit quaternion on its shortest branch, as a vector.
+    /// log of a unit quaternion on its shortest branch (canonical, see
+    /// [`power`]), as a vector.
     pub fn qlog(q: V4) -> V3 {
-        let q = if q.w < 0.0 { -q } else { q };
+        let q = v4(canonical(Q::from_vec4(q)));
         let v = q.truncate();
         let h = trig::atan2_poly(v.length(), q.w);
         v / sinc(h)
