@@ -5,7 +5,7 @@
 //! | `quat` | 4 | `x, y, z, w` unit quaternion (normalized on input) |
 //! | `matrix` | 9 | row-major rotation matrix, `out = M v` |
 //! | `rotvec` | 3 | axis × angle; any length in, length ≤ π out |
-//! | `axis-angle` | 4 | unit axis `x, y, z`, then the angle in [0, π]; axis (1, 0, 0) at angle 0; at exactly π the axis whose first nonzero component is positive |
+//! | `axis-angle` | 4 | unit axis `x, y, z`, then the angle in [0, π]; axis (1, 0, 0) at angle 0; at exactly π (the quaternion's w exactly 0) the axis whose first nonzero component is positive; an angle that only rounds to π keeps its axis's sign |
 //! | `euler:SEQ` | 3 | three angles about the axes of `SEQ`, one of the 12 orders, lower case extrinsic, upper case intrinsic (scipy's naming) |
 //!
 //! Euler conventions as scipy's `Rotation.from_euler`: `XYZ`(a, b, c) =
