@@ -607,6 +607,15 @@ fn parse_header(text: &str) -> Result<Header, String> {
             .strip_prefix(':')
             .ok_or("expected ':' after a key")?
             .trim_start();
+        let given = match key {
+            "descr" => descr.is_some(),
+            "fortran_order" => fortran.is_some(),
+            "shape" => shape.is_some(),
+            _ => false,
+        };
+        if given {
+            return Err(format!("key {key:?} given twice"));
+        }
         rest = match key {
             "descr" => {
                 let (v, a) = quoted(after)

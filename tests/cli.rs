@@ -436,6 +436,29 @@ fn bad_files_are_exit_3_with_one_line() {
     huge.extend([0u8; 64]);
     std::fs::write(d.p("huge.npy"), &huge).unwrap();
     save(&d.p("ints.npy"), &[2, 3], &[1u32, 2, 3, 4, 5, 6]);
+    // Hand-made headers: a key given twice; a shape whose bytes overflow.
+    for (name, dict) in [
+        (
+            "twice.npy",
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), 'shape': (1, 3), }",
+        ),
+        (
+            "overflow.npy",
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (576460752303423489, 4), }",
+        ),
+    ] {
+        let mut text = dict.to_string();
+        while (10 + text.len() + 1) % 64 != 0 {
+            text.push(' ');
+        }
+        text.push('\n');
+        let mut bytes = npy::MAGIC.to_vec();
+        bytes.extend([1, 0]);
+        bytes.extend((text.len() as u16).to_le_bytes());
+        bytes.extend(text.as_bytes());
+        bytes.extend([0u8; 64]);
+        std::fs::write(d.p(name), bytes).unwrap();
+    }
     save(
         &d.p("q.npy"),
         &[2, 4],
@@ -446,6 +469,8 @@ fn bad_files_are_exit_3_with_one_line() {
         (d.p("text.npy"), "not a .npy file"),
         (d.p("short.npy"), "shorter than the header"),
         (d.p("huge.npy"), "shape"),
+        (d.p("twice.npy"), "key \"shape\" given twice"),
+        (d.p("overflow.npy"), "shape overflows"),
         (d.p("ints.npy"), "uint32"),
         (d.p("q.npy"), "does not fit points"),
     ];

@@ -458,21 +458,7 @@ pub fn bytes_per_element<R: Real>(op: Op) -> usize {
 }
 
 fn parse_list(s: &str) -> Result<Vec<usize>, Failure> {
-    s.split(',')
-        .map(|x| {
-            let x = x.trim().replace('_', "");
-            let v = if let Some(e) = x.strip_prefix("1e") {
-                e.parse::<u32>().ok().and_then(|e| 10usize.checked_pow(e))
-            } else if let Some(p) = x.strip_prefix("2^") {
-                p.parse::<u32>().ok().and_then(|p| 2usize.checked_pow(p))
-            } else {
-                x.parse::<usize>().ok()
-            };
-            v.ok_or_else(|| {
-                Failure::usage(format!("--n: {x:?} is not a count (e.g. 1000, 1e6, 2^24)"))
-            })
-        })
-        .collect()
+    s.split(',').map(|x| super::count("--n", x)).collect()
 }
 
 pub fn run(mut args: Args) -> Result<(), Failure> {

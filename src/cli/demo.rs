@@ -122,10 +122,7 @@ fn row<R: Real>(
 pub fn run(mut args: Args) -> Result<(), Failure> {
     let n = match args.value("--n")? {
         None => 4_194_304,
-        Some(s) => s
-            .replace('_', "")
-            .parse::<usize>()
-            .map_err(|_| Failure::usage(format!("--n expects a count, got {s:?}")))?,
+        Some(s) => super::count("--n", &s)?,
     };
     let only: Option<Vec<String>> = args
         .value("--kernels")?

@@ -132,6 +132,24 @@ impl From<orient::npy::NpyError> for Failure {
     }
 }
 
+/// A count given to `flag`: digits (`_` allowed between them), `1eK` or
+/// `2^K`, as `random --n`, `demo --n` and `bench --n` take it.
+pub fn count(flag: &str, text: &str) -> Result<usize, Failure> {
+    let x = text.trim().replace('_', "");
+    let v = if let Some(e) = x.strip_prefix("1e") {
+        e.parse::<u32>().ok().and_then(|e| 10usize.checked_pow(e))
+    } else if let Some(p) = x.strip_prefix("2^") {
+        p.parse::<u32>().ok().and_then(|p| 2usize.checked_pow(p))
+    } else {
+        x.parse::<usize>().ok()
+    };
+    v.ok_or_else(|| {
+        Failure::usage(format!(
+            "{flag}: {x:?} is not a count (e.g. 1000, 1_000_000, 1e6, 2^24)"
+        ))
+    })
+}
+
 /// A tiny flag parser: `--name value`, `--name=value` and bare `--flag`.
 pub struct Args {
     items: Vec<String>,

@@ -766,9 +766,7 @@ pub fn random(mut args: Args) -> Result<(), Failure> {
     let common = Common::parse(&mut args)?;
     let kind = rep(&mut args, "--rep", false)?;
     let n_text = required(&mut args, "--n")?;
-    let n: usize = n_text
-        .parse()
-        .map_err(|_| Failure::usage(format!("--n expects a count, got {n_text:?}")))?;
+    let n = super::count("--n", &n_text)?;
     let seed_text = args.value("--seed")?.unwrap_or_else(|| "0".into());
     let seed: u64 = seed_text
         .parse()
