@@ -400,6 +400,7 @@ fn half_turns_give_one_result_for_both_signs() {
     let id = [0.0, 0.0, 0.0, 1.0];
     let want = axis_angle([1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2);
     let neg = |q: [f64; 4]| q.map(|c| -c);
+    #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
     let mut engines = vec![
         common::reference(),
         Engine::new(orient::Backend::Cpu).unwrap(),

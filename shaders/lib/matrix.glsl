@@ -43,7 +43,7 @@ REAL diff_of_products(REAL a, REAL b, REAL c, REAL d) {
     precise REAL ep = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
     precise REAL eq = ((ch * dh - q) + ch * dl + cl * dh) + cl * dl;
     precise REAL r = (p - q) + (ep - eq);
-    return isnan(r) || isinf(r) ? p - q : r;
+    return nonfinite(r) ? p - q : r;
 }
 
 // x cross y, each component by diff_of_products.
