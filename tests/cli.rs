@@ -903,8 +903,9 @@ fn interrupt_never_leaves_partial_output() {
 /// input, are refused; a dangling symbolic link is not replaced; a link
 /// to a file is kept and its target replaced, with the target's
 /// permissions; a named pipe (as `/dev/null` or `/dev/stdout` would be)
-/// is written through, never replaced; a file name near the 255-byte
-/// limit still gets its temporary file.
+/// is written through, never replaced, and not named twice; a block
+/// device is refused; a file name near the 255-byte limit still gets its
+/// temporary file.
 #[test]
 fn outputs_by_other_spellings_links_and_pipes() {
     use std::os::unix::fs::{FileTypeExt, PermissionsExt};
@@ -987,6 +988,28 @@ fn outputs_by_other_spellings_links_and_pipes() {
         normalized
     );
     assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    // One stream named twice, by two spellings, is refused before anything
+    // is written (two arrays would run together in it).
+    let dotted_fifo = format!("{}/./pipe", d.0.display());
+    for (out, status) in [(&fifo[..], &dotted_fifo[..]), ("-", "/dev/stdout")] {
+        let o = run(&["normalize", "-i", &q, "-o", out, "--status", status]);
+        assert_eq!(code(&o), 2, "{out} {status}: {}", stderr(&o));
+        assert!(o.stdout.is_empty());
+    }
+    // A block device is never written (a mistyped disk), with or without --force.
+    let blk = d.p("blk");
+    if Command::new("mknod")
+        .args([&blk, "b", "7", "250"])
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        for force in [&[][..], &["--force"][..]] {
+            let o = run(&[&["normalize", "-i", &q, "-o", &blk][..], force].concat());
+            assert_eq!(code(&o), 2, "{}", stderr(&o));
+            assert!(stderr(&o).contains("block device"), "{}", stderr(&o));
+        }
+        std::fs::remove_file(&blk).unwrap();
+    }
     let long = d.p(&format!("{}.npy", "a".repeat(250)));
     ok(&["normalize", "-i", &q, "-o", &long, "--quiet"]);
     assert_eq!(load(&long).data.to_f64(), normalized);

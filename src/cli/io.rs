@@ -539,13 +539,44 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y)
 }
 
+/// Whether an existing file that is not a regular one is written through:
+/// a character device (`/dev/null`, a terminal) or a named pipe, not a
+/// block device or a socket.
+fn streams_through(meta: &std::fs::Metadata) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        t.is_char_device() || t.is_fifo()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = meta;
+        false
+    }
+}
+
+/// The device and inode of the file at `path` (links followed).
+fn file_identity(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
 impl Output {
     /// Checks `path` (`-`: stdout) as an output of a job reading `inputs`:
     /// it must not be one of them (by any spelling, or a hard link), and a
     /// new file's folder must exist; an
     /// existing file is replaced only with `force`, a directory never; an
-    /// existing file that is not a regular one (`/dev/null`, a named pipe)
-    /// is written through.
+    /// existing character device or named pipe (`/dev/null`) is written
+    /// through, and a block device or socket refused.
     pub fn check(path: &str, inputs: &[&str], force: bool) -> Result<Output, Failure> {
         let output = |dest| {
             Ok(Output {
@@ -595,7 +626,12 @@ impl Output {
             return Err(Failure::usage(format!("output {path} is a directory")));
         }
         if !meta.is_file() {
-            return output(Dest::Through(p.to_path_buf()));
+            if streams_through(&meta) {
+                return output(Dest::Through(p.to_path_buf()));
+            }
+            return Err(Failure::usage(format!(
+                "output {path} is neither a file, a character device nor a named pipe (a block device or a socket); orient does not write there"
+            )));
         }
         if !force {
             return Err(Failure::usage(format!(
@@ -639,13 +675,26 @@ impl Output {
         matches!(self.dest, Dest::File { .. })
     }
 
-    /// Whether `self` and `other` are one destination (by any spelling),
-    /// other than two files written through, such as `/dev/null` twice.
+    /// Whether `self` and `other` are one destination by any spelling
+    /// (`-` and `/dev/stdout`, a pipe named twice, stdout redirected to the
+    /// file named), `/dev/null` excepted.
     pub fn same_as(&self, other: &Output) -> bool {
         match (&self.dest, &other.dest) {
             (Dest::Stdout, Dest::Stdout) => true,
             (Dest::File { target: a, .. }, Dest::File { target: b, .. }) => same_file(a, b),
-            _ => false,
+            _ => {
+                let (a, b) = (self.identity(), other.identity());
+                a.is_some() && a == b && a != file_identity(Path::new("/dev/null"))
+            }
+        }
+    }
+
+    /// The device and inode the output writes to, where it exists.
+    fn identity(&self) -> Option<(u64, u64)> {
+        match &self.dest {
+            Dest::Stdout => file_identity(Path::new("/dev/stdout")),
+            Dest::Through(p) => file_identity(p),
+            Dest::File { target, .. } => file_identity(target),
         }
     }
 
