@@ -447,15 +447,7 @@ fn bad_files_are_exit_3_with_one_line() {
             "{'descr': '<f8', 'fortran_order': False, 'shape': (576460752303423489, 4), }",
         ),
     ] {
-        let mut text = dict.to_string();
-        while (10 + text.len() + 1) % 64 != 0 {
-            text.push(' ');
-        }
-        text.push('\n');
-        let mut bytes = npy::MAGIC.to_vec();
-        bytes.extend([1, 0]);
-        bytes.extend((text.len() as u16).to_le_bytes());
-        bytes.extend(text.as_bytes());
+        let mut bytes = npy_prefix(dict);
         bytes.extend([0u8; 64]);
         std::fs::write(d.p(name), bytes).unwrap();
     }
@@ -821,10 +813,17 @@ fn no_driver_fails_gpu_and_auto_falls_back() {
     );
 }
 
-/// Ctrl-C while waiting for input: exit 130 and nothing written.
+/// Ctrl-C, SIGTERM or SIGHUP while waiting for input: exit 130 and
+/// nothing written.
 #[test]
 fn interrupt_while_reading_stdin() {
-    let d = Dir::new("interrupt-stdin");
+    for signal in ["-INT", "-TERM", "-HUP"] {
+        interrupt_while_reading_stdin_by(signal);
+    }
+}
+
+fn interrupt_while_reading_stdin_by(signal: &str) {
+    let d = Dir::new(&format!("interrupt-stdin{signal}"));
     let mut child = bin()
         .args([
             "rotate",
@@ -842,12 +841,12 @@ fn interrupt_while_reading_stdin() {
     let _stdin = child.stdin.take(); // held open: the command waits for data
     std::thread::sleep(std::time::Duration::from_millis(300));
     assert!(Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap()
         .success());
     let o = child.wait_with_output().unwrap();
-    assert_eq!(code(&o), 130, "{}", stderr(&o));
+    assert_eq!(code(&o), 130, "{signal}: {}", stderr(&o));
     assert!(stderr(&o).contains("interrupted"));
     assert_eq!(std::fs::read_dir(&d.0).unwrap().count(), 0);
 }
@@ -1117,36 +1116,4 @@ fn odd_arguments_and_sizes() {
         assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
     }
     assert_eq!(d.names(), ["big.npy", "q.npy"]);
-}
-
-/// SIGTERM and SIGHUP stop a job like Ctrl-C: exit 130, nothing left.
-#[test]
-fn terminate_and_hangup_leave_nothing() {
-    for signal in ["-TERM", "-HUP"] {
-        let d = Dir::new(&format!("signal{signal}"));
-        let mut child = bin()
-            .args([
-                "rotate",
-                "-i",
-                "-",
-                "--quat",
-                "0,0,0,1",
-                "-o",
-                &d.p("o.npy"),
-            ])
-            .stdin(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let _stdin = child.stdin.take(); // held open: the command waits for data
-        std::thread::sleep(std::time::Duration::from_millis(300));
-        assert!(Command::new("kill")
-            .args([signal, &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success());
-        let o = child.wait_with_output().unwrap();
-        assert_eq!(code(&o), 130, "{signal}: {}", stderr(&o));
-        assert_eq!(std::fs::read_dir(&d.0).unwrap().count(), 0);
-    }
 }

@@ -119,11 +119,7 @@ impl Temporary {
         if !sync {
             return Ok(());
         }
-        let dir = target
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        std::fs::File::open(dir)
+        std::fs::File::open(super::io::folder_of(target))
             .and_then(|d| d.sync_all())
             .map_err(|e| {
                 std::io::Error::new(

@@ -506,6 +506,13 @@ pub struct Output {
     sync: bool,
 }
 
+/// The folder that holds `path` (`.` for a bare file name).
+pub fn folder_of(path: &Path) -> &Path {
+    path.parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
 /// `path` with its folder's symbolic links and `.`/`..` resolved (and the
 /// file's own, when it exists), for telling whether two spellings name one
 /// file; None when its folder cannot be resolved.
@@ -514,12 +521,7 @@ fn resolved(path: &Path) -> Option<PathBuf> {
         return Some(p);
     }
     let name = path.file_name()?;
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
-    Some(
-        std::fs::canonicalize(dir.unwrap_or(Path::new(".")))
-            .ok()?
-            .join(name),
-    )
+    Some(std::fs::canonicalize(folder_of(path)).ok()?.join(name))
 }
 
 /// Whether `a` and `b` name the same file: the same resolved path, or (for
@@ -529,12 +531,8 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     if a == b {
         return true;
     }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
-            return x.dev() == y.dev() && x.ino() == y.ino();
-        }
+    if let (Some(x), Some(y)) = (file_identity(a), file_identity(b)) {
+        return x == y;
     }
     matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y)
 }
@@ -597,10 +595,7 @@ impl Output {
             }
         }
         let Ok(own) = std::fs::symlink_metadata(p) else {
-            let dir = p
-                .parent()
-                .filter(|d| !d.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
+            let dir = folder_of(p);
             if !dir.is_dir() {
                 return Err(Failure::usage(format!(
                     "output {path}: its folder {} does not exist",
@@ -708,10 +703,7 @@ impl Output {
         let pid = std::process::id();
         let path = match &self.dest {
             Dest::File { target, .. } => {
-                let dir = target
-                    .parent()
-                    .filter(|d| !d.as_os_str().is_empty())
-                    .unwrap_or(Path::new("."));
+                let dir = folder_of(target);
                 let mut name = target
                     .file_name()
                     .map_or("out".into(), |n| n.to_string_lossy().into_owned());
@@ -826,12 +818,8 @@ impl Output {
         &self,
         fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
     ) -> Result<Staged, Failure> {
+        // On an error `tmp` is dropped, which removes the file.
         let (tmp, f) = self.create_temporary()?;
-        let staged = Staged {
-            tmp,
-            file: None,
-            out: self.clone(),
-        };
         let result = (|| {
             let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
             fill(&mut w)?;
@@ -843,8 +831,9 @@ impl Output {
         })();
         let file = result.map_err(|e| write_failure(&self.path, e))?;
         Ok(Staged {
-            file: Some(file),
-            ..staged
+            tmp,
+            file,
+            out: self.clone(),
         })
     }
 }
@@ -855,7 +844,7 @@ impl Output {
 /// the temporary is removed.
 pub struct Staged {
     tmp: Temporary,
-    file: Option<std::fs::File>,
+    file: std::fs::File,
     out: Output,
 }
 
@@ -863,8 +852,7 @@ impl Staged {
     /// Renames the file over its target, then syncs the target's folder
     /// (unless `--no-sync`).
     pub fn commit(mut self) -> Result<(), Failure> {
-        let mut file = self.file.take().expect("staged files are whole");
-        self.out.finish(&self.tmp, &mut file)
+        self.out.finish(&self.tmp, &mut self.file)
     }
 }
 

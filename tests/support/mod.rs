@@ -87,6 +87,21 @@ pub fn save<T: npy::Element>(path: &str, shape: &[usize], data: &[T]) {
     npy::write(&mut f, shape, data).unwrap();
 }
 
+/// The start of a version 1.0 `.npy` file whose header dictionary is
+/// `dict` as given (padded as numpy pads it): for hand-made files.
+pub fn npy_prefix(dict: &str) -> Vec<u8> {
+    let mut text = dict.to_string();
+    while (10 + text.len() + 1) % 64 != 0 {
+        text.push(' ');
+    }
+    text.push('\n');
+    let mut bytes = npy::MAGIC.to_vec();
+    bytes.extend([1, 0]);
+    bytes.extend((text.len() as u16).to_le_bytes());
+    bytes.extend(text.as_bytes());
+    bytes
+}
+
 /// A float64 `.npy` written by hand: big-endian and/or Fortran order.
 pub fn save_raw(path: &str, shape: &[usize], c_order: &[f64], big: bool, fortran: bool) {
     let dims = shape
@@ -94,19 +109,11 @@ pub fn save_raw(path: &str, shape: &[usize], c_order: &[f64], big: bool, fortran
         .map(|d| d.to_string())
         .collect::<Vec<_>>()
         .join(", ");
-    let mut dict = format!(
+    let mut bytes = npy_prefix(&format!(
         "{{'descr': '{}f8', 'fortran_order': {}, 'shape': ({dims},), }}",
         if big { '>' } else { '<' },
         if fortran { "True" } else { "False" }
-    );
-    while (10 + dict.len() + 1) % 64 != 0 {
-        dict.push(' ');
-    }
-    dict.push('\n');
-    let mut bytes = npy::MAGIC.to_vec();
-    bytes.extend([1, 0]);
-    bytes.extend((dict.len() as u16).to_le_bytes());
-    bytes.extend(dict.as_bytes());
+    ));
     // Fortran: the multi-index with the first axis fastest.
     let count = c_order.len();
     let order: Vec<f64> = if fortran {
