@@ -172,14 +172,71 @@ pub fn read_path(path: &str) -> Result<Array, NpyError> {
     if !is_stream(path) {
         return NpyFile::open(path)?.read_all();
     }
-    let mut bytes = Vec::new();
     if path == "-" {
-        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut bytes).map_err(io)?;
+        read_stream(&mut std::io::stdin().lock(), path)
     } else {
-        std::io::Read::read_to_end(&mut std::fs::File::open(path).map_err(io)?, &mut bytes)
-            .map_err(io)?;
+        read_stream(&mut std::fs::File::open(path).map_err(io)?, path)
     }
-    parse(&bytes, path)
+}
+
+/// Reads one array from a stream, in order: the magic and the header
+/// first, then exactly the bytes its shape needs, reserved at once. So a
+/// stream that is not an array (or never ends, as `/dev/zero`) fails at
+/// its first bytes, a header whose data cannot be held is an
+/// out-of-memory error before any data is read, and bytes after the array
+/// are left unread (as `np.load` leaves them).
+pub fn read_stream(r: &mut impl std::io::Read, name: &str) -> Result<Array, NpyError> {
+    use std::io::Read;
+    let io = |error| NpyError::Io {
+        source_name: name.to_string(),
+        error,
+    };
+    // Reads on until `bytes` holds `upto` bytes or the stream ends.
+    let mut fill = |bytes: &mut Vec<u8>, upto: usize| -> Result<(), NpyError> {
+        if let Some(more) = upto.checked_sub(bytes.len()) {
+            r.by_ref()
+                .take(more as u64)
+                .read_to_end(bytes)
+                .map_err(io)?;
+        }
+        Ok(())
+    };
+    // The magic, the version and the header's length: 10 or 12 bytes.
+    let mut bytes = Vec::new();
+    fill(&mut bytes, 12)?;
+    let (start, end) = header_span(&bytes, u64::MAX, name)?;
+    fill(&mut bytes, end)?;
+    if bytes.len() < end {
+        return Err(NpyError::BadHeader {
+            source_name: name.to_string(),
+            reason: "header length runs past the end of the file".to_string(),
+        });
+    }
+    let l = layout(&bytes[start..end], end, u64::MAX, name)?;
+    // `layout` checked that the data's bytes fit the address space.
+    let need = l.count() * l.dtype.size();
+    let total = end + need;
+    bytes
+        .try_reserve_exact(total.saturating_sub(bytes.len()))
+        .map_err(|_| {
+            io(std::io::Error::new(
+                std::io::ErrorKind::OutOfMemory,
+                format!("out of memory: the header's data ({need} bytes) does not fit"),
+            ))
+        })?;
+    fill(&mut bytes, total)?;
+    if bytes.len() < total {
+        return Err(NpyError::Truncated {
+            source_name: name.to_string(),
+            shape: l.shape,
+            expected: need as u64,
+            found: (bytes.len() - end) as u64,
+        });
+    }
+    // A header shorter than the 12 bytes first read leaves them past the
+    // data of a tiny array.
+    bytes.truncate(total);
+    parse(&bytes, name)
 }
 
 /// Whether `path` is read as a stream, whole, in order and once: `-`

@@ -1016,8 +1016,9 @@ fn outputs_by_other_spellings_links_and_pipes() {
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
 }
 
-/// Inputs that are streams: `/dev/stdin` and a named pipe are read whole,
-/// like `-`; stdin named for two inputs is refused before any work.
+/// Inputs that are streams: `/dev/stdin` and a named pipe are read like
+/// `-`, as far as the header says; stdin named for two inputs is refused
+/// before any work.
 #[test]
 fn inputs_from_pipes() {
     use std::io::Write as _;
@@ -1062,6 +1063,82 @@ fn inputs_from_pipes() {
     let o = run(&["compose", "-a", "-", "-b", "-", "-o", &d.p("c.npy")]);
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert!(stderr(&o).contains("one input only"), "{}", stderr(&o));
+
+    // A stream is read as far as its header says, and no further: an
+    // endless one ends at its first bytes or after the array.
+    let out = d.p("d.npy");
+    let o = within_a_minute(&["normalize", "-i", "/dev/zero", "-o", &out], None, false);
+    assert_eq!(code(&o), 3, "{}", stderr(&o));
+    assert!(stderr(&o).contains("bad magic"), "{}", stderr(&o));
+    let o = within_a_minute(
+        &["normalize", "-i", "-", "-o", &out, "--quiet"],
+        Some(&bytes),
+        true,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(load(&out).data.to_f64(), normalized);
+    // A header whose data cannot be held, and one whose data is short.
+    let huge =
+        npy_prefix("{'descr': '<f4', 'fortran_order': False, 'shape': (1000000000000000, 4), }");
+    let o = within_a_minute(
+        &["normalize", "-i", "-", "-o", &d.p("e.npy")],
+        Some(&huge),
+        true,
+    );
+    assert_eq!(code(&o), 4, "{}", stderr(&o));
+    assert!(stderr(&o).contains("out of memory"), "{}", stderr(&o));
+    let short = &bytes[..bytes.len() - 4];
+    let o = within_a_minute(
+        &["normalize", "-i", "-", "-o", &d.p("e.npy")],
+        Some(short),
+        false,
+    );
+    assert_eq!(code(&o), 3, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("needs 32 bytes, found 28"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Runs orient with `head` (when given) on its stdin, followed by zeros
+/// until orient stops reading when `endless`; fails if it takes more than
+/// a minute.
+fn within_a_minute(args: &[&str], head: Option<&[u8]>, endless: bool) -> std::process::Output {
+    use std::io::Write as _;
+    let mut child = bin()
+        .args(args)
+        .stdin(if head.is_some() {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        })
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let writer = child.stdin.take().map(|mut stdin| {
+        let head = head.unwrap_or_default().to_vec();
+        std::thread::spawn(move || {
+            // Endless, it ends when orient closes its end (a broken pipe).
+            if stdin.write_all(&head).is_ok() && endless {
+                while stdin.write_all(&[0u8; 1 << 16]).is_ok() {}
+            }
+        })
+    });
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("orient {args:?} still reading after a minute");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = child.wait_with_output().unwrap();
+    if let Some(w) = writer {
+        w.join().unwrap();
+    }
+    o
 }
 
 /// Arguments that are not UTF-8, numbers that are not finite or overflow
