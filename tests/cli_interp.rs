@@ -452,6 +452,27 @@ fn sample_shapes_methods_matrix_and_key_order() {
     ]);
     let (_, v) = load_f64(&d.p("x.npy"));
     assert!(v[m * 4].is_nan() && v[0].is_finite() && v[2 * m * 4].is_finite());
+    // The warning names the track and the sample, not a flat index.
+    let o = ok(&[
+        "sample",
+        "--times",
+        &d.p("bad.npy"),
+        "--keys",
+        &d.p("kq.npy"),
+        "--at",
+        &d.p("s.npy"),
+        "-o",
+        &d.p("x.npy"),
+        "--lenient",
+        "--force",
+    ]);
+    assert!(
+        stderr(&o).contains(&format!(
+            "{m} invalid element(s) written as NaN; first at sample 0 of track 1"
+        )),
+        "{}",
+        stderr(&o)
+    );
     // A key time or sample time that is not finite names its file and
     // place (a NaN key time is not reported as out of order).
     let mut nan_times = bad_times.clone();

@@ -347,7 +347,14 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
             let st = engine.sample(&tr, method, &at, &offsets, &mut o)?;
             (o.into_flattened(), st)
         };
-        io::check_status(&st, &[], common, R::IS_F64)?;
+        let place = |i: usize| {
+            if tracks > 1 {
+                format!("sample {} of track {}", i % m, i / m)
+            } else {
+                format!("sample {i}")
+            }
+        };
+        io::check_status_at(&st, &[], common, R::IS_F64, &place)?;
         if !matrix && common.scalar_first {
             io::to_scalar_first(&mut out);
         }

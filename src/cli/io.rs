@@ -961,19 +961,32 @@ pub fn check_status(
     common: &Common,
     f64: bool,
 ) -> Result<(), Failure> {
+    check_status_at(status, ops, common, f64, &|i| format!("index {i}"))
+}
+
+/// [`check_status`] with the first invalid element's place written by
+/// `place` from its flat index (`sample`'s track and sample).
+pub fn check_status_at(
+    status: &Status,
+    ops: &[&Operand],
+    common: &Common,
+    f64: bool,
+    place: &dyn Fn(usize) -> String,
+) -> Result<(), Failure> {
     if let Some(first) = status.first_invalid() {
         let count = status.count(status::INVALID);
         let bits = status.bits()[first] & status::INVALID;
         let whose = culprits(ops, first, bits, f64);
+        let at = place(first);
         if !common.lenient {
             return Err(Failure::invalid(format!(
-                "{count} invalid element(s); first at index {first}{whose}: {} (pass --lenient to write NaN there instead)",
+                "{count} invalid element(s); first at {at}{whose}: {} (pass --lenient to write NaN there instead)",
                 status::describe(bits)
             )));
         }
         if !common.quiet {
             eprintln!(
-                "orient: warning: {count} invalid element(s) written as NaN; first at index {first}{whose}: {}",
+                "orient: warning: {count} invalid element(s) written as NaN; first at {at}{whose}: {}",
                 status::describe(bits)
             );
         }
