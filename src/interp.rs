@@ -14,7 +14,7 @@
 //! | [`Method::SlerpLong`] | the other way round (the long arc) | a = ±b: a full turn about a's z axis |
 //! | [`Method::MatrixLerp`] | lerp the matrices, then orthonormalize | singular blend: slerp |
 //! | [`Method::EulerLerp`] | lerp raw Euler angles (24 sequences) | — (bit 64 at gimbal lock) |
-//! | [`Method::AxisAngle`] | turn the axis about n₁ × n₂, lerp the angle | antiparallel axes: a fixed perpendicular |
+//! | [`Method::AxisAngle`] | each end canonical; turn the axis about n₁ × n₂, lerp the angle | antiparallel axes: a fixed perpendicular |
 //!
 //! Slerp is computed without trigonometry: with b sign-aligned to a (so
 //! the arc between them is at most π/2), the half of the arc that holds

@@ -439,6 +439,30 @@ fn half_turns_give_one_result_for_both_signs() {
             let (q, _) = interp(engine, a, b, 0.5, Method::Slerp);
             assert!(angle_between(q, want) < 1e-12, "slerp {a:?} {b:?}: {q:?}");
         }
+        // The axis-angle method: a half turn's axis by its canonical sign.
+        let z_quarter = axis_angle([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2);
+        let (first, _) = interp(engine, z_quarter, x_half, 0.5, Method::AxisAngle);
+        for b in [
+            x_half,
+            neg(x_half),
+            [0.0, -1.0, 0.0, -0.0],
+            [0.0, 1.0, 0.0, 0.0],
+        ] {
+            for a in [z_quarter, neg(z_quarter)] {
+                let (q, _) = interp(engine, a, b, 0.5, Method::AxisAngle);
+                let (r, _) = interp(engine, a, neg(b), 0.5, Method::AxisAngle);
+                assert!(
+                    angle_between(q, r) < 1e-12,
+                    "axis-angle {a:?} {b:?}: {q:?} {r:?}"
+                );
+                if b[0] != 0.0 {
+                    assert!(
+                        angle_between(q, first) < 1e-12,
+                        "axis-angle {a:?} {b:?}: {q:?}"
+                    );
+                }
+            }
+        }
         let tracks = orient::interp::Tracks::new(&[0.0, 1.0], &[id, neg(x_half)], &[0, 2]).unwrap();
         let mut s = [[0.0; 4]];
         engine

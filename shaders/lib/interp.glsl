@@ -213,8 +213,8 @@ VEC3 unit_perpendicular(VEC3 n) {
 // n1 x n2 while the angle is lerped; antiparallel axes turn about a fixed
 // perpendicular axis (bit 128).
 VEC4 axis_angle(VEC4 a, VEC4 b, REAL t, inout uint st) {
-    VEC4 ca = a.w < REAL(0) ? -a : a;
-    VEC4 cb = b.w < REAL(0) ? -b : b;
+    VEC4 ca = quat_canonical(a);
+    VEC4 cb = quat_canonical(b);
     VEC3 va = ca.xyz, vb = cb.xyz;
     REAL ta = REAL(2) * atan2_poly(length(va), ca.w);
     REAL tb = REAL(2) * atan2_poly(length(vb), cb.w);

@@ -270,8 +270,10 @@ crate::cpu::twin! {
     /// n₁ × n₂, the angle is lerped; antiparallel axes turn about a fixed
     /// perpendicular (bit 128).
     pub fn axis_angle(a: V4, b: V4, t: R) -> (V4, u32) {
-        let ca = if a.w < 0.0 { -a } else { a };
-        let cb = if b.w < 0.0 { -b } else { b };
+        // Each end canonical, so that q and -q give one result (at w = 0
+        // too, where the axis's sign is otherwise the caller's).
+        let ca = if flips(a.x, a.y, a.z, a.w) { -a } else { a };
+        let cb = if flips(b.x, b.y, b.z, b.w) { -b } else { b };
         let (va, vb) = (ca.truncate(), cb.truncate());
         let (ta, tb) = (2.0 * trig::atan2_poly(va.length(), ca.w), 2.0 * trig::atan2_poly(vb.length(), cb.w));
         let ida = va.dot(va) < ZERO_NORM2 as R;
