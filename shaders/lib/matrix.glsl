@@ -61,14 +61,38 @@ REAL det_rows(VEC3 r0, VEC3 r1, VEC3 r2) {
     return dot(r0, cross_accurate(r1, r2));
 }
 
+// 16 unit roundoffs: the plain determinant's error is below this times
+// its permanent (Shewchuk's bound for orient3d is (7 + 56 eps) eps; J. R.
+// Shewchuk, "Adaptive Precision Floating-Point Arithmetic and Fast Robust
+// Geometric Predicates", 1997). The CPU twin is common::det_plain.
+#ifdef ORIENT_F64
+const REAL DET_ERR = REAL(1.7763568394002505e-15);
+#else
+const REAL DET_ERR = REAL(9.5367431640625e-07);
+#endif
+
+// The determinant matrix_check decides on: the plain r0 . (r1 x r2) where
+// its rounding cannot change a decision (|det| above SINGULAR_TOL by more
+// than its error bound, so its sign is right too), else det_rows, which a
+// well-conditioned rotation never needs: in the usual case no lane takes
+// the branch, and lavapipe skips it. The CPU twin is common::det_checked.
+REAL det_checked(VEC3 r0, VEC3 r1, VEC3 r2) {
+    VEC3 pa = r1.yzx * r2.zxy, pb = r1.zxy * r2.yzx;
+    REAL det = dot(r0, pa - pb);
+    REAL bound = DET_ERR * dot(abs(r0), abs(pa) + abs(pb));
+    // Written so that NaN takes the accurate path.
+    if (!(abs(det) - bound > SINGULAR_TOL)) det = det_rows(r0, r1, r2);
+    return det;
+}
+
 // Checks a matrix read as a rotation: non-finite, singular, reflection,
 // non-orthogonal (see the thresholds in common.glsl).
 uint matrix_check(VEC3 r0, VEC3 r1, VEC3 r2) {
     // Every test is computed and the first that applies picked by selects,
-    // in the order non-finite, singular, reflection, non-orthogonal: no
-    // branch. (Non-finite rows make det and e NaN or infinite, whose
-    // comparisons the non-finite test then overrides.)
-    REAL det = det_rows(r0, r1, r2);
+    // in the order non-finite, singular, reflection, non-orthogonal.
+    // (Non-finite rows make det and e NaN or infinite, whose comparisons
+    // the non-finite test then overrides.)
+    REAL det = det_checked(r0, r1, r2);
     // M M^T = I is equivalent to M^T M = I for square M; rows are at hand.
     REAL e = max(max(abs(dot(r0, r0) - REAL(1)), abs(dot(r1, r1) - REAL(1))),
                  abs(dot(r2, r2) - REAL(1)));

@@ -110,13 +110,41 @@ crate::cpu::twin! { @base
         r[0][0] * c[0] + r[0][1] * c[1] + r[0][2] * c[2]
     }
 
+    /// The plain determinant `r0 · (r1 × r2)` of the rows `r`, with a
+    /// bound on its rounding error: 16 unit roundoffs times the permanent
+    /// (the same sum with every product's absolute value), above Shewchuk's
+    /// (7 + 56ε)ε for this expression ("Adaptive Precision Floating-Point
+    /// Arithmetic and Fast Robust Geometric Predicates", 1997, orient3d's
+    /// first bound). See `det_plain` in matrix.glsl.
+    #[inline(always)]
+    pub fn det_plain(r: [[R; 3]; 3]) -> (R, R) {
+        let [a, b, c] = r;
+        let p = [[b[1] * c[2], b[2] * c[1]], [b[2] * c[0], b[0] * c[2]], [b[0] * c[1], b[1] * c[0]]];
+        let det = a[0] * (p[0][0] - p[0][1]) + a[1] * (p[1][0] - p[1][1]) + a[2] * (p[2][0] - p[2][1]);
+        let perm = a[0].abs() * (p[0][0].abs() + p[0][1].abs())
+            + a[1].abs() * (p[1][0].abs() + p[1][1].abs())
+            + a[2].abs() * (p[2][0].abs() + p[2][1].abs());
+        (det, 8.0 * R::EPSILON * perm)
+    }
+
+    /// The determinant [`matrix_check`] decides on: the plain one where its
+    /// rounding cannot change a decision (|det| above SINGULAR_TOL by more
+    /// than the error bound, so its sign is right too), else the accurate
+    /// [`det_rows`], which a well-conditioned rotation never needs.
+    #[inline(always)]
+    pub fn det_checked(r: [[R; 3]; 3]) -> R {
+        let (det, bound) = det_plain(r);
+        // Written so that NaN takes the accurate path, as before.
+        if det.abs() - bound > SINGULAR_TOL as R { det } else { det_rows(r) }
+    }
+
     /// Checks a matrix read as a rotation (see `matrix_check` in matrix.glsl).
     pub fn matrix_check(m: M3) -> u32 {
         if !m.is_finite() {
             return NONFINITE;
         }
         let t = m.transpose();
-        let det = det_rows([t.x_axis.to_array(), t.y_axis.to_array(), t.z_axis.to_array()]);
+        let det = det_checked([t.x_axis.to_array(), t.y_axis.to_array(), t.z_axis.to_array()]);
         if det.abs() < SINGULAR_TOL as R {
             return SINGULAR;
         }

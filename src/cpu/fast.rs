@@ -1036,9 +1036,11 @@ crate::cpu::twin! {
         for j in 0..N {
             let rows: [[R; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| m[3 * i + k][j]));
             let pr = rows.iter().flatten().fold(0.0, |a, &x| a + probe(x));
-            // matrix_check: det_rows, and max |M Mᵀ - I| (entry (i, k) is
-            // row i · row k).
-            let det = det_rows(rows);
+            // matrix_check: the plain determinant (a lane where its error
+            // bound reaches SINGULAR_TOL is left to the twin, which then
+            // takes det_rows), and max |M Mᵀ - I| (entry (i, k) is row i ·
+            // row k).
+            let (det, bound) = det_plain(rows);
             // (Bitwise | and &, and a select for max, below: branch-free,
             // so the lanes stay in vectors.)
             let mut e: R = 0.0;
@@ -1049,7 +1051,7 @@ crate::cpu::twin! {
                 }
             }
             let singular = SINGULAR_TOL as R;
-            redo[j] = (pr != 0.0) | det.is_nan() | (det < singular * (1.0 + 1e-3)) | ((e - ORTHO_TOL_R).abs() <= ORTHO_TOL_R * 1e-3);
+            redo[j] = (pr != 0.0) | det.is_nan() | (det - bound < singular * (1.0 + 1e-3)) | ((e - ORTHO_TOL_R).abs() <= ORTHO_TOL_R * 1e-3);
             any |= redo[j];
             st[j] = u32::from(e > ORTHO_TOL_R) * NON_ORTHOGONAL;
         }
