@@ -64,11 +64,15 @@ REAL det_rows(VEC3 r0, VEC3 r1, VEC3 r2) {
 // 16 unit roundoffs: the plain determinant's error is below this times
 // its permanent (Shewchuk's bound for orient3d is (7 + 56 eps) eps; J. R.
 // Shewchuk, "Adaptive Precision Floating-Point Arithmetic and Fast Robust
-// Geometric Predicates", 1997). The CPU twin is common::det_plain.
+// Geometric Predicates", 1997), plus DET_TINY (4 times the smallest normal
+// number) per unit of |r0|'s entries and one, for products that underflow
+// or are flushed to zero. The CPU twin is common::det_plain.
 #ifdef ORIENT_F64
 const REAL DET_ERR = REAL(1.7763568394002505e-15);
+const REAL DET_TINY = 8.900295434028806e-308lf;
 #else
 const REAL DET_ERR = REAL(9.5367431640625e-07);
+const REAL DET_TINY = REAL(4.70197740328915e-38);
 #endif
 
 // The determinant matrix_check decides on: the plain r0 . (r1 x r2) where
@@ -79,7 +83,8 @@ const REAL DET_ERR = REAL(9.5367431640625e-07);
 REAL det_checked(VEC3 r0, VEC3 r1, VEC3 r2) {
     VEC3 pa = r1.yzx * r2.zxy, pb = r1.zxy * r2.yzx;
     REAL det = dot(r0, pa - pb);
-    REAL bound = DET_ERR * dot(abs(r0), abs(pa) + abs(pb));
+    REAL bound = DET_ERR * dot(abs(r0), abs(pa) + abs(pb))
+        + DET_TINY * (abs(r0.x) + abs(r0.y) + abs(r0.z) + REAL(1));
     // Written so that NaN takes the accurate path.
     if (!(abs(det) - bound > SINGULAR_TOL)) det = det_rows(r0, r1, r2);
     return det;

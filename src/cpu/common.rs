@@ -115,7 +115,9 @@ crate::cpu::twin! { @base
     /// (the same sum with every product's absolute value), above Shewchuk's
     /// (7 + 56ε)ε for this expression ("Adaptive Precision Floating-Point
     /// Arithmetic and Fast Robust Geometric Predicates", 1997, orient3d's
-    /// first bound). See `det_plain` in matrix.glsl.
+    /// first bound), plus 4 times the smallest normal number per unit of
+    /// |r0|'s entries (and one), for products that underflow (or are
+    /// flushed to zero on a GPU). See `det_checked` in matrix.glsl.
     #[inline(always)]
     pub fn det_plain(r: [[R; 3]; 3]) -> (R, R) {
         let [a, b, c] = r;
@@ -124,7 +126,8 @@ crate::cpu::twin! { @base
         let perm = a[0].abs() * (p[0][0].abs() + p[0][1].abs())
             + a[1].abs() * (p[1][0].abs() + p[1][1].abs())
             + a[2].abs() * (p[2][0].abs() + p[2][1].abs());
-        (det, 8.0 * R::EPSILON * perm)
+        let tiny = 4.0 * R::MIN_POSITIVE * (a[0].abs() + a[1].abs() + a[2].abs() + 1.0);
+        (det, 8.0 * R::EPSILON * perm + tiny)
     }
 
     /// The determinant [`matrix_check`] decides on: the plain one where its

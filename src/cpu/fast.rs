@@ -1051,7 +1051,9 @@ crate::cpu::twin! {
                 }
             }
             let singular = SINGULAR_TOL as R;
-            redo[j] = (pr != 0.0) | det.is_nan() | (det - bound < singular * (1.0 + 1e-3)) | ((e - ORTHO_TOL_R).abs() <= ORTHO_TOL_R * 1e-3);
+            // (A NaN margin, from a det and bound that overflow, is redone.)
+            let margin = det - bound;
+            redo[j] = (pr != 0.0) | margin.is_nan() | (margin < singular * (1.0 + 1e-3)) | ((e - ORTHO_TOL_R).abs() <= ORTHO_TOL_R * 1e-3);
             any |= redo[j];
             st[j] = u32::from(e > ORTHO_TOL_R) * NON_ORTHOGONAL;
         }
