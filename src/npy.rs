@@ -161,8 +161,8 @@ pub struct Array {
     pub data: Data,
 }
 
-/// Reads and parses the `.npy` file at `path` (`-` reads stdin whole, as
-/// any [stream](is_stream)).
+/// Reads and parses the `.npy` file at `path` (`-` reads stdin, as any
+/// [stream](is_stream), by [`read_stream`]).
 /// A file's header is checked against its size before any data is read.
 pub fn read_path(path: &str) -> Result<Array, NpyError> {
     let io = |error| NpyError::Io {
@@ -173,10 +173,26 @@ pub fn read_path(path: &str) -> Result<Array, NpyError> {
         return NpyFile::open(path)?.read_all();
     }
     if path == "-" {
-        read_stream(&mut std::io::stdin().lock(), path)
+        read_stream(&mut stdin_unbuffered().map_err(io)?, path)
     } else {
         read_stream(&mut std::fs::File::open(path).map_err(io)?, path)
     }
+}
+
+/// Stdin read without a buffer of its own, so that nothing past what is
+/// asked for is taken from it (std's `stdin()` reads ahead 8 KiB).
+#[cfg(unix)]
+fn stdin_unbuffered() -> std::io::Result<std::fs::File> {
+    use std::os::fd::AsFd;
+    Ok(std::fs::File::from(
+        std::io::stdin().as_fd().try_clone_to_owned()?,
+    ))
+}
+
+/// Stdin (buffered where there is no file descriptor to read it by).
+#[cfg(not(unix))]
+fn stdin_unbuffered() -> std::io::Result<std::io::Stdin> {
+    Ok(std::io::stdin())
 }
 
 /// Reads one array from a stream, in order: the magic and the header
@@ -215,7 +231,10 @@ pub fn read_stream(r: &mut impl std::io::Read, name: &str) -> Result<Array, NpyE
     let l = layout(&bytes[start..end], end, u64::MAX, name)?;
     // `layout` checked that the data's bytes fit the address space.
     let need = l.count() * l.dtype.size();
-    let total = end + need;
+    let total = end.checked_add(need).ok_or_else(|| NpyError::BadHeader {
+        source_name: name.to_string(),
+        reason: "shape overflows: its bytes exceed the address space".to_string(),
+    })?;
     bytes
         .try_reserve_exact(total.saturating_sub(bytes.len()))
         .map_err(|_| {
@@ -233,9 +252,6 @@ pub fn read_stream(r: &mut impl std::io::Read, name: &str) -> Result<Array, NpyE
             found: (bytes.len() - end) as u64,
         });
     }
-    // A header shorter than the 12 bytes first read leaves them past the
-    // data of a tiny array.
-    bytes.truncate(total);
     parse(&bytes, name)
 }
 
@@ -270,6 +286,9 @@ impl Layout {
     }
 }
 
+/// The longest header read (1 MiB).
+const MAX_HEADER: usize = 1 << 20;
+
 /// Checks the magic and version and returns the header's byte range.
 /// `prefix` is the start of the file (at least 12 bytes when there are),
 /// `total` the file's length.
@@ -303,6 +322,14 @@ fn header_span(prefix: &[u8], total: u64, name: &str) -> Result<(usize, usize), 
             major,
             minor,
         });
+    }
+    // numpy writes headers of about a hundred bytes and by default refuses
+    // those over 10,000; a longer one is not an array's (and a stream's
+    // would be read whole before it could be parsed).
+    if header_len > MAX_HEADER {
+        return Err(bad(&format!(
+            "header length {header_len} exceeds {MAX_HEADER} bytes"
+        )));
     }
     let end = start
         .checked_add(header_len)

@@ -1063,6 +1063,49 @@ fn inputs_from_pipes() {
     let o = run(&["compose", "-a", "-", "-b", "-", "-o", &d.p("c.npy")]);
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert!(stderr(&o).contains("one input only"), "{}", stderr(&o));
+    // One stream by two names, refused before anything is read.
+    let c = d.p("c.npy");
+    let o = within_a_minute(
+        &["compose", "-a", "-", "-b", "/dev/stdin", "-o", &c],
+        Some(&bytes),
+        false,
+    );
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("are one stream"), "{}", stderr(&o));
+    let fifo_again = d.0.join(".").join("in-pipe");
+    let o = run(&[
+        "compose",
+        "-a",
+        &fifo,
+        "-b",
+        fifo_again.to_str().unwrap(),
+        "-o",
+        &c,
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("are one stream"), "{}", stderr(&o));
+    // Stdin is read no further than its array: a second reader of the
+    // same stdin (a file here, its offset shared) gets the next one.
+    save(&d.p("other.npy"), &[1, 4], &[0.0f32, 2.0, 0.0, 0.0]);
+    let two = d.p("two.npy");
+    std::fs::write(
+        &two,
+        [bytes.clone(), std::fs::read(d.p("other.npy")).unwrap()].concat(),
+    )
+    .unwrap();
+    let stdin = std::fs::File::open(&two).unwrap();
+    for (name, want) in [
+        ("s1.npy", normalized.clone()),
+        ("s2.npy", vec![0.0, 1.0, 0.0, 0.0]),
+    ] {
+        let o = bin()
+            .args(["normalize", "-i", "-", "-o", &d.p(name), "--quiet"])
+            .stdin(stdin.try_clone().unwrap())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert_eq!(load(&d.p(name)).data.to_f64(), want);
+    }
 
     // A stream is read as far as its header says, and no further: an
     // endless one ends at its first bytes or after the array.
@@ -1087,6 +1130,19 @@ fn inputs_from_pipes() {
     );
     assert_eq!(code(&o), 4, "{}", stderr(&o));
     assert!(stderr(&o).contains("out of memory"), "{}", stderr(&o));
+    // A header longer than any array's is refused before it is read.
+    let long_header = [&npy::MAGIC[..], &[2, 0], &(1u32 << 31).to_le_bytes()].concat();
+    let o = within_a_minute(
+        &["normalize", "-i", "-", "-o", &d.p("e.npy")],
+        Some(&long_header),
+        true,
+    );
+    assert_eq!(code(&o), 3, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("header length 2147483648 exceeds"),
+        "{}",
+        stderr(&o)
+    );
     let short = &bytes[..bytes.len() - 4];
     let o = within_a_minute(
         &["normalize", "-i", "-", "-o", &d.p("e.npy")],

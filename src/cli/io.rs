@@ -240,7 +240,8 @@ impl Operand {
     /// Like [`Operand::load`], but a file with more than one element is
     /// only opened (header checked against the file size): its values are
     /// read later, a range at a time, by [`Operand::chunk`]. Stdin (`-`)
-    /// and other streams (pipes) are read whole.
+    /// and other streams (pipes) are read at once, as far as their header
+    /// says ([`npy::read_stream`]).
     pub fn open(path: &str, kind: Kind, what: &str, common: &Common) -> Result<Operand, Failure> {
         if npy::is_stream(path) {
             return Operand::load(path, kind, what, common);
@@ -555,6 +556,42 @@ fn streams_through(meta: &std::fs::Metadata) -> bool {
 }
 
 /// The device and inode of the file at `path` (links followed).
+/// Refuses one stream named for two inputs (`-` twice, `-` and
+/// `/dev/stdin` when stdin is a pipe, one named pipe by two names): a
+/// stream is read once, in order, so the second would get what follows
+/// the first array.
+pub fn streams_once(inputs: &[&str]) -> Result<(), Failure> {
+    let mut seen: Vec<(&str, Option<(u64, u64)>)> = Vec::new();
+    for &path in inputs.iter().filter(|p| npy::is_stream(p)) {
+        let id = stream_identity(path);
+        let same = |(p, i): &&(&str, Option<(u64, u64)>)| *p == path || (i.is_some() && *i == id);
+        if let Some((first, _)) = seen.iter().find(same) {
+            return Err(Failure::usage(if path == "-" && *first == "-" {
+                "stdin (-) can be given for one input only: it is read once".to_string()
+            } else {
+                format!("{first} and {path} are one stream, read once: give it for one input only")
+            }));
+        }
+        seen.push((path, id));
+    }
+    Ok(())
+}
+
+/// A stream input's device and inode (`-`: stdin's).
+fn stream_identity(path: &str) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    if path == "-" {
+        use std::os::fd::AsFd;
+        use std::os::unix::fs::MetadataExt;
+        let fd = std::io::stdin().as_fd().try_clone_to_owned().ok()?;
+        return std::fs::File::from(fd)
+            .metadata()
+            .ok()
+            .map(|m| (m.dev(), m.ino()));
+    }
+    file_identity(Path::new(path))
+}
+
 fn file_identity(path: &Path) -> Option<(u64, u64)> {
     #[cfg(unix)]
     {

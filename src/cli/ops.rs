@@ -230,11 +230,7 @@ pub(super) fn outputs(
     inputs: &[&str],
 ) -> Result<(Output, Option<Output>), Failure> {
     let o = required(args, "-o")?;
-    if inputs.iter().filter(|i| **i == "-").count() > 1 {
-        return Err(Failure::usage(
-            "stdin (-) can be given for one input only: it is read once",
-        ));
-    }
+    io::streams_once(inputs)?;
     let dest = Output::check(&o, inputs, common.force)?.synced(common.sync);
     let status_dest = match &common.status_path {
         Some(s) => Some(Output::check(s, inputs, common.force)?.synced(common.sync)),
