@@ -347,8 +347,10 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
             let st = engine.sample(&tr, method, &at, &offsets, &mut o)?;
             (o.into_flattened(), st)
         };
+        // The status's shape is (M,) for one track given as (K, 4) keys.
+        let single = shapes.1.len() == 1;
         let place = |i: usize| {
-            if tracks > 1 {
+            if !single {
                 format!("sample {} of track {}", i % m, i / m)
             } else {
                 format!("sample {i}")
