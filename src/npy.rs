@@ -220,14 +220,11 @@ pub fn read_stream(r: &mut impl std::io::Read, name: &str) -> Result<Array, NpyE
     // The magic, the version and the header's length: 10 or 12 bytes.
     let mut bytes = Vec::new();
     fill(&mut bytes, 12)?;
-    let (start, end) = header_span(&bytes, u64::MAX, name)?;
+    let (_, end) = header_span(&bytes, u64::MAX, name)?;
     fill(&mut bytes, end)?;
-    if bytes.len() < end {
-        return Err(NpyError::BadHeader {
-            source_name: name.to_string(),
-            reason: "header length runs past the end of the file".to_string(),
-        });
-    }
+    // Again against what the stream held: a header cut short is the
+    // error a file's is.
+    let (start, end) = header_span(&bytes, bytes.len() as u64, name)?;
     let l = layout(&bytes[start..end], end, u64::MAX, name)?;
     // `layout` checked that the data's bytes fit the address space.
     let need = l.count() * l.dtype.size();

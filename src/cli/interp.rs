@@ -350,10 +350,10 @@ pub fn sample(mut args: Args) -> Result<(), Failure> {
         // The status's shape is (M,) for one track given as (K, 4) keys.
         let single = shapes.1.len() == 1;
         let place = |i: usize| {
-            if !single {
-                format!("sample {} of track {}", i % m, i / m)
-            } else {
+            if single {
                 format!("sample {i}")
+            } else {
+                format!("sample {} of track {}", i % m, i / m)
             }
         };
         io::check_status_at(&st, &[], common, R::IS_F64, &place)?;

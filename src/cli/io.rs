@@ -555,7 +555,6 @@ fn streams_through(meta: &std::fs::Metadata) -> bool {
     }
 }
 
-/// The device and inode of the file at `path` (links followed).
 /// Refuses one stream named for two inputs (`-` twice, `-` and
 /// `/dev/stdin` when stdin is a pipe, one named pipe by two names): a
 /// stream is read once, in order, so the second would get what follows
@@ -577,21 +576,12 @@ pub fn streams_once(inputs: &[&str]) -> Result<(), Failure> {
     Ok(())
 }
 
-/// A stream input's device and inode (`-`: stdin's).
+/// A stream input's device and inode (`-`: stdin's, by `/dev/stdin`).
 fn stream_identity(path: &str) -> Option<(u64, u64)> {
-    #[cfg(unix)]
-    if path == "-" {
-        use std::os::fd::AsFd;
-        use std::os::unix::fs::MetadataExt;
-        let fd = std::io::stdin().as_fd().try_clone_to_owned().ok()?;
-        return std::fs::File::from(fd)
-            .metadata()
-            .ok()
-            .map(|m| (m.dev(), m.ino()));
-    }
-    file_identity(Path::new(path))
+    file_identity(Path::new(if path == "-" { "/dev/stdin" } else { path }))
 }
 
+/// The device and inode of the file at `path` (links followed).
 fn file_identity(path: &Path) -> Option<(u64, u64)> {
     #[cfg(unix)]
     {
