@@ -1021,7 +1021,6 @@ fn outputs_by_other_spellings_links_and_pipes() {
 /// before any work.
 #[test]
 fn inputs_from_pipes() {
-    use std::io::Write as _;
     let d = Dir::new("pipes");
     save(
         &d.p("q.npy"),
@@ -1030,21 +1029,18 @@ fn inputs_from_pipes() {
     );
     let bytes = std::fs::read(d.p("q.npy")).unwrap();
     let normalized = vec![0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0];
-    let mut child = bin()
-        .args([
+    let o = within_a_minute(
+        &[
             "normalize",
             "-i",
             "/dev/stdin",
             "-o",
             &d.p("a.npy"),
             "--quiet",
-        ])
-        .stdin(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child.stdin.take().unwrap().write_all(&bytes).unwrap();
-    let o = child.wait_with_output().unwrap();
+        ],
+        Some(&bytes),
+        false,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(load(&d.p("a.npy")).data.to_f64(), normalized);
     let fifo = d.p("in-pipe");

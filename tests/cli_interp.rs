@@ -437,22 +437,6 @@ fn sample_shapes_methods_matrix_and_key_order() {
         "bad.npy: key times not increasing in track 1 at key 3",
     );
     assert!(!std::path::Path::new(&d.p("x.npy")).exists());
-    ok(&[
-        "sample",
-        "--times",
-        &d.p("bad.npy"),
-        "--keys",
-        &d.p("kq.npy"),
-        "--at",
-        &d.p("s.npy"),
-        "-o",
-        &d.p("x.npy"),
-        "--lenient",
-        "--quiet",
-    ]);
-    let (_, v) = load_f64(&d.p("x.npy"));
-    assert!(v[m * 4].is_nan() && v[0].is_finite() && v[2 * m * 4].is_finite());
-    // The warning names the track and the sample, not a flat index.
     let o = ok(&[
         "sample",
         "--times",
@@ -464,8 +448,10 @@ fn sample_shapes_methods_matrix_and_key_order() {
         "-o",
         &d.p("x.npy"),
         "--lenient",
-        "--force",
     ]);
+    let (_, v) = load_f64(&d.p("x.npy"));
+    assert!(v[m * 4].is_nan() && v[0].is_finite() && v[2 * m * 4].is_finite());
+    // The warning names the track and the sample, not a flat index.
     assert!(
         stderr(&o).contains(&format!(
             "{m} invalid element(s) written as NaN; first at sample 0 of track 1"

@@ -833,18 +833,7 @@ fn ill_conditioned<R: Real>(engine: &Engine) {
     // backend, the CPU's lanes included (64 copies). f64 only: in f32 the
     // entries themselves overflow.
     if R::IS_F64 {
-        let one = [
-            2.5e307,
-            -1.1920928688624605e300,
-            0.0,
-            0.0,
-            134217730.0,
-            134217731.0,
-            1.0,
-            134217728.0,
-            134217729.0 + 2f64.powi(-25),
-        ];
-        let m = one.repeat(64);
+        let m = overflowing_det_matrix().repeat(64);
         let (_, st) = engine
             .convert_vec(Rep::Matrix, Rep::Quat, &opts(), &cast::<R>(&m))
             .unwrap();

@@ -911,22 +911,9 @@ fn matrix_to_quat_fast_path<R: orient::Real>() {
                 each[0][9 * (20 + i) + k] = R::from_f64(x.to_f64() * s);
             }
         }
-        // Finite entries whose plain determinant overflows (+inf, and its
-        // error bound too) where the accurate one is -1e307: a reflection
-        // (in f32 the entries themselves overflow).
-        let overflowing = [
-            2.5e307,
-            -1.1920928688624605e300,
-            0.0,
-            0.0,
-            134217730.0,
-            134217731.0,
-            1.0,
-            134217728.0,
-            134217729.0 + 2f64.powi(-25),
-        ];
+        // Finite entries whose plain determinant overflows.
         let at = 20 + scales.len();
-        for (k, x) in overflowing.iter().enumerate() {
+        for (k, x) in overflowing_det_matrix().iter().enumerate() {
             each[0][9 * at + k] = R::from_f64(*x);
         }
     });

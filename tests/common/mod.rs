@@ -97,6 +97,23 @@ pub fn hard_matrices() -> Vec<[f64; 9]> {
     m
 }
 
+/// A row-major matrix of finite entries whose plain determinant (and its
+/// error bound) overflows to infinity, where the accurate one is -1e307:
+/// a reflection (in f32 the entries themselves overflow).
+pub fn overflowing_det_matrix() -> [f64; 9] {
+    [
+        2.5e307,
+        -1.1920928688624605e300,
+        0.0,
+        0.0,
+        134217730.0,
+        134217731.0,
+        1.0,
+        134217728.0,
+        134217729.0 + 2f64.powi(-25),
+    ]
+}
+
 /// `v` converted to `R`.
 pub fn cast<R: Real>(v: &[f64]) -> Vec<R> {
     v.iter().map(|&x| R::from_f64(x)).collect()
