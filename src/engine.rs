@@ -80,6 +80,15 @@ pub struct EngineConfig {
     /// [`Engine::record`] and engines on a caller's device always bind.
     /// Also on when `ORIENT_DESCRIPTOR_BINDINGS=1`.
     pub descriptor_bindings: bool,
+    /// Whether the kernels' workgroups claim their work from a counter
+    /// while they run, so that a core the machine slows down is left less
+    /// of it, instead of each taking a fixed share. Default (`None`): on
+    /// CPU devices such as lavapipe, which gives each of its threads a
+    /// fixed share of a dispatch's workgroups; off on GPUs. Only the
+    /// addressed kernels claim (see
+    /// [`descriptor_bindings`](Self::descriptor_bindings)). When `None`,
+    /// `ORIENT_CLAIM_WORK=1` or `0` sets it.
+    pub claim_work: Option<bool>,
 }
 
 impl EngineConfig {
@@ -108,16 +117,20 @@ pub struct DeviceInfo {
     pub shader_f64: bool,
     /// Whether the device supports 64-bit integers in shaders
     /// (shaderInt64), which the addressed kernels need besides
-    /// [`DeviceInfo::buffer_device_address`].
+    /// [`DeviceInfo::buffer_device_address`] and
+    /// [`DeviceInfo::subgroup_ballot`].
     pub shader_int64: bool,
     /// Whether compute shaders may use subgroup ballot operations
     /// (Vulkan 1.1's subgroupSupportedOperations and Stages): the
     /// keyframe-sampling kernels need them (see
-    /// [`Kernel::uses_subgroups`](crate::Kernel::uses_subgroups)).
+    /// [`Kernel::uses_subgroups`](crate::Kernel::uses_subgroups)), and so
+    /// do the addressed variants of every kernel, whose element loop
+    /// claims work with them (see [`EngineConfig::claim_work`]).
     pub subgroup_ballot: bool,
     /// Whether the device offers buffer device addresses (Vulkan 1.2's
     /// bufferDeviceAddress). An engine that creates its own device then
-    /// (with [`DeviceInfo::shader_int64`]) runs each kernel's addressed
+    /// (with [`DeviceInfo::shader_int64`] and
+    /// [`DeviceInfo::subgroup_ballot`]) runs each kernel's addressed
     /// variant, which reaches its buffers through addresses in the push
     /// constants instead of descriptors (faster on lavapipe; see
     /// [`EngineConfig::descriptor_bindings`]).
@@ -269,6 +282,13 @@ impl Engine {
         }
         if std::env::var("ORIENT_DESCRIPTOR_BINDINGS").is_ok_and(|v| v == "1") {
             config.descriptor_bindings = true;
+        }
+        if config.claim_work.is_none() {
+            match std::env::var("ORIENT_CLAIM_WORK").as_deref() {
+                Ok("1") => config.claim_work = Some(true),
+                Ok("0") => config.claim_work = Some(false),
+                _ => {}
+            }
         }
         let engine = Engine {
             backend,

@@ -59,6 +59,35 @@ fn every_kernel_bound_variant() {
     }
 }
 
+/// Both ways the addressed kernels share a dispatch's work: workgroups
+/// that claim runs of it from a counter while they run (the default on CPU
+/// devices such as lavapipe) and workgroups that take fixed shares (the
+/// default on GPUs). Sizes sit at the ends of a claim (64 units of a
+/// subgroup's lanes times the elements per invocation; lavapipe's
+/// subgroups here are 8 lanes) and of a workgroup's fixed share, and
+/// span several claims, in f32 and f64.
+#[test]
+fn claimed_and_fixed_shares_of_the_work() {
+    for claim_work in [true, false] {
+        let engine = gpu(EngineConfig {
+            claim_work: Some(claim_work),
+            ..Default::default()
+        });
+        for &kernel in Kernel::ALL {
+            let per = kernel.elems_per_invocation() as usize;
+            let claim = 64 * 8 * per;
+            let share = 256 * per;
+            for n in [share + 1, claim - 1, claim + 1, 3 * claim + 7] {
+                let inputs = kernel_inputs::<f32>(kernel, n, 90 + n as u64);
+                diff_kernel::<f32>(&engine, kernel, &inputs, n);
+            }
+            let n = 2 * claim + 1;
+            let inputs = kernel_inputs::<f64>(kernel, n, 91);
+            diff_kernel::<f64>(&engine, kernel, &inputs, n);
+        }
+    }
+}
+
 /// Lowered limits force many chunks; sizes sit at the chunk boundary ±1.
 #[test]
 fn chunk_boundaries_with_lowered_limits() {

@@ -477,6 +477,20 @@ fn gpu_vs_reference_bound_variant() {
     gpu_vs_reference::<f64>(bound(), 1e-13);
 }
 
+/// The addressed variant with workgroups that take fixed shares of the
+/// work (the default on GPUs), which the tests above do not run on a CPU
+/// device: there they claim it while they run.
+#[cfg(feature = "gpu")]
+#[test]
+fn gpu_vs_reference_fixed_shares() {
+    let fixed = || EngineConfig {
+        claim_work: Some(false),
+        ..Default::default()
+    };
+    gpu_vs_reference::<f32>(fixed(), 3e-6);
+    gpu_vs_reference::<f64>(fixed(), 1e-13);
+}
+
 #[cfg(feature = "gpu")]
 #[test]
 fn tables_are_bound_whole_in_every_chunk() {

@@ -10,8 +10,9 @@
 #define ORIENT_COMMON_GLSL
 
 #extension GL_EXT_control_flow_attributes : enable
-// Subgroup broadcasts (sample.glsl): core Vulkan 1.1, only in the kernels
-// that use them.
+// Subgroup broadcasts: core Vulkan 1.1, in the addressed variants (the
+// element loop's claims, below; the engine runs those only where the
+// device offers ballot) and in the kernels with tables (sample.glsl).
 #extension GL_KHR_shader_subgroup_basic : enable
 #extension GL_KHR_shader_subgroup_ballot : enable
 
@@ -37,8 +38,10 @@ layout(local_size_x = 256, local_size_y = 1, local_size_z = 1) in;
 // chunk's first element in the whole job (for kernels with tables).
 //
 // Addressed variant (ORIENT_ADDRESS, compiled by build.rs beside the bound
-// one from the same source): the push constants also carry each binding's
-// buffer device address (binding k at addr[k], as two 32-bit halves), and
+// one from the same source): the push constants also carry the address of
+// the chunk's claim counter (claims, 0 for fixed shares; see
+// BLOCK_STRIDED) and each binding's buffer device address (binding k at
+// addr[k]; addresses as two 32-bit halves, low first), and
 // the bindings are buffer references instead of descriptors, with each
 // binding's length in elements at len[k] (a buffer reference's runtime
 // array has no length()). lavapipe (Mesa 25.0) accesses a storage buffer
@@ -53,9 +56,12 @@ layout(push_constant) uniform Push {
     uint bcast;
     uint flags;
     uint first;
+    uvec2 claims;
     uvec2 addr[ORIENT_BINDINGS];
     uint len[ORIENT_BINDINGS];
 } pc;
+// The chunk's claim counter (see BLOCK_STRIDED), zeroed by the host.
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer Claims { uint next; };
 #else
 layout(push_constant) uniform Push {
     uint count;
@@ -112,26 +118,63 @@ struct RealElem { REAL v[1]; };
 #define INDEX_TABLE(B, NAME) BLOCK(B, readonly, Table##B, uint, NAME)
 
 // The element loop of a kernel's main(): FOR_EACH_ELEMENT(i) body
-// END_ELEMENTS runs the body for each of the invocation's
-// ELEMS_PER_INVOCATION elements (defined by the kernel before its
-// includes; build.rs reads it and the host sizes the dispatch by it),
-// block-strided over the workgroup so neighbouring lanes take neighbouring
-// elements: lane l of workgroup w takes w * ELEMS_PER_INVOCATION * 256 + l,
-// then + 256, ... Several elements per invocation spread lavapipe's
-// per-invocation cost (addressed kernels 1.2-1.6x at 8, 4 about the same,
-// slerp unchanged). lavapipe's x86 code keeps it a loop; eight guarded
-// calls unrolled by hand measured 1.0-1.1x (slerp) and 0.85-0.9x
-// (matrix_to_quat).
+// END_ELEMENTS runs the body for each of the invocation's elements,
+// ELEMS_PER_INVOCATION of them per unit (defined by the kernel before its
+// includes; build.rs reads it and the host sizes the dispatch by it).
+// Several elements per invocation spread lavapipe's per-invocation cost
+// (addressed kernels 1.2-1.6x at 8, 4 about the same, slerp unchanged);
+// lavapipe's x86 code keeps it a loop (eight guarded calls unrolled by
+// hand measured 1.0-1.1x for slerp, 0.85-0.9x for matrix_to_quat).
 #ifndef ELEMS_PER_INVOCATION
 #define ELEMS_PER_INVOCATION 1
 #endif
-// The block-strided loop itself: index I takes the invocation's PER
-// indices below COUNT (packed.glsl's FOR_EACH_GROUP runs it over groups).
+// BLOCK_STRIDED, the loop itself: index I takes the invocation's PER
+// indices per unit below COUNT (packed.glsl's FOR_EACH_GROUP runs it over
+// groups). A unit is W * PER indices, block-strided so that neighbouring
+// lanes take neighbouring indices: lane l of unit u takes u * W * PER + l,
+// then + W, ... With fixed shares (the bound variant, or a claims address
+// of 0: GPUs) a unit is a workgroup's (W = 256) and workgroup w takes unit
+// w. Claiming (the addressed variant on a CPU device), a unit is a
+// subgroup's (W = its size, 8 on lavapipe), and each subgroup claims
+// CLAIM_UNITS units at a time from the chunk's counter (one atomic per
+// claim, broadcast) until none are left. lavapipe splits a dispatch's
+// workgroups into one fixed share per thread, so a core the machine slows
+// down held up every dispatch; claimed, it is left fewer units (measured
+// at 16 M on 2 cores: slerp 1.6x, matrix_to_quat 1.1-1.35x, rotate
+// 1.05-1.2x; with another process busy on one core, rotate-by-one 1.3x).
+#define CLAIM_UNITS 64u
+#ifdef ORIENT_ADDRESS
+bool claiming_() { return pc.claims != uvec2(0u); }
+// The next claim of this subgroup (the same for all its lanes).
+uint claim_() {
+    uint c = 0u;
+    if (gl_SubgroupInvocationID == subgroupBroadcastFirst(gl_SubgroupInvocationID))
+        c = atomicAdd(Claims(pc.claims).next, 1u);
+    return subgroupBroadcastFirst(c);
+}
+// The loop's lane and the lanes of a unit.
+uint unit_lane_(bool claiming) { return claiming ? gl_SubgroupInvocationID : gl_LocalInvocationID.x; }
+uint unit_width_(bool claiming) { return claiming ? gl_SubgroupSize : gl_WorkGroupSize.x; }
+#else
+bool claiming_() { return false; }
+uint claim_() { return 0u; }
+uint unit_lane_(bool claiming) { return gl_LocalInvocationID.x; }
+uint unit_width_(bool claiming) { return gl_WorkGroupSize.x; }
+#endif
 #define BLOCK_STRIDED(I, PER, COUNT) \
-    uint first_index_ = gl_WorkGroupID.x * (uint(PER) * gl_WorkGroupSize.x) + gl_LocalInvocationID.x; \
+    bool claiming_k_ = claiming_(); \
+    uint lane_ = unit_lane_(claiming_k_); \
+    uint width_ = unit_width_(claiming_k_); \
+    uint runs_ = claiming_k_ ? CLAIM_UNITS : 1u; \
+    uint units_ = ((COUNT) + width_ * uint(PER) - 1u) / (width_ * uint(PER)); \
+    for (uint c_ = claiming_k_ ? claim_() : gl_WorkGroupID.x; c_ * runs_ < units_; \
+         c_ = claiming_k_ ? claim_() : c_ + gl_NumWorkGroups.x) \
+    for (uint u_ = c_ * runs_; u_ < min(c_ * runs_ + runs_, units_); u_++) \
     [[unroll]] for (uint k_ = 0u; k_ < uint(PER); k_++) { \
-        uint I = first_index_ + k_ * gl_WorkGroupSize.x; \
+        uint I = (u_ * uint(PER) + k_) * width_ + lane_; \
         if (I >= (COUNT)) break;
+// The first index of I's run of neighbouring lanes (the same for all of them).
+#define RUN_START(I) ((I) - lane_)
 #define FOR_EACH_ELEMENT(I) BLOCK_STRIDED(I, ELEMS_PER_INVOCATION, pc.count)
 #define END_ELEMENTS }
 

@@ -7,8 +7,10 @@
 // track by the host), key_offsets and sample_offsets (T+1 each: track t owns
 // keys key_offsets[t] .. key_offsets[t+1] and samples sample_offsets[t] ..).
 // Each sample finds its track, then its segment, by first guesses (the
-// track of the first of the 256 consecutive samples the workgroup takes
-// in one step of its element loop, then tracks of equal sample
+// track of the first of the consecutive samples its unit's lanes take in
+// one step of the element loop, RUN_START: 256 for a workgroup's fixed
+// share, a subgroup's 8 when claiming, see common.glsl; then tracks of
+// equal sample
 // counts; evenly spaced keys) checked against their neighbours, then
 // binary search in what the guesses left. The offsets never decrease (the
 // engine checks), so the track is the one holding the sample however good
@@ -65,7 +67,8 @@ VEC2 end_times(uvec2 k) {
     return k.y > k.x ? VEC2(key_times[k.x].v[0], key_times[k.y - 1u].v[0]) : VEC2(0);
 }
 
-// The track of a block of 256 consecutive samples: the one that holds
+// The track of a block of consecutive samples (a run of the element
+// loop's lanes): the one that holds
 // them if every track had the same number of samples (wt), its sample
 // range, its keys (span), their end times and 1 / (last - first time).
 // Everything in it is the same for the whole subgroup, so one lane reads
@@ -215,7 +218,7 @@ void sample_elements(uint m, bool tables_ok, REAL rate, uint tracks, uint nkeys)
         uint st = ST_KEY_ORDER;
         VEC4 q = nan4();
         if (tables_ok) {
-            uint block = pc.first + i - gl_LocalInvocationID.x;
+            uint block = pc.first + RUN_START(i);
             uint wt = track_guess(block, rate, tracks);
             if (wt != bt.wt) bt = block_track(wt, nkeys);
             q = sample_one(m, pc.first + i, at_times[i].v[0], bt, rate, tracks, nkeys, st);
@@ -227,9 +230,10 @@ void sample_elements(uint m, bool tables_ok, REAL rate, uint tracks, uint nkeys)
 
 void main() {
     // Per invocation: the tables' shape and the samples per track, read by
-    // one lane and broadcast; then per block of 256 samples its track,
-    // read again only when the block's guessed track changes (the 8
-    // blocks of an invocation span 2048 samples, mostly of one track).
+    // one lane and broadcast; then per block of consecutive samples (a
+    // run of the loop's lanes) its track, read again only when the block's
+    // guessed track changes (an invocation's blocks mostly fall in one
+    // track).
     uint nsoff = LENGTH(sample_offsets, 6);
     uint nkoff = LENGTH(key_offsets, 5);
     bool tables_ok = nsoff >= 2u && nkoff >= nsoff;

@@ -363,7 +363,9 @@ impl Device {
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
         // The addressed kernels move 4-scalar words as 64-bit halves.
-        let addressed = info.buffer_device_address && info.shader_int64 && !bind_only;
+        // Their element loop claims work with subgroup broadcasts.
+        let addressed =
+            info.buffer_device_address && info.shader_int64 && info.subgroup_ballot && !bind_only;
         let features = vk::PhysicalDeviceFeatures::default()
             .shader_float64(info.shader_f64)
             .shader_int64(addressed);
@@ -560,6 +562,9 @@ struct State {
     /// set per distinct binding of caller buffers, never updated again.
     record_pools: Vec<vk::DescriptorPool>,
     record_sets: HashMap<embed::RecordKey, vk::DescriptorSet>,
+    /// The claim counter of the addressed kernels on a CPU device (see
+    /// `dispatch`), made at the first dispatch that claims.
+    claims: Option<Buffer>,
     /// Threads for host copies into and out of the slots (see
     /// `copy_bytes`): `EngineConfig::thread_count`, at most 4, kept for
     /// the backend's life.
@@ -588,6 +593,9 @@ struct Limits {
     fail_allocations_over: Option<u64>,
     /// How long one submission may take before `Error::Timeout`.
     fence_timeout_ms: u64,
+    /// Whether the addressed kernels claim their work from a counter
+    /// (`EngineConfig::claim_work`; by default on CPU devices).
+    claims: bool,
 }
 
 /// The outcome of one GPU job.
@@ -648,6 +656,9 @@ impl Gpu {
             budget,
             fail_allocations_over: config.fail_allocations_over,
             fence_timeout_ms: config.fence_timeout_ms.unwrap_or(120_000),
+            claims: config
+                .claim_work
+                .unwrap_or(lim.kind == crate::DeviceKind::Cpu),
         };
         // SAFETY (this block): `d` is a live device; each object is stored in
         // `State` and destroyed in `Gpu::drop` before the device goes.
@@ -669,6 +680,7 @@ impl Gpu {
                 slots: Vec::new(),
                 record_pools: Vec::new(),
                 record_sets: HashMap::new(),
+                claims: None,
                 copy_workers: crate::cpu::Workers::new(config.thread_count().min(4)),
             };
             let gpu_err = |s: State, e: Error| {
@@ -1242,10 +1254,29 @@ impl Gpu {
             (p.raw, p.layout, p.set, p.workgroup)
         };
         let mut push = vec![len as u32, bcast, flags, job.first];
+        let mut groups = workgroups(kernel, workgroup, len as u32);
         if addressed {
+            // On a CPU device the workgroups claim their work from a
+            // counter (shaders/lib/common.glsl): lavapipe gives each of its
+            // threads a fixed share of a dispatch's workgroups, so one core
+            // the machine slows down would hold up the whole dispatch. A
+            // few workgroups per core then take all the work.
+            let claims = if self.limits.claims {
+                if state.claims.is_none() {
+                    state.claims = Some(self.create_mapped(4)?);
+                }
+                let c = state.claims.as_ref().expect("made above");
+                // SAFETY: the counter's mapping holds at least 4 bytes and
+                // no submission uses it (the previous one was waited for).
+                unsafe { c.ptr.cast::<u32>().write(0) };
+                groups = groups.min(claim_groups());
+                c.address
+            } else {
+                0
+            };
+            push.extend([claims as u32, (claims >> 32) as u32]);
             push.extend(address_push(kernel, f64, bindings));
         }
-        let groups = workgroups(kernel, workgroup, len as u32);
         let timed = state.queries != vk::QueryPool::null();
         // SAFETY (this block): the previous submission has completed (we
         // waited on its fence), so the descriptor set and command buffer are
@@ -1607,7 +1638,14 @@ impl Span {
 /// the four of every kernel, each binding's address (two words, low
 /// first) and each binding's length in elements (`shaders/lib/common.glsl`).
 fn address_push_words(n: usize) -> usize {
-    4 + 3 * n
+    6 + 3 * n
+}
+
+/// Workgroups of a dispatch whose work is claimed: a few per core, so
+/// every lavapipe thread has some (it runs one thread per core).
+fn claim_groups() -> u32 {
+    let cores = std::thread::available_parallelism().map_or(4, |n| n.get());
+    (4 * cores).min(1024) as u32
 }
 
 /// The push-constant words of an addressed kernel after the first four:
@@ -1762,7 +1800,7 @@ unsafe fn destroy_state(d: &ash::Device, state: State) {
             d.destroy_pipeline_layout(p.layout, None);
             d.destroy_descriptor_set_layout(p.set_layout, None);
         }
-        for b in state.slots.into_iter().flatten() {
+        for b in state.slots.into_iter().flatten().chain(state.claims) {
             destroy_buffer(d, b);
         }
         for p in state.record_pools {
@@ -1799,6 +1837,7 @@ fn empty_state() -> State {
         slots: Vec::new(),
         record_pools: Vec::new(),
         record_sets: HashMap::new(),
+        claims: None,
         copy_workers: crate::cpu::Workers::new(1),
     }
 }
