@@ -1,4 +1,4 @@
 #version 460
 // sample: keyframe tracks sampled to quaternions (see lib/sample.glsl).
-#define ELEMS_PER_INVOCATION 8
+#define ELEMS_PER_INVOCATION 16
 #include "lib/sample.glsl"

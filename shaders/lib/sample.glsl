@@ -20,10 +20,12 @@
 // times) is read by one lane of each subgroup and broadcast, and the
 // guesses turn floats into indices without a float-to-int conversion
 // (lavapipe does those one lane at a time): 1.15-1.35x together, back to
-// back. 8 samples per invocation, with the block's track read again only
-// when its guess changes (1.12x), both times and both keys of the guessed
-// segment read at once, before the check needs them (1.15x together with
-// 1 / span computed once per block). Times
+// back. 16 samples per invocation (8 before work was claimed; 16 then
+// measured 1.07-1.18x for `sample` at 16 M, `sample_matrix` the same),
+// with the block's track read again only when its guess changes (1.12x),
+// both times and both keys of the guessed segment read at once, before
+// the check needs them (1.15x together with 1 / span computed once per
+// block). Times
 // outside a track clamp to its end keys (bit 512); a segment whose times do
 // not increase sets bit 256. Methods: slerp, nlerp, squad (Shoemake, with
 // the end keys as their own neighbours).
