@@ -593,9 +593,11 @@ struct Limits {
     fail_allocations_over: Option<u64>,
     /// How long one submission may take before `Error::Timeout`.
     fence_timeout_ms: u64,
-    /// Whether the addressed kernels claim their work from a counter
-    /// (`EngineConfig::claim_work`; by default on CPU devices).
-    claims: bool,
+    /// Workgroups per dispatch when the addressed kernels claim their work
+    /// from a counter (`EngineConfig::claim_work`; by default on CPU
+    /// devices): a few per core, so every lavapipe thread (one per core)
+    /// has some. `None`: fixed shares.
+    claim_groups: Option<u32>,
 }
 
 /// The outcome of one GPU job.
@@ -656,9 +658,15 @@ impl Gpu {
             budget,
             fail_allocations_over: config.fail_allocations_over,
             fence_timeout_ms: config.fence_timeout_ms.unwrap_or(120_000),
-            claims: config
+            // Counted once: available_parallelism reads the cgroup's
+            // quota files each time (about 50 µs a call here).
+            claim_groups: config
                 .claim_work
-                .unwrap_or(lim.kind == crate::DeviceKind::Cpu),
+                .unwrap_or(lim.kind == crate::DeviceKind::Cpu)
+                .then(|| {
+                    let cores = std::thread::available_parallelism().map_or(4, |n| n.get());
+                    (4 * cores).min(1024) as u32
+                }),
         };
         // SAFETY (this block): `d` is a live device; each object is stored in
         // `State` and destroyed in `Gpu::drop` before the device goes.
@@ -1261,7 +1269,7 @@ impl Gpu {
             // threads a fixed share of a dispatch's workgroups, so one core
             // the machine slows down would hold up the whole dispatch. A
             // few workgroups per core then take all the work.
-            let claims = if self.limits.claims {
+            let claims = if let Some(claim_groups) = self.limits.claim_groups {
                 if state.claims.is_none() {
                     state.claims = Some(self.create_mapped(4)?);
                 }
@@ -1269,7 +1277,7 @@ impl Gpu {
                 // SAFETY: the counter's mapping holds at least 4 bytes and
                 // no submission uses it (the previous one was waited for).
                 unsafe { c.ptr.cast::<u32>().write(0) };
-                groups = groups.min(claim_groups());
+                groups = groups.min(claim_groups);
                 c.address
             } else {
                 0
@@ -1635,20 +1643,15 @@ impl Span {
 }
 
 /// 32-bit words of an addressed kernel's push constants with `n` bindings:
-/// the four of every kernel, each binding's address (two words, low
-/// first) and each binding's length in elements (`shaders/lib/common.glsl`).
+/// the four of every kernel, the claim counter's address (0 for fixed
+/// shares), each binding's address (addresses as two words, low first) and
+/// each binding's length in elements (`shaders/lib/common.glsl`).
 fn address_push_words(n: usize) -> usize {
     6 + 3 * n
 }
 
-/// Workgroups of a dispatch whose work is claimed: a few per core, so
-/// every lavapipe thread has some (it runs one thread per core).
-fn claim_groups() -> u32 {
-    let cores = std::thread::available_parallelism().map_or(4, |n| n.get());
-    (4 * cores).min(1024) as u32
-}
-
-/// The push-constant words of an addressed kernel after the first four:
+/// The push-constant words of an addressed kernel after the claim
+/// counter's address:
 /// each binding's address (its buffer's plus the offset), then its length
 /// in elements, as `OpArrayLength` would give for the range.
 fn address_push(kernel: Kernel, f64: bool, bindings: &[Span]) -> Vec<u32> {
