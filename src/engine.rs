@@ -80,9 +80,11 @@ pub struct EngineConfig {
     /// [`Engine::record`] and engines on a caller's device always bind.
     /// Also on when `ORIENT_DESCRIPTOR_BINDINGS=1`.
     pub descriptor_bindings: bool,
-    /// Whether the kernels' workgroups claim their work from a counter
+    /// Whether the kernels' subgroups claim their work from a counter
     /// while they run, so that a core the machine slows down is left less
-    /// of it, instead of each taking a fixed share. Default (`None`): on
+    /// of it, instead of each workgroup taking a fixed share. Claiming
+    /// dispatches only 4 workgroups per host core, which suits a CPU
+    /// device, not a GPU. Default (`None`): on
     /// CPU devices such as lavapipe, which gives each of its threads a
     /// fixed share of a dispatch's workgroups; off on GPUs. Only the
     /// addressed kernels claim (see

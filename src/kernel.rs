@@ -369,9 +369,13 @@ macro_rules! kernel_table {
 
             /// Elements one shader invocation handles, block-strided over
             /// its workgroup (invocation l of workgroup w takes elements
-            /// w * this * workgroup + l, then + workgroup, ...): 1 for the
-            /// sampling kernels, 8 for the rest. A dispatch of `n` elements
-            /// needs `n.div_ceil(workgroup * this)` workgroups.
+            /// w * this * workgroup + l, then + workgroup, ...): 16 for the
+            /// keyframe-sampling kernels, 8 for the rest. A dispatch of `n`
+            /// elements needs `n.div_ceil(workgroup * this)` workgroups.
+            /// (That is the bound variant's mapping, which exported and
+            /// recorded kernels use; the engine's addressed kernels on a
+            /// CPU device claim their work, see
+            /// [`EngineConfig::claim_work`](crate::EngineConfig::claim_work).)
             #[cfg(feature = "gpu")]
             pub const fn elems_per_invocation(self) -> u32 {
                 self.reflected().elems_per_invocation

@@ -45,6 +45,37 @@ fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
     assert!(
         skipped.is_empty() && hlsl.len() == (Kernel::ALL.len() + Kernel::WITH_TABLES.len()) * 2
     );
+    // The entry point's system-value semantics are distinct: naga gives
+    // built-ins it has no HLSL semantic for (gl_NumWorkGroups without a
+    // special-constants binding) another one's, which DXC refuses.
+    for s in &hlsl {
+        let orient::export::ShaderCode::Text(text) = s.code else {
+            panic!("HLSL is text")
+        };
+        let name = s.file_name(ShaderFormat::Hlsl);
+        let main = text
+            .lines()
+            .find(|l| l.starts_with("void main("))
+            .unwrap_or_else(|| panic!("{name}: no entry point"));
+        // The arguments, or the members of the input struct naga made.
+        let inputs = if main.contains("ComputeInput_main ") {
+            let at = text.find("struct ComputeInput_main {").expect(&name);
+            let end = at + text[at..].find("};").expect(&name);
+            text[at..end].to_string()
+        } else {
+            main.to_string()
+        };
+        let semantics: Vec<&str> = inputs
+            .split(':')
+            .skip(1)
+            .map(|p| p.trim_start().split([',', ')', ';']).next().unwrap().trim())
+            .collect();
+        assert!(!semantics.is_empty(), "{name}: {inputs}");
+        let mut unique = semantics.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), semantics.len(), "{name}: {inputs}");
+    }
     let json = description_json(ShaderFormat::Msl);
     assert!(json.contains("\"not_exported\":[{"));
     // Users of the exported shaders size their dispatch from this.

@@ -57,9 +57,9 @@ fn forced_allocation_failure_is_out_of_memory_and_the_engine_recovers() {
 /// 17,000,000 points through `rigid_matrix` (8 points per invocation) and
 /// the packed `rotate` (8 per invocation): 204 MB per point binding, more
 /// than 128 MiB, so the binding range sets their chunks; then 17,000,000
-/// keyframe samples (8 per invocation), 68 MB of output quaternions, in
+/// keyframe samples (16 per invocation), 68 MB of output quaternions, in
 /// chunks the engine's real limits set, checked on both sides of every
-/// chunk boundary. (Every kernel runs 8 elements per invocation, so on
+/// chunk boundary. (Every kernel runs 8 or 16 elements per invocation, so on
 /// lavapipe the binding range always binds before the 65,535 workgroups of
 /// one dispatch; the tests with a smaller `max_workgroup_count` split
 /// dispatches by workgroups.)

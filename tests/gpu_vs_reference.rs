@@ -68,6 +68,17 @@ fn every_kernel_bound_variant() {
 /// span several claims, in f32 and f64.
 #[test]
 fn claimed_and_fixed_shares_of_the_work() {
+    // Only the addressed variant claims: on lavapipe it runs unless the
+    // bound one is forced.
+    let info = gpu(EngineConfig::default()).device().unwrap().clone();
+    if info.name.contains("llvmpipe") {
+        assert!(info.buffer_device_address && info.shader_int64 && info.subgroup_ballot);
+        assert_ne!(
+            std::env::var("ORIENT_DESCRIPTOR_BINDINGS").as_deref(),
+            Ok("1"),
+            "this test needs the addressed variant"
+        );
+    }
     for claim_work in [true, false] {
         let engine = gpu(EngineConfig {
             claim_work: Some(claim_work),

@@ -573,7 +573,7 @@ fn a_million_samples_over_ten_thousand_tracks_in_one_call() {
     assert!(e < 3e-6, "max diff {e}");
 }
 
-/// The searches' first guesses (the workgroup's track, equal sample
+/// The searches' first guesses (the track of the lanes' run, equal sample
 /// counts, evenly spaced keys) may be wrong by one or more; whatever they
 /// guess, every backend finds the segment a linear scan finds. Tracks of
 /// 1599 or 1600 samples (the guess drifts), short and empty tracks, evenly
@@ -647,10 +647,18 @@ fn first_guesses_never_change_the_segment() {
     let mut runs = vec![(engines(), 1e-12)];
     #[cfg(feature = "gpu")]
     runs.push((
-        vec![common::gpu(EngineConfig {
-            max_workgroup_count: Some(7),
-            ..Default::default()
-        })],
+        vec![
+            common::gpu(EngineConfig {
+                max_workgroup_count: Some(7),
+                ..Default::default()
+            }),
+            // Fixed shares (what GPUs run) across many workgroups; the
+            // engines above claim their work on a CPU device.
+            common::gpu(EngineConfig {
+                claim_work: Some(false),
+                ..Default::default()
+            }),
+        ],
         1e-12,
     ));
     for (es, tol) in runs {

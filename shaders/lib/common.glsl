@@ -133,11 +133,15 @@ struct RealElem { REAL v[1]; };
 // groups). A unit is W * PER indices, block-strided so that neighbouring
 // lanes take neighbouring indices: lane l of unit u takes u * W * PER + l,
 // then + W, ... With fixed shares (the bound variant, or a claims address
-// of 0: GPUs) a unit is a workgroup's (W = 256) and workgroup w takes unit
-// w. Claiming (the addressed variant on a CPU device), a unit is a
+// of 0: GPUs) a unit is a workgroup's (W = 256), workgroup w takes unit w
+// and the host dispatches one workgroup per unit (no grid stride:
+// gl_NumWorkGroups would need a constant buffer of its own in naga's HLSL).
+// Claiming (the addressed variant on a CPU device), a unit is a
 // subgroup's (W = its size, 8 on lavapipe), and each subgroup claims
 // CLAIM_UNITS units at a time from the chunk's counter (one atomic per
-// claim, broadcast) until none are left. lavapipe splits a dispatch's
+// claim, broadcast) until none are left; this needs full subgroups of one
+// size that reconverge after the innermost loop, as lavapipe's SIMD lanes
+// are (GPUs keep fixed shares by default). lavapipe splits a dispatch's
 // workgroups into one fixed share per thread, so a core the machine slows
 // down held up every dispatch; claimed, it is left fewer units (measured
 // at 16 M on 2 cores: slerp 1.6x, matrix_to_quat 1.1-1.35x, rotate
@@ -168,7 +172,7 @@ uint unit_width_(bool claiming) { return gl_WorkGroupSize.x; }
     uint runs_ = claiming_k_ ? CLAIM_UNITS : 1u; \
     uint units_ = ((COUNT) + width_ * uint(PER) - 1u) / (width_ * uint(PER)); \
     for (uint c_ = claiming_k_ ? claim_() : gl_WorkGroupID.x; c_ * runs_ < units_; \
-         c_ = claiming_k_ ? claim_() : c_ + gl_NumWorkGroups.x) \
+         c_ = claiming_k_ ? claim_() : units_) \
     for (uint u_ = c_ * runs_; u_ < min(c_ * runs_ + runs_, units_); u_++) \
     [[unroll]] for (uint k_ = 0u; k_ < uint(PER); k_++) { \
         uint I = (u_ * uint(PER) + k_) * width_ + lane_; \

@@ -1,9 +1,10 @@
 // Packed kernels: 3-vectors (points, translations) and matrices are bound
 // as arrays of vec4 words, 4 elements in 3 words (matrices: in 9), and the
 // status as uvec4 words, one per group of 4 elements. Each invocation
-// handles GROUPS groups, block-strided over its workgroup (lane l of workgroup w takes groups
-// w * GROUPS * 256 + l, then + 256, ...), so the 8 lanes lavapipe runs as
-// one SIMD vector read neighbouring words.
+// handles GROUPS groups per unit of the element loop, block-strided (lane
+// l of a unit takes its groups l, then + the unit's lanes, ...; see
+// BLOCK_STRIDED in common.glsl), so the 8 lanes lavapipe runs as one SIMD
+// vector read neighbouring words.
 //
 // A kernel's `#define ELEMS_PER_INVOCATION N` (a multiple of 4) comes
 // before its includes. build.rs reads that line from the kernel's source

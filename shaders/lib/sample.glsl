@@ -9,8 +9,8 @@
 // Each sample finds its track, then its segment, by first guesses (the
 // track of the first of the consecutive samples its unit's lanes take in
 // one step of the element loop, RUN_START: 256 for a workgroup's fixed
-// share, a subgroup's 8 when claiming, see common.glsl; then tracks of
-// equal sample
+// share, a subgroup's lanes (8 on lavapipe here) when claiming, see
+// common.glsl; then tracks of equal sample
 // counts; evenly spaced keys) checked against their neighbours, then
 // binary search in what the guesses left. The offsets never decrease (the
 // engine checks), so the track is the one holding the sample however good

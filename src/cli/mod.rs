@@ -55,8 +55,9 @@ environment:
                        bind buffers through descriptor sets even where the device
                        offers buffer device addresses (to compare the two)
   ORIENT_CLAIM_WORK=1|0
-                       workgroups claim their work while they run (default on CPU
-                       devices such as lavapipe) or take fixed shares (default on GPUs)
+                       subgroups claim their work while they run (default on CPU
+                       devices such as lavapipe) or workgroups take fixed shares
+                       (default on GPUs)
 
 conventions: quaternions x,y,z,w (Hamilton, active, v' = q v q*); matrices row-major,
 acting on column vectors; angles in radians.
