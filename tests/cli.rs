@@ -1117,39 +1117,28 @@ fn inputs_from_pipes() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(load(&out).data.to_f64(), normalized);
     // A header whose data cannot be held, and one whose data is short.
+    // A bad stream on stdin (followed by zeros when `endless`): its exit
+    // code and the words of its message.
+    let refused = |input: &[u8], endless: bool, exit, words: &str| {
+        let o = within_a_minute(
+            &["normalize", "-i", "-", "-o", &d.p("e.npy")],
+            Some(input),
+            endless,
+        );
+        assert_eq!(code(&o), exit, "{}", stderr(&o));
+        assert!(stderr(&o).contains(words), "{}", stderr(&o));
+    };
     let huge =
         npy_prefix("{'descr': '<f4', 'fortran_order': False, 'shape': (1000000000000000, 4), }");
-    let o = within_a_minute(
-        &["normalize", "-i", "-", "-o", &d.p("e.npy")],
-        Some(&huge),
-        true,
-    );
-    assert_eq!(code(&o), 4, "{}", stderr(&o));
-    assert!(stderr(&o).contains("out of memory"), "{}", stderr(&o));
+    refused(&huge, true, 4, "out of memory");
     // A header longer than any array's is refused before it is read.
     let long_header = [&npy::MAGIC[..], &[2, 0], &(1u32 << 31).to_le_bytes()].concat();
-    let o = within_a_minute(
-        &["normalize", "-i", "-", "-o", &d.p("e.npy")],
-        Some(&long_header),
-        true,
-    );
-    assert_eq!(code(&o), 3, "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("header length 2147483648 exceeds"),
-        "{}",
-        stderr(&o)
-    );
-    let short = &bytes[..bytes.len() - 4];
-    let o = within_a_minute(
-        &["normalize", "-i", "-", "-o", &d.p("e.npy")],
-        Some(short),
+    refused(&long_header, true, 3, "header length 2147483648 exceeds");
+    refused(
+        &bytes[..bytes.len() - 4],
         false,
-    );
-    assert_eq!(code(&o), 3, "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("needs 32 bytes, found 28"),
-        "{}",
-        stderr(&o)
+        3,
+        "needs 32 bytes, found 28",
     );
 }
 
