@@ -84,10 +84,10 @@ pub struct EngineConfig {
     /// while they run, so that a core the machine slows down is left less
     /// of it, instead of each workgroup taking a fixed share. Claiming
     /// dispatches only 4 workgroups per host core, which suits a CPU
-    /// device, not a GPU. Default (`None`): on
-    /// CPU devices such as lavapipe, which gives each of its threads a
-    /// fixed share of a dispatch's workgroups; off on GPUs. Only the
-    /// addressed kernels claim (see
+    /// device, not a GPU. Default (`None`): on CPU devices such as
+    /// lavapipe, which gives each of its threads a fixed share of a
+    /// dispatch's workgroups; off on GPUs. Only the addressed kernels
+    /// claim (see
     /// [`descriptor_bindings`](Self::descriptor_bindings)). When `None`,
     /// `ORIENT_CLAIM_WORK=1` or `0` sets it.
     pub claim_work: Option<bool>,

@@ -59,7 +59,7 @@ fn every_kernel_bound_variant() {
     }
 }
 
-/// Both ways the addressed kernels share a dispatch's work: workgroups
+/// Both ways the addressed kernels share a dispatch's work: subgroups
 /// that claim runs of it from a counter while they run (the default on CPU
 /// devices such as lavapipe) and workgroups that take fixed shares (the
 /// default on GPUs). Sizes sit at the ends of a claim (64 units of a
@@ -68,22 +68,22 @@ fn every_kernel_bound_variant() {
 /// span several claims, in f32 and f64.
 #[test]
 fn claimed_and_fixed_shares_of_the_work() {
-    // Only the addressed variant claims: on lavapipe it runs unless the
-    // bound one is forced.
-    let info = gpu(EngineConfig::default()).device().unwrap().clone();
-    if info.name.contains("llvmpipe") {
-        assert!(info.buffer_device_address && info.shader_int64 && info.subgroup_ballot);
-        assert_ne!(
-            std::env::var("ORIENT_DESCRIPTOR_BINDINGS").as_deref(),
-            Ok("1"),
-            "this test needs the addressed variant"
-        );
-    }
     for claim_work in [true, false] {
         let engine = gpu(EngineConfig {
             claim_work: Some(claim_work),
             ..Default::default()
         });
+        // Only the addressed variant claims: on lavapipe it runs unless the
+        // bound one is forced.
+        let info = engine.device().unwrap();
+        if info.name.contains("llvmpipe") {
+            assert!(info.buffer_device_address && info.shader_int64 && info.subgroup_ballot);
+            assert_ne!(
+                std::env::var("ORIENT_DESCRIPTOR_BINDINGS").as_deref(),
+                Ok("1"),
+                "this test needs the addressed variant"
+            );
+        }
         for &kernel in Kernel::ALL {
             let per = kernel.elems_per_invocation() as usize;
             let claim = 64 * 8 * per;

@@ -1264,11 +1264,11 @@ impl Gpu {
         let mut push = vec![len as u32, bcast, flags, job.first];
         let mut groups = workgroups(kernel, workgroup, len as u32);
         if addressed {
-            // On a CPU device the workgroups claim their work from a
-            // counter (shaders/lib/common.glsl): lavapipe gives each of its
-            // threads a fixed share of a dispatch's workgroups, so one core
-            // the machine slows down would hold up the whole dispatch. A
-            // few workgroups per core then take all the work.
+            // Claiming (by default on a CPU device), subgroups take their
+            // work from a counter (shaders/lib/common.glsl): lavapipe gives
+            // each of its threads a fixed share of a dispatch's workgroups,
+            // so one core the machine slows down would hold up the whole
+            // dispatch. A few workgroups per core then take all the work.
             let claims = if let Some(claim_groups) = self.limits.claim_groups {
                 if state.claims.is_none() {
                     state.claims = Some(self.create_mapped(4)?);
@@ -1282,7 +1282,7 @@ impl Gpu {
             } else {
                 0
             };
-            push.extend([claims as u32, (claims >> 32) as u32]);
+            push.extend(address_words(claims));
             push.extend(address_push(kernel, f64, bindings));
         }
         let timed = state.queries != vk::QueryPool::null();
@@ -1650,6 +1650,11 @@ fn address_push_words(n: usize) -> usize {
     6 + 3 * n
 }
 
+/// A device address as the shaders' uvec2: low word first.
+fn address_words(a: u64) -> [u32; 2] {
+    [a as u32, (a >> 32) as u32]
+}
+
 /// The push-constant words of an addressed kernel after the claim
 /// counter's address:
 /// each binding's address (its buffer's plus the offset), then its length
@@ -1658,10 +1663,7 @@ fn address_push(kernel: Kernel, f64: bool, bindings: &[Span]) -> Vec<u32> {
     let reflected = kernel.reflected().bindings;
     let mut words: Vec<u32> = bindings
         .iter()
-        .flat_map(|b| {
-            let a = b.address + b.offset;
-            [a as u32, (a >> 32) as u32]
-        })
+        .flat_map(|b| address_words(b.address + b.offset))
         .collect();
     words.extend(bindings.iter().zip(reflected).map(|(b, r)| {
         let scalar = if r.scalar == "u32" || !f64 { 4 } else { 8 };
