@@ -129,6 +129,10 @@ pub struct DeviceInfo {
     /// do the addressed variants of every kernel, whose element loop
     /// claims work with them (see [`EngineConfig::claim_work`]).
     pub subgroup_ballot: bool,
+    /// Invocations per subgroup (Vulkan 1.1's subgroupSize; 8 on lavapipe
+    /// with 256-bit vectors). A claim of the element loop is 64 units of
+    /// this many lanes (see [`EngineConfig::claim_work`]).
+    pub subgroup_size: u32,
     /// Whether the device offers buffer device addresses (Vulkan 1.2's
     /// bufferDeviceAddress). An engine that creates its own device then
     /// (with [`DeviceInfo::shader_int64`] and

@@ -192,6 +192,20 @@ mod reflected {
 
     include!(concat!(env!("OUT_DIR"), "/kernels.rs"));
 
+    /// 32-bit words of an addressed kernel's push constants with `n`
+    /// bindings: the four of every kernel, the claim counter's address (0
+    /// for fixed shares), each binding's address (addresses as two words,
+    /// low first) and each binding's length in elements
+    /// (`shaders/lib/common.glsl`).
+    pub(crate) const fn address_push_words(n: usize) -> usize {
+        6 + 3 * n
+    }
+
+    /// The push-constant bytes every Vulkan device offers
+    /// (maxPushConstantsSize is at least 128), which each addressed kernel
+    /// fits in (checked by [`matches`]), so no device's limit is read.
+    pub(crate) const MIN_PUSH_CONSTANTS_BYTES: usize = 128;
+
     /// Compile-time check of a table line against its shader; `ok` is false
     /// on any disagreement (the caller's `assert!` names the file).
     pub(crate) const fn matches(
@@ -201,7 +215,10 @@ mod reflected {
         tables: &[super::Column],
     ) -> bool {
         let n = inputs.len() + outputs.len();
-        if r.bindings.len() != n + 1 + tables.len() || r.push_constant_size != 16 {
+        if r.bindings.len() != n + 1 + tables.len()
+            || r.push_constant_size != 16
+            || address_push_words(r.bindings.len()) * 4 > MIN_PUSH_CONSTANTS_BYTES
+        {
             return false;
         }
         // Packed kernels read 3-vectors and matrices as vec4 words, status
@@ -245,7 +262,7 @@ mod reflected {
     }
 }
 #[cfg(feature = "gpu")]
-pub(crate) use reflected::Reflected;
+pub(crate) use reflected::{address_push_words, Reflected};
 
 /// `Index` or an [`Elem`] name, as a [`Column`].
 macro_rules! column {
@@ -426,12 +443,14 @@ macro_rules! kernel_table {
                 reflected::matches(&reflected::$tname, &[$(Elem::$tinput),*], &[$(Elem::$toutput),*],
                     &[$(column!($table)),*]),
                 concat!("shaders/", stringify!($tname), ".comp does not match its line in src/kernel.rs \
-                         (inputs, outputs, a uint status buffer, then the read-only tables; 16-byte push constants)")
+                         (inputs, outputs, a uint status buffer, then the read-only tables; 16-byte push constants; at most 8 bindings, \
+                         so that the addressed variant's push constants fit in 128 bytes)")
             ); )*
             $( assert!(
                 reflected::matches(&reflected::$name, &[$(Elem::$input),*], &[$(Elem::$output),*], &[]),
                 concat!("shaders/", stringify!($name), ".comp does not match its line in src/kernel.rs \
-                         (inputs, then outputs, then a uint status buffer; 16-byte push constants)")
+                         (inputs, then outputs, then a uint status buffer; 16-byte push constants; at most 8 bindings, \
+                         so that the addressed variant's push constants fit in 128 bytes)")
             ); )*
             assert!(reflected::ALL.len() == [$(stringify!($tname),)* $(stringify!($name)),*].len(),
                 "a shader in shaders/ has no line in the kernel table of src/kernel.rs");

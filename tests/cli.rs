@@ -776,10 +776,10 @@ fn no_driver_fails_gpu_and_auto_falls_back() {
         &[n, 3],
         &[1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0].repeat(n / 2),
     );
-    let cmd = |backend: &str, out: &str| {
+    let with_driver = |driver: &str, backend: &str, out: &str| {
         bin()
-            .env("VK_DRIVER_FILES", d.p("no-such-driver.json"))
-            .env("VK_ICD_FILENAMES", d.p("no-such-driver.json"))
+            .env("VK_DRIVER_FILES", driver)
+            .env("VK_ICD_FILENAMES", driver)
             .args([
                 "rotate",
                 "-i",
@@ -794,6 +794,7 @@ fn no_driver_fails_gpu_and_auto_falls_back() {
             .output()
             .unwrap()
     };
+    let cmd = |backend: &str, out: &str| with_driver(&d.p("no-such-driver.json"), backend, out);
     let o = cmd("gpu", &d.p("gpu.npy"));
     assert_eq!(code(&o), 4, "{}", stderr(&o));
     let msg = stderr(&o);
@@ -811,6 +812,24 @@ fn no_driver_fails_gpu_and_auto_falls_back() {
         load(&d.p("auto.npy")).data.to_f64(),
         [-1.0, 0.0, 0.0, 0.0, -1.0, 0.0].repeat(n / 2)
     );
+    // A damaged driver manifest: bookworm's loader reports it as host
+    // memory run out, which the message then explains (a loader that
+    // skips the file finds no driver instead).
+    let damaged = d.p("damaged.json");
+    std::fs::write(&damaged, "{\"file_format_version\": \"1.0.0\", \"ICD\": {").unwrap();
+    let o = with_driver(&damaged, "gpu", &d.p("damaged.npy"));
+    assert_eq!(code(&o), 4, "{}", stderr(&o));
+    let msg = stderr(&o);
+    assert!(
+        msg.contains("VK_DRIVER_FILES") || msg.contains("mesa-vulkan-drivers"),
+        "{msg}"
+    );
+    assert!(
+        !msg.contains("out of memory") || msg.contains("manifest it cannot parse"),
+        "{msg}"
+    );
+    assert_eq!(msg.lines().count(), 1, "{msg}");
+    assert!(!Path::new(&d.p("damaged.npy")).exists());
 }
 
 /// Ctrl-C, SIGTERM or SIGHUP while waiting for input: exit 130 and
@@ -1234,4 +1253,115 @@ fn odd_arguments_and_sizes() {
         assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
     }
     assert_eq!(d.names(), ["big.npy", "q.npy"]);
+}
+
+/// Arguments are read once, left to right: the word after an option that
+/// takes a value is that value, whatever it looks like, so a flag's name
+/// there is a file name and never turns the flag on, and `-h` there is
+/// not a request for help. An input is never overwritten, whatever its
+/// name. An option given twice, an empty value or a malformed count is a
+/// usage error before any work.
+#[test]
+fn arguments_are_read_left_to_right() {
+    let d = Dir::new("args");
+    let pts = [1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let want: Vec<f64> = pts.iter().map(|&x| f64::from(x)).collect();
+    save(&d.p("--in.npy"), &[2, 3], &pts);
+    save(&d.p("p.npy"), &[2, 3], &pts);
+    let orient = |args: &[&str]| bin().current_dir(&d.0).args(args).output().unwrap();
+    let rotate = ["rotate", "-i", "p.npy", "--quat", "0,0,0,1"];
+    // An input whose name starts with `--` is still an input.
+    let own = ["rotate", "-i", "--in.npy", "--quat", "0,0,0,1", "--force"];
+    for extra in [
+        &["-o", "--in.npy"][..],
+        &["-o", "o.npy", "--status", "--in.npy"],
+    ] {
+        let o = orient(&[&own[..], extra].concat());
+        assert_eq!(code(&o), 2, "{extra:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("inputs are never overwritten"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    assert_eq!(load(&d.p("--in.npy")).data.to_f64(), want);
+    // After -o, `--scalar-first` is the output's name: the word after it
+    // is left over, and the quaternion is never read as w,x,y,z.
+    let o = orient(&[&rotate[..], &["-o", "--scalar-first", "o.npy"]].concat());
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unexpected argument \"o.npy\""),
+        "{}",
+        stderr(&o)
+    );
+    // A file named `--force`: written, and replaced only with the flag.
+    let o = orient(&[&rotate[..], &["-o", "--force"]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(load(&d.p("--force")).data.to_f64(), want);
+    let o = orient(&[&rotate[..], &["-o", "--force"]].concat());
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("pass --force to replace it"),
+        "{}",
+        stderr(&o)
+    );
+    let o = orient(&[&rotate[..], &["-o=--force", "--force"]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    // `-h` as a value is a file name, not a request for help.
+    let o = orient(&[&rotate[..], &["-o", "-h"]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+    assert_eq!(load(&d.p("-h")).data.to_f64(), want);
+    // Usage errors (2) before any work, even where the work would fail
+    // on an invalid element (3): nothing is written.
+    let with = |extra: &[&'static str]| [&rotate[..], extra].concat();
+    for (args, text) in [
+        (
+            with(&["-o", "a.npy", "-o", "b.npy"]),
+            "-o is given more than once",
+        ),
+        (with(&["-o", ""]), "-o needs a value, got an empty one"),
+        (
+            vec!["rotate", "-i", "p.npy", "--quat", "0,0,0,0", "-o="],
+            "-o needs a value, got an empty one",
+        ),
+        (with(&["-o"]), "-o needs a value"),
+        (
+            vec!["rotate", "-i", "p.npy", "--quat=", "-o", "a.npy"],
+            "--quat needs a value",
+        ),
+        (
+            vec!["random", "--n", "_10_", "-o", "a.npy"],
+            "\"_10_\" is not a count",
+        ),
+        (
+            vec!["random", "--n", "1__0", "-o", "a.npy"],
+            "\"1__0\" is not a count",
+        ),
+    ] {
+        let o = orient(&args);
+        assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(text), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    }
+    assert_eq!(d.names(), ["--force", "--in.npy", "-h", "p.npy"]);
+    // Options before the command, values and all.
+    ok(&[
+        "random",
+        "--n",
+        "1_000",
+        "--seed",
+        "7",
+        "-o",
+        &d.p("r1.npy"),
+    ]);
+    ok(&["--seed", "7", "--n", "1000", "random", "-o", &d.p("r2.npy")]);
+    assert_eq!(
+        std::fs::read(d.p("r1.npy")).unwrap(),
+        std::fs::read(d.p("r2.npy")).unwrap()
+    );
+    // `orient help CMD` is `orient CMD --help`.
+    let h = ok(&["help", "rotate"]);
+    assert_eq!(h.stdout, ok(&["rotate", "--help"]).stdout);
+    assert!(String::from_utf8_lossy(&h.stdout).contains("--quat"));
 }

@@ -6,7 +6,7 @@ mod support;
 
 use support::*;
 
-use orient::interp::{Method, SampleMethod, Tracks};
+use orient::interp::{Method, Ortho, SampleMethod, Tracks};
 use orient::npy::{self, Data};
 use orient::{Backend, Engine};
 
@@ -60,32 +60,50 @@ fn interpolate_and_power_match_the_library_on_every_backend() {
     let t: Vec<f64> = (0..9).map(|i| i as f64 / 8.0).collect();
     save(&d.p("t.npy"), &[9], &t);
     let reference = Engine::new(Backend::Reference).unwrap();
-    for (name, method) in [
-        ("slerp", Method::Slerp),
-        ("nlerp", Method::Nlerp),
-        ("lerp", Method::Lerp),
-        ("slerp-long", Method::SlerpLong),
-        ("matrix-lerp", Method::MatrixLerp(Default::default())),
+    // The two orthonormalizations of matrix-lerp differ on these inputs,
+    // so the table below tells whether --orthonormalize reached the kernel.
+    let by = |o| {
+        let mut r = vec![[0.0; 4]; 9];
+        reference
+            .interpolate(&a, &b, &t, Method::MatrixLerp(o), &mut r)
+            .unwrap();
+        r
+    };
+    let (svd, cross) = (by(Ortho::Svd), by(Ortho::Cross));
+    assert!(max_diff(svd.as_flattened(), cross.as_flattened()) > 1e-3);
+    for (name, extra, method) in [
+        ("slerp", &[][..], Method::Slerp),
+        ("nlerp", &[], Method::Nlerp),
+        ("lerp", &[], Method::Lerp),
+        ("slerp-long", &[], Method::SlerpLong),
+        ("matrix-lerp", &[], Method::MatrixLerp(Ortho::Svd)),
+        (
+            "matrix-lerp",
+            &["--orthonormalize", "cross"],
+            Method::MatrixLerp(Ortho::Cross),
+        ),
         (
             "euler-lerp:ZYX",
+            &[],
             Method::parse("euler-lerp:ZYX", Default::default()).unwrap(),
         ),
-        ("axis-angle", Method::AxisAngle),
+        ("axis-angle", &[], Method::AxisAngle),
     ] {
         let mut want = vec![[0.0; 4]; 9];
         reference
             .interpolate(&a, &b, &t, method, &mut want)
             .unwrap();
+        let (pa, pb, pt) = (d.p("a.npy"), d.p("b.npy"), d.p("t.npy"));
         for backend in backends() {
-            let out = d.p(&format!("{name}-{backend}.npy"));
-            ok(&[
+            let out = d.p(&format!("{name}{}-{backend}.npy", extra.len()));
+            let mut args = vec![
                 "interpolate",
                 "-a",
-                &d.p("a.npy"),
+                &pa,
                 "-b",
-                &d.p("b.npy"),
+                &pb,
                 "--t",
-                &d.p("t.npy"),
+                &pt,
                 "--method",
                 name,
                 "--backend",
@@ -93,7 +111,9 @@ fn interpolate_and_power_match_the_library_on_every_backend() {
                 "-o",
                 &out,
                 "--quiet",
-            ]);
+            ];
+            args.extend(extra);
+            ok(&args);
             let (shape, got) = load_f64(&out);
             assert_eq!(shape, vec![9, 4]);
             let e = got
@@ -267,6 +287,26 @@ fn interpolate_errors_follow_the_contract() {
         &["interpolate", "-a", &a, "-b", &a, "--t", "0.5", "-o", &a],
         2,
         "also an input",
+    );
+    // --orthonormalize is matrix-lerp's, and only svd or cross.
+    let o = d.p("o.npy");
+    let base = ["interpolate", "-a", &a, "-b", &a, "--t", "0.5", "-o", &o];
+    for (extra, text) in [
+        (
+            &["--orthonormalize", "cross"][..],
+            "--orthonormalize applies to --method matrix-lerp only",
+        ),
+        (
+            &["--method", "matrix-lerp", "--orthonormalize", "none"],
+            "--orthonormalize expects svd or cross",
+        ),
+    ] {
+        fails(&[&base[..], extra].concat(), 2, text);
+    }
+    fails(
+        &["power", "-i", &a, "--t", "0.5,0.5", "-o", &o],
+        2,
+        "--t expects one number or an .npy file of them, got \"0.5,0.5\"",
     );
     let mut bad = quats(3, 1);
     bad[1] = [0.0; 4];

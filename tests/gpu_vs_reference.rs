@@ -84,9 +84,13 @@ fn claimed_and_fixed_shares_of_the_work() {
                 "this test needs the addressed variant"
             );
         }
+        // A claim is 64 units (CLAIM_UNITS in shaders/lib/common.glsl) of
+        // one subgroup's lanes.
+        let lanes = info.subgroup_size as usize;
+        assert!(lanes >= 1, "{info:?}");
         for &kernel in Kernel::ALL {
             let per = kernel.elems_per_invocation() as usize;
-            let claim = 64 * 8 * per;
+            let claim = 64 * lanes * per;
             let share = 256 * per;
             for n in [share + 1, claim - 1, claim + 1, 3 * claim + 7] {
                 let inputs = kernel_inputs::<f32>(kernel, n, 90 + n as u64);

@@ -5,7 +5,7 @@ use orient::{Backend, DeviceInfo, Engine};
 
 fn device_json(d: &DeviceInfo) -> String {
     format!(
-        "{{\"index\":{},\"name\":{},\"kind\":{},\"api_version\":{},\"driver\":{},\"shader_f64\":{},\"shader_int64\":{},\"subgroup_ballot\":{},\"buffer_device_address\":{},\
+        "{{\"index\":{},\"name\":{},\"kind\":{},\"api_version\":{},\"driver\":{},\"shader_f64\":{},\"shader_int64\":{},\"subgroup_ballot\":{},\"subgroup_size\":{},\"buffer_device_address\":{},\
          \"max_storage_buffer_range\":{},\"max_workgroup_count\":[{},{},{}],\"max_workgroup_invocations\":{},\
          \"max_push_constants_size\":{},\"timestamp_period_ns\":{},\"heaps\":[{}]}}",
         d.index,
@@ -16,6 +16,7 @@ fn device_json(d: &DeviceInfo) -> String {
         d.shader_f64,
         d.shader_int64,
         d.subgroup_ballot,
+        d.subgroup_size,
         d.buffer_device_address,
         d.max_storage_buffer_range,
         d.max_workgroup_count[0],
@@ -73,10 +74,11 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
                 );
                 println!("      driver: {}", d.driver);
                 println!(
-                    "      shaderFloat64: {}  shaderInt64: {}  subgroup ballot: {}  buffer device address: {}  maxStorageBufferRange: {} MiB  maxComputeWorkGroupCount: {:?}",
+                    "      shaderFloat64: {}  shaderInt64: {}  subgroup ballot: {} (size {})  buffer device address: {}  maxStorageBufferRange: {} MiB  maxComputeWorkGroupCount: {:?}",
                     if d.shader_f64 { "yes" } else { "no" },
                     if d.shader_int64 { "yes" } else { "no" },
                     if d.subgroup_ballot { "yes" } else { "no" },
+                    d.subgroup_size,
                     if d.buffer_device_address { "yes" } else { "no" },
                     d.max_storage_buffer_range >> 20,
                     d.max_workgroup_count

@@ -54,9 +54,19 @@ example: orient sample --times kt.npy --keys kq.npy --at s.npy -o poses.npy --ma
 ";
 
 /// `--t`: a number, or an (N,) / () array, streamed with the other operands.
+/// Text that is made of number characters and names no file (`0.5,0.5`)
+/// is a usage error naming `--t`.
 fn t_operand(text: &str, common: &Common) -> Result<Operand, Failure> {
     if text.trim().parse::<f64>().is_ok() {
         return Operand::literal("--t", text, Kind::Angle, common);
+    }
+    let numeric = text
+        .chars()
+        .all(|c| c.is_ascii_digit() || "+-.,eE _".contains(c));
+    if numeric && !std::path::Path::new(text).exists() {
+        return Err(Failure::usage(format!(
+            "--t expects one number or an .npy file of them, got {text:?}"
+        )));
     }
     Operand::open(text, Kind::Angle, "--t", common)
 }
@@ -104,12 +114,13 @@ fn stream_quats(
 }
 
 pub fn interpolate(mut args: Args) -> Result<(), Failure> {
+    // Before `Common::parse`, which would take it as conversions do.
+    let ortho_text = args.value("--orthonormalize")?;
     let common = Common::parse(&mut args)?;
     let a_path = required(&mut args, "-a")?;
     let b_path = required(&mut args, "-b")?;
     let t_text = required(&mut args, "--t")?;
     let method_text = args.value("--method")?;
-    let ortho_text = args.value("--orthonormalize")?;
     let ortho = match ortho_text.as_deref() {
         None | Some("svd") => Ortho::Svd,
         Some("cross") => Ortho::Cross,

@@ -614,7 +614,7 @@ impl Output {
             return output(Dest::Stdout);
         }
         let p = Path::new(path);
-        for i in inputs.iter().filter(|i| **i != "-" && !i.starts_with("--")) {
+        for i in inputs.iter().filter(|i| **i != "-") {
             if same_file(p, Path::new(i)) {
                 return Err(Failure::usage(format!(
                     "output {path} is also an input; inputs are never overwritten"

@@ -139,8 +139,15 @@ impl From<orient::npy::NpyError> for Failure {
 /// A count given to `flag`: digits (`_` allowed between them), `1eK` or
 /// `2^K`, as `random --n`, `demo --n` and `bench --n` take it.
 pub fn count(flag: &str, text: &str) -> Result<usize, Failure> {
-    let x = text.trim().replace('_', "");
-    let v = if let Some(e) = x.strip_prefix("1e") {
+    let t = text.trim();
+    let c: Vec<char> = t.chars().collect();
+    let digit = |k: usize| c.get(k).is_some_and(char::is_ascii_digit);
+    let between_digits =
+        (0..c.len()).all(|k| c[k] != '_' || (k > 0 && digit(k - 1) && digit(k + 1)));
+    let x = t.replace('_', "");
+    let v = if !between_digits {
+        None
+    } else if let Some(e) = x.strip_prefix("1e") {
         e.parse::<u32>().ok().and_then(|e| 10usize.checked_pow(e))
     } else if let Some(p) = x.strip_prefix("2^") {
         p.parse::<u32>().ok().and_then(|p| 2usize.checked_pow(p))
@@ -149,69 +156,156 @@ pub fn count(flag: &str, text: &str) -> Result<usize, Failure> {
     };
     v.ok_or_else(|| {
         Failure::usage(format!(
-            "{flag}: {x:?} is not a count (e.g. 1000, 1_000_000, 1e6, 2^24)"
+            "{flag}: {t:?} is not a count (e.g. 1000, 1_000_000, 1e6, 2^24)"
         ))
     })
 }
 
-/// A tiny flag parser: `--name value`, `--name=value` and bare `--flag`.
+/// Every option that takes a value, in any command: the token after one of
+/// these is its value, whatever it looks like (`-o --force` names a file
+/// `--force`; `--t -0.5` is a number), and never a flag or another option.
+/// [`Args::value`] asserts (in debug builds) that its option is listed.
+const VALUE_OPTIONS: &[&str] = &[
+    "-o",
+    "-i",
+    "-a",
+    "-b",
+    "--t",
+    "--quat",
+    "--rotations",
+    "--translation",
+    "--translations",
+    "--rep",
+    "--from",
+    "--to",
+    "--backend",
+    "--dtype",
+    "--status",
+    "--orthonormalize",
+    "--method",
+    "--times",
+    "--keys",
+    "--at",
+    "--n",
+    "--seed",
+    "--ops",
+    "--plot",
+    "--reps",
+    "--kernels",
+    "--format",
+];
+
+/// One argument as [`Args`] read it.
+#[derive(Debug, Clone, PartialEq)]
+enum Item {
+    /// An option of [`VALUE_OPTIONS`] with its value (`--name V` or
+    /// `--name=V`), or `None` when it came last with nothing after it.
+    Valued(String, Option<String>),
+    /// Anything else: a flag, or a stray word.
+    Word(String),
+}
+
+/// A tiny flag parser: `--name value`, `--name=value` and bare `--flag`,
+/// read left to right once (see [`VALUE_OPTIONS`]); commands then take
+/// what they know and [`Args::finish`] refuses the rest.
 pub struct Args {
-    items: Vec<String>,
+    items: Vec<Item>,
 }
 
 impl Args {
-    pub fn new(items: Vec<String>) -> Self {
+    pub fn new(tokens: Vec<String>) -> Self {
+        let mut items = Vec::new();
+        let mut it = tokens.into_iter();
+        while let Some(t) = it.next() {
+            if VALUE_OPTIONS.contains(&t.as_str()) {
+                items.push(Item::Valued(t, it.next()));
+            } else if let Some((name, v)) = t
+                .split_once('=')
+                .filter(|(name, _)| VALUE_OPTIONS.contains(name))
+            {
+                items.push(Item::Valued(name.to_string(), Some(v.to_string())));
+            } else {
+                items.push(Item::Word(t));
+            }
+        }
         Args { items }
     }
 
-    /// Removes `--name` and returns whether it was present.
+    /// Removes the flag `name` (every time it is given) and returns
+    /// whether it was.
     pub fn flag(&mut self, name: &str) -> bool {
+        debug_assert!(!VALUE_OPTIONS.contains(&name), "{name} takes a value");
         let before = self.items.len();
-        self.items.retain(|a| a != name);
+        self.items
+            .retain(|i| !matches!(i, Item::Word(w) if w == name));
         before != self.items.len()
     }
 
-    /// Removes `--name V` / `--name=V` and returns V.
+    /// Removes `name V` / `name=V` and returns V; a usage error when it has
+    /// no value, an empty one, or is given more than once.
     pub fn value(&mut self, name: &str) -> Result<Option<String>, Failure> {
-        let prefix = format!("{name}=");
-        if let Some(i) = self.items.iter().position(|a| a.starts_with(&prefix)) {
-            let v = self.items.remove(i)[prefix.len()..].to_string();
-            return Ok(Some(v));
-        }
-        if let Some(i) = self.items.iter().position(|a| a == name) {
-            if i + 1 >= self.items.len() {
-                return Err(Failure::usage(format!("{name} needs a value")));
+        debug_assert!(
+            VALUE_OPTIONS.contains(&name),
+            "{name} is missing from VALUE_OPTIONS"
+        );
+        let mut found = None;
+        let mut k = 0;
+        while k < self.items.len() {
+            match &self.items[k] {
+                Item::Valued(n, _) if n == name => {
+                    if found.is_some() {
+                        return Err(Failure::usage(format!("{name} is given more than once")));
+                    }
+                    let Item::Valued(_, v) = self.items.remove(k) else {
+                        unreachable!("matched as Valued")
+                    };
+                    found = Some(v);
+                }
+                _ => k += 1,
             }
-            self.items.remove(i);
-            return Ok(Some(self.items.remove(i)));
         }
-        Ok(None)
+        match found {
+            None => Ok(None),
+            Some(None) => Err(Failure::usage(format!("{name} needs a value"))),
+            Some(Some(v)) if v.is_empty() => Err(Failure::usage(format!(
+                "{name} needs a value, got an empty one"
+            ))),
+            Some(Some(v)) => Ok(Some(v)),
+        }
     }
 
-    /// Whether `-h` or `--help` was given.
+    /// Whether `-h` or `--help` was given (not as an option's value).
     pub fn wants_help(&self) -> bool {
-        self.items.iter().any(|a| a == "-h" || a == "--help")
+        self.items
+            .iter()
+            .any(|i| matches!(i, Item::Word(w) if w == "-h" || w == "--help"))
     }
 
     /// Fails on anything left over.
     pub fn finish(self) -> Result<(), Failure> {
         match self.items.first() {
             None => Ok(()),
-            Some(a) => Err(Failure::usage(format!(
+            Some(Item::Word(a) | Item::Valued(a, _)) => Err(Failure::usage(format!(
                 "unexpected argument {a:?} (see `orient --help`)"
             ))),
         }
     }
 }
 
-/// Global options may come before the command: move them after it.
+/// Options may come before the command: they are moved after it (an
+/// option of [`VALUE_OPTIONS`] with its value).
 fn command_first(argv: Vec<String>) -> Option<(String, Vec<String>)> {
-    const WITH_VALUE: [&str; 4] = ["--backend", "--dtype", "--status", "--orthonormalize"];
     let mut before = Vec::new();
     let mut it = argv.into_iter();
     while let Some(a) = it.next() {
-        if a.starts_with("--") && a != "--help" && a != "--version" {
-            let takes = WITH_VALUE.contains(&a.as_str());
+        if a.starts_with('-')
+            && a.len() > 1
+            && a != "--help"
+            && a != "-h"
+            && a != "--version"
+            && a != "-V"
+        {
+            let takes = VALUE_OPTIONS.contains(&a.as_str());
             before.push(a);
             if takes {
                 before.extend(it.next());
@@ -235,6 +329,11 @@ pub fn main(argv: Vec<String>) -> i32 {
     let Some((cmd, rest)) = command_first(argv) else {
         eprint!("{USAGE}");
         return 2;
+    };
+    // `orient help CMD` is `orient CMD --help`.
+    let (cmd, rest) = match (cmd.as_str(), rest.first()) {
+        ("help", Some(c)) => (c.clone(), vec!["--help".to_string()]),
+        _ => (cmd, rest),
     };
     let args = Args::new(rest);
     let command_help = match cmd.as_str() {

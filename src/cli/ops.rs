@@ -276,7 +276,7 @@ representations (--rep, --from, --to):
   intrinsic (moving axes); XYZ(a,b,c) = Rx(a) Ry(b) Rz(c), xyz(a,b,c) = Rz(c) Ry(b) Rx(a)
   rigid (N,4,4) or (N,3,4) [R | t] (rotate, compose, invert, normalize, magnitude, distance)
 
-options (every command):
+options (of every command where they apply):
   --rep REP             how rotations are stored (default quat; rotate, compose, invert,
                         normalize, magnitude and distance: convert has --from and --to)
   --degrees             angles read and written in degrees (Euler, axis-angle, rotvec, angles)

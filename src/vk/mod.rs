@@ -24,7 +24,7 @@ use std::time::Duration;
 
 use ash::vk;
 
-use crate::kernel::{Kernel, KernelSpec};
+use crate::kernel::{address_push_words, Kernel, KernelSpec};
 
 pub mod embed;
 use crate::{EngineConfig, Error, Real, Result};
@@ -143,6 +143,14 @@ impl Instance {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice(
                 "the loader found no Vulkan 1.3 driver (VK_ERROR_INCOMPATIBLE_DRIVER)".into(),
             ),
+            // Measured: the loader of Debian bookworm (1.3.239) returns this
+            // for a driver manifest it cannot parse, not only when memory
+            // runs out.
+            vk::Result::ERROR_OUT_OF_HOST_MEMORY => Error::OutOfMemory(format!(
+                "vkCreateInstance returned {r} (the Vulkan loader also returns it for a driver \
+                 manifest it cannot parse: check the JSON files that VK_DRIVER_FILES or \
+                 VK_ICD_FILENAMES name, else those in /usr/share/vulkan/icd.d)"
+            )),
             r => map_err("vkCreateInstance", r),
         })?;
         let debug = if validation {
@@ -260,6 +268,7 @@ impl Instance {
                 && subgroup
                     .supported_stages
                     .contains(vk::ShaderStageFlags::COMPUTE),
+            subgroup_size: subgroup.subgroup_size,
             buffer_device_address: addresses.buffer_device_address == vk::TRUE,
             compute_queue: families
                 .iter()
@@ -1640,14 +1649,6 @@ impl Span {
             range,
         }
     }
-}
-
-/// 32-bit words of an addressed kernel's push constants with `n` bindings:
-/// the four of every kernel, the claim counter's address (0 for fixed
-/// shares), each binding's address (addresses as two words, low first) and
-/// each binding's length in elements (`shaders/lib/common.glsl`).
-fn address_push_words(n: usize) -> usize {
-    6 + 3 * n
 }
 
 /// A device address as the shaders' uvec2: low word first.
