@@ -14,7 +14,7 @@ use crate::kernel::Table;
 use crate::status::Status;
 #[cfg(feature = "gpu")]
 use crate::{engine::job_shape, Backend};
-use crate::{Engine, Kernel, Real, Result, RunInfo};
+use crate::{Engine, Error, Kernel, Real, Result, RunInfo};
 
 /// `len` scalars of `R` allocated by an [`Engine`] (see the module
 /// documentation); it reads and writes as a slice (`Deref<Target = [R]>`).
@@ -123,18 +123,30 @@ impl Engine {
     /// # Ok::<(), orient::Error>(())
     /// ```
     pub fn alloc<R: Real>(&self, len: usize) -> Result<HostBuffer<R>> {
+        let too_large = || {
+            Error::OutOfMemory(format!(
+                "a buffer of {len} scalars of {} bytes does not fit",
+                std::mem::size_of::<R>()
+            ))
+        };
         #[cfg(feature = "gpu")]
         if self.backend() == Backend::Gpu {
             if let Some(gpu) = self.gpu() {
-                let mut m = gpu.alloc(len * std::mem::size_of::<R>())?;
+                let bytes = len
+                    .checked_mul(std::mem::size_of::<R>())
+                    .ok_or_else(too_large)?;
+                let mut m = gpu.alloc(bytes)?;
                 m.bytes_mut().fill(0);
                 return Ok(HostBuffer {
                     inner: Inner::Mapped(m, len),
                 });
             }
         }
+        let mut v = Vec::new();
+        v.try_reserve_exact(len).map_err(|_| too_large())?;
+        v.resize(len, R::default());
         Ok(HostBuffer {
-            inner: Inner::Heap(vec![R::default(); len]),
+            inner: Inner::Heap(v),
         })
     }
 

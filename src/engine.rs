@@ -11,8 +11,11 @@ use crate::{Error, Real, Result};
 /// Where a job runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Backend {
-    /// The GPU when a Vulkan device exists, else the CPU (with a notice,
-    /// see [`Engine::notice`]).
+    /// Per call, the faster of the GPU and the CPU for that kernel and
+    /// size: the CPU for small jobs, else as a calibration measured once
+    /// per kernel and cached on disk says (see
+    /// [`calibrate`](crate::calibrate)); the CPU, with a notice (see
+    /// [`Engine::notice`]), where Vulkan has no device.
     #[default]
     Auto,
     /// The Vulkan device (lavapipe or a real GPU); an error if there is none.
@@ -249,6 +252,10 @@ pub struct Engine {
     #[cfg(feature = "gpu")]
     /// `Auto`'s cached crossovers, read from disk at its first large call.
     calibration: OnceLock<crate::calibrate::Calibration>,
+    /// Held while `Auto` measures a crossover, so that the first calls of
+    /// two threads do not time each other (the second finds the first's).
+    #[cfg(feature = "gpu")]
+    measuring: std::sync::Mutex<()>,
     /// Status words of dropped results, for the next call (see
     /// [`Engine::run_reusing`]).
     status_pool: std::sync::Arc<crate::status::StatusPool>,
@@ -304,6 +311,8 @@ impl Engine {
             gpu: OnceLock::new(),
             #[cfg(feature = "gpu")]
             calibration: OnceLock::new(),
+            #[cfg(feature = "gpu")]
+            measuring: Default::default(),
             status_pool: Default::default(),
             workers: cpu::Workers::new(threads),
         };
@@ -323,6 +332,7 @@ impl Engine {
             notice: OnceLock::new(),
             gpu: OnceLock::new(),
             calibration: OnceLock::new(),
+            measuring: Default::default(),
             status_pool: Default::default(),
             workers: cpu::Workers::new(threads),
         };
@@ -370,7 +380,9 @@ impl Engine {
         self.backend
     }
 
-    /// Why `Auto` could not use the GPU, if it tried and failed.
+    /// Why `Auto` could not use the GPU, if it tried and failed (no
+    /// device, or a job the GPU could not hold, which the CPU then ran):
+    /// the first such reason.
     pub fn notice(&self) -> Option<&str> {
         self.notice.get().map(String::as_str)
     }
@@ -405,8 +417,10 @@ impl Engine {
     }
 
     /// Creates the GPU pipeline of `kernel` at precision `R` now instead of
-    /// at its first use (no-op on the CPU backends). On lavapipe the shader
-    /// is still compiled to machine code at the first dispatch.
+    /// at its first use (no-op on the CPU backends, and on an `Auto`
+    /// engine before a call has started Vulkan, which `prepare` does not
+    /// do for it). On lavapipe the shader is still compiled to machine
+    /// code at the first dispatch.
     pub fn prepare<R: Real>(&self, kernel: Kernel) -> Result<()> {
         #[cfg(feature = "gpu")]
         if let Some(g) = self.gpu.get().and_then(|g| g.as_ref()) {
@@ -517,9 +531,33 @@ impl Engine {
             Backend::Auto => self.choose::<R>(kernel, flags, &broadcast, n),
             b => b,
         };
-        self.execute(
+        let result = self.execute(
             backend, kernel, flags, n, inputs, &broadcast, tables, outputs, reuse,
-        )
+        );
+        match result {
+            // `Auto` sent it to the GPU, which cannot hold it: the CPU can
+            // (it writes every output element again).
+            Err(e @ (Error::TableTooLarge { .. } | Error::OutOfMemory(_)))
+                if self.backend == Backend::Auto && backend == Backend::Gpu =>
+            {
+                let _ = self.notice.set(format!(
+                    "the GPU could not take a {} job of {n} elements ({e}); the CPU ran it",
+                    kernel.spec().name
+                ));
+                self.execute(
+                    Backend::Cpu,
+                    kernel,
+                    flags,
+                    n,
+                    inputs,
+                    &broadcast,
+                    tables,
+                    outputs,
+                    Status::default(),
+                )
+            }
+            r => r,
+        }
     }
 
     /// Runs a checked job on `backend`.
@@ -616,9 +654,15 @@ impl Engine {
                     if self.gpu().is_none() {
                         return Backend::Cpu;
                     }
-                    let t = crate::calibrate::measure::<R>(self, kernel, flags, broadcast);
-                    calibration.store(kernel, flags, broadcast, R::IS_F64, t);
-                    t
+                    let _one = self.measuring.lock().unwrap_or_else(|e| e.into_inner());
+                    match calibration.threshold(kernel, flags, broadcast, R::IS_F64) {
+                        Some(t) => t,
+                        None => {
+                            let t = crate::calibrate::measure::<R>(self, kernel, flags, broadcast);
+                            calibration.store(kernel, flags, broadcast, R::IS_F64, t);
+                            t
+                        }
+                    }
                 }
             };
             if (n as u64) >= threshold && self.gpu().is_some() {
@@ -710,6 +754,15 @@ pub(crate) fn job_shape<R: Real>(
     }
     let n = broadcast_len(&lens, &NAMES)?;
     for (k, (&out, elem)) in out_lens.iter().zip(spec.outputs).enumerate() {
+        if out % elem.width() != 0 {
+            return Err(Error::Config(format!(
+                "{} of {}: {} scalars is not a whole number of {}-scalar elements",
+                ONAMES[k],
+                spec.name,
+                out,
+                elem.width()
+            )));
+        }
         if out != n * elem.width() {
             return Err(Error::OutputLength {
                 name: ONAMES[k],

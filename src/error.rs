@@ -45,7 +45,7 @@ pub enum Error {
         found: usize,
     },
     /// An output slice has the wrong length.
-    #[error("output {name} has room for {found} elements, expected {expected}")]
+    #[error("{name} has room for {found} elements, expected {expected}")]
     OutputLength {
         /// The output argument.
         name: &'static str,

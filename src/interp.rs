@@ -33,7 +33,7 @@
 //!
 //! Thresholds (f32 / f64): the long arc is undefined for Ω < 1e-3 / 1e-7;
 //! axes are (anti)parallel for |n₁ × n₂| < 1e-3 / 1e-7; Euler gimbal lock
-//! when the middle angle is within 1e-4 / 1e-7 of its singular value;
+//! when the middle angle is within 1e-6 / 1e-7 of its singular value;
 //! a matrix blend is singular for det < 1e-6 (or a column shorter than that
 //! with `cross`).
 //!
@@ -171,11 +171,11 @@ impl<R: Real> Tracks<R> {
     /// [`Tracks::check`]; their samples get bit 256 and NaN.
     pub fn new(times: &[R], keys: &[[R; 4]], offsets: &[usize]) -> Result<Tracks<R>> {
         if times.len() != keys.len() {
-            return Err(Error::LengthMismatch {
-                name: "key times",
-                expected: keys.len(),
-                found: times.len(),
-            });
+            return Err(Error::Config(format!(
+                "{} key times for {} keys: expected one per key",
+                times.len(),
+                keys.len()
+            )));
         }
         let ok = offsets.len() >= 2
             && offsets[0] == 0
@@ -243,8 +243,14 @@ impl<R: Real> Tracks<R> {
         let k = keys.len() / tracks;
         let times: Vec<R> = if times.len() == k && tracks > 1 {
             times.iter().copied().cycle().take(k * tracks).collect()
-        } else {
+        } else if times.len() == keys.len() {
             times.to_vec()
+        } else {
+            return Err(Error::Config(format!(
+                "{} key times for {tracks} tracks of {k} keys: expected {k} (shared) or {}",
+                times.len(),
+                keys.len()
+            )));
         };
         let offsets: Vec<usize> = (0..=tracks).map(|t| t * k).collect();
         Tracks::new(&times, keys, &offsets)

@@ -31,12 +31,14 @@
 //! [`Backend::Gpu`] runs the SPIR-V kernels compiled from `shaders/`;
 //! [`Backend::Reference`] runs the glam twins on one thread;
 //! [`Backend::Cpu`] runs the same twins on every core; [`Backend::Auto`]
-//! takes the GPU when a Vulkan device exists, else the CPU. Each kernel
+//! takes, per call, whichever of the two is faster for that kernel and
+//! size on this machine (small jobs the CPU; measured once, cached), and
+//! the CPU where there is no Vulkan device. Each kernel
 //! exists in f32 and f64 ([`Real`]).
 //!
 //! ```
 //! use orient::{Backend, Engine};
-//! let engine = Engine::new(Backend::Auto)?; // GPU if there is one
+//! let engine = Engine::new(Backend::Auto)?; // GPU or CPU, whichever is faster
 //! let points = vec![[1.0f64, 2.0, 3.0]; 1000];
 //! let flip_z = [[0.0f64, 0.0, 1.0, 0.0]]; // 180 degrees about z, broadcast
 //! let (out, status) = engine.rotate_vec(&points, &flip_z)?;

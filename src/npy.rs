@@ -57,7 +57,7 @@ pub enum NpyError {
         reason: String,
     },
     /// A dtype orient does not read.
-    #[error("{source_name}: unsupported dtype {descr:?} (supported: float32 '<f4'/'>f4', float64 '<f8'/'>f8')")]
+    #[error("{source_name}: unsupported dtype {descr:?} (supported: float32 and float64, in either byte order: '<f4', '>f4', '<f8', '>f8')")]
     UnsupportedDtype {
         /// The file.
         source_name: String,
@@ -65,7 +65,7 @@ pub enum NpyError {
         descr: String,
     },
     /// Fewer data bytes than the header's shape needs.
-    #[error("{source_name}: data is shorter than the header says: shape {shape:?} needs {expected} bytes, found {found}")]
+    #[error("{source_name}: data is shorter than the header says: shape {} needs {expected} bytes, found {found}", shape_text(.shape))]
     Truncated {
         /// The file.
         source_name: String,
@@ -294,7 +294,16 @@ fn header_span(prefix: &[u8], total: u64, name: &str) -> Result<(usize, usize), 
         source_name: name.to_string(),
         reason: reason.to_string(),
     };
-    if prefix.len() < 8 || &prefix[..6] != MAGIC {
+    if prefix.len() < 8 {
+        // The magic's start and no more: a .npy file cut short.
+        let cut = !prefix.is_empty() && MAGIC.starts_with(&prefix[..prefix.len().min(6)]);
+        return Err(if cut {
+            bad("file ends inside the header")
+        } else {
+            NpyError::BadMagic(name.to_string())
+        });
+    }
+    if &prefix[..6] != MAGIC {
         return Err(NpyError::BadMagic(name.to_string()));
     }
     let (major, minor) = (prefix[6], prefix[7]);
@@ -335,6 +344,36 @@ fn header_span(prefix: &[u8], total: u64, name: &str) -> Result<(usize, usize), 
     Ok((start, end))
 }
 
+/// The dtype and byte order (big-endian: true) of a header's `descr`, in
+/// the spellings numpy reads for these three: a byte order (`<`, `>`, or
+/// `=` or `|` or none for this machine's) and `f4`/`f`, `f8`/`d` or `u4`,
+/// or the names `float32`, `float64` and `uint32`.
+fn dtype_of(descr: &str) -> Option<(Dtype, bool)> {
+    let native_big = cfg!(target_endian = "big");
+    let named = match descr {
+        "float32" => Some(Dtype::F32),
+        "float64" => Some(Dtype::F64),
+        "uint32" => Some(Dtype::U32),
+        _ => None,
+    };
+    if let Some(d) = named {
+        return Some((d, native_big));
+    }
+    let (big, code) = match descr.as_bytes().first()? {
+        b'<' => (false, &descr[1..]),
+        b'>' => (true, &descr[1..]),
+        b'=' | b'|' => (native_big, &descr[1..]),
+        _ => (native_big, descr),
+    };
+    let dtype = match code {
+        "f4" | "f" => Dtype::F32,
+        "f8" | "d" => Dtype::F64,
+        "u4" => Dtype::U32,
+        _ => return None,
+    };
+    Some((dtype, big))
+}
+
 /// Parses the header text (the bytes of `header_span`) into a layout and
 /// checks that the file (`total` bytes) holds all the data it claims.
 fn layout(text: &[u8], end: usize, total: u64, name: &str) -> Result<Layout, NpyError> {
@@ -344,19 +383,11 @@ fn layout(text: &[u8], end: usize, total: u64, name: &str) -> Result<Layout, Npy
     };
     let text = std::str::from_utf8(text).map_err(|_| bad("header is not text"))?;
     let header = parse_header(text).map_err(|r| bad(&r))?;
-    let (dtype, big) = match header.descr.as_str() {
-        "<f4" | "=f4" => (Dtype::F32, false),
-        ">f4" => (Dtype::F32, true),
-        "<f8" | "=f8" => (Dtype::F64, false),
-        ">f8" => (Dtype::F64, true),
-        "<u4" | "=u4" => (Dtype::U32, false),
-        ">u4" => (Dtype::U32, true),
-        _ => {
-            return Err(NpyError::UnsupportedDtype {
-                source_name: name.to_string(),
-                descr: header.descr,
-            })
-        }
+    let Some((dtype, big)) = dtype_of(&header.descr) else {
+        return Err(NpyError::UnsupportedDtype {
+            source_name: name.to_string(),
+            descr: header.descr,
+        });
     };
     let count = header
         .shape
@@ -672,7 +703,9 @@ struct Header {
 /// Parses the header dictionary, e.g.
 /// `{'descr': '<f4', 'fortran_order': False, 'shape': (10, 3), }`.
 fn parse_header(text: &str) -> Result<Header, String> {
-    let t = text.trim_end_matches(['\n', ' ', '\0']).trim();
+    // As numpy reads it (`ast.literal_eval`): whitespace around the
+    // dictionary, no NUL padding.
+    let t = text.trim();
     let inner = t
         .strip_prefix('{')
         .and_then(|s| s.strip_suffix('}'))
@@ -718,18 +751,7 @@ fn parse_header(text: &str) -> Result<Header, String> {
             "shape" => {
                 let body = after.strip_prefix('(').ok_or("shape must be a tuple")?;
                 let close = body.find(')').ok_or("shape tuple is not closed")?;
-                let mut dims = Vec::new();
-                for part in body[..close].split(',') {
-                    let p = part.trim();
-                    if p.is_empty() {
-                        continue;
-                    }
-                    let p = p.strip_suffix('L').unwrap_or(p);
-                    let d: usize = p
-                        .parse()
-                        .map_err(|_| format!("shape entry {p:?} is not a non-negative integer"))?;
-                    dims.push(d);
-                }
+                let dims = tuple_dims(&body[..close])?;
                 if dims.len() > 8 {
                     return Err(format!(
                         "{} dimensions (at most 8 are supported)",
@@ -742,13 +764,60 @@ fn parse_header(text: &str) -> Result<Header, String> {
             other => return Err(format!("unexpected key {other:?}")),
         };
         rest = rest.trim_start();
-        rest = rest.strip_prefix(',').unwrap_or(rest).trim_start();
+        if !rest.is_empty() {
+            rest = rest
+                .strip_prefix(',')
+                .ok_or("expected ',' between the header's items")?
+                .trim_start();
+        }
     }
     Ok(Header {
         descr: descr.ok_or("no 'descr'")?,
         fortran: fortran.ok_or("no 'fortran_order'")?,
         shape: shape.ok_or("no 'shape'")?,
     })
+}
+
+/// The dimensions of a shape tuple's inside, written as Python writes a
+/// tuple: `` (none), `d,` (one: its comma is what makes it a tuple) or
+/// `a, b` with an optional trailing comma; each a decimal integer without
+/// leading zeros (Python 2's `L` suffix allowed).
+fn tuple_dims(inside: &str) -> Result<Vec<usize>, String> {
+    let inside = inside.trim();
+    if inside.is_empty() {
+        return Ok(Vec::new());
+    }
+    let parts: Vec<&str> = inside.split(',').map(str::trim).collect();
+    let (items, trailing) = match parts.split_last() {
+        Some((&"", items)) => (items, true),
+        _ => (&parts[..], false),
+    };
+    // Quoted as Rust escapes them: messages stay one line.
+    if items.is_empty() || items.iter().any(|p| p.is_empty()) {
+        return Err(format!(
+            "shape {:?} is not a tuple of integers",
+            format!("({inside})")
+        ));
+    }
+    if items.len() == 1 && !trailing {
+        return Err(format!(
+            "shape {:?} is not a tuple (a one-dimensional shape is written {:?})",
+            format!("({inside})"),
+            format!("({inside},)")
+        ));
+    }
+    let mut dims = Vec::new();
+    for &p in items {
+        let digits = p.strip_suffix('L').unwrap_or(p);
+        let digits = digits.strip_prefix('+').unwrap_or(digits);
+        let d = Some(digits)
+            .filter(|x| !x.is_empty() && x.bytes().all(|b| b.is_ascii_digit()))
+            .filter(|x| x.len() == 1 || !x.starts_with('0'))
+            .and_then(|x| x.parse::<usize>().ok())
+            .ok_or_else(|| format!("shape entry {p:?} is not a non-negative integer"))?;
+        dims.push(d);
+    }
+    Ok(dims)
 }
 
 /// A '…' or "…" string at the start of `s`, and what follows it.
@@ -849,5 +918,163 @@ pub fn write_values<T: Element>(w: &mut impl Write, data: &[T]) -> std::io::Resu
             w.write_all(&b)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A .npy file with this header dictionary (padded with spaces and a
+    /// newline to 64 bytes, as numpy does) and `data` after it.
+    fn file(dict: &str, data: &[u8]) -> Vec<u8> {
+        let mut text = dict.to_string();
+        while (10 + text.len() + 1) % 64 != 0 {
+            text.push(' ');
+        }
+        text.push('\n');
+        let mut b = MAGIC.to_vec();
+        b.extend([1, 0]);
+        b.extend((text.len() as u16).to_le_bytes());
+        b.extend(text.as_bytes());
+        b.extend(data);
+        b
+    }
+
+    fn header_error(dict: &str) -> String {
+        match parse(&file(dict, &[0; 64]), "f.npy") {
+            Err(NpyError::BadHeader { reason, .. }) => reason,
+            other => panic!("{dict}: expected a bad header, got {other:?}"),
+        }
+    }
+
+    /// Headers numpy's reader (`ast.literal_eval`) refuses are refused:
+    /// items without commas, shapes that are no tuple of integers, NUL
+    /// padding, leading zeros.
+    #[test]
+    fn headers_numpy_refuses_are_refused() {
+        let d = |rest: &str| format!("{{'descr': '<f4', 'fortran_order': False, {rest}}}");
+        for (dict, reason) in [
+            (
+                "{'descr': '<f4' 'fortran_order': False, 'shape': (2, 4), }".to_string(),
+                "expected ',' between",
+            ),
+            (d("'shape': (2,,4), "), "not a tuple of integers"),
+            (d("'shape': (,), "), "not a tuple of integers"),
+            (d("'shape': (1,,), "), "not a tuple of integers"),
+            (d("'shape': (8), "), "is written \"(8,)\""),
+            (
+                d("'shape': (3, \n, 0), "),
+                "\"(3, \\n, 0)\" is not a tuple of integers",
+            ),
+            (
+                d("'shape': (02, 4), "),
+                "\"02\" is not a non-negative integer",
+            ),
+            (
+                d("'shape': (2, -4), "),
+                "\"-4\" is not a non-negative integer",
+            ),
+            (
+                "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 4), }\0\0".to_string(),
+                "not a dictionary",
+            ),
+        ] {
+            let got = header_error(&dict);
+            assert!(got.contains(reason), "{dict:?}: {got}");
+        }
+    }
+
+    /// What numpy writes and reads: tuples of any length, trailing commas
+    /// or none, Python 2's `L`, any key order.
+    #[test]
+    fn tuple_shapes_as_python_writes_them() {
+        let cases: [(&str, &[usize]); 7] = [
+            ("()", &[]),
+            ("(0,)", &[0]),
+            ("(3,)", &[3]),
+            ("(2, 4)", &[2, 4]),
+            ("(2, 4,)", &[2, 4]),
+            ("(1L, 4L)", &[1, 4]),
+            ("(+2, 0, 4)", &[2, 0, 4]),
+        ];
+        for (shape, dims) in cases {
+            let dict = format!("{{'shape': {shape}, 'fortran_order': False, 'descr': '<f4'}}");
+            let a = parse(&file(&dict, &[0; 64]), "f.npy").unwrap();
+            assert_eq!(a.shape, dims, "{dict}");
+        }
+    }
+
+    /// The spellings of float32, float64 and uint32 numpy reads, in their
+    /// byte orders; other dtypes are refused by name.
+    #[test]
+    fn dtype_spellings() {
+        let native = cfg!(target_endian = "big");
+        for (descr, want) in [
+            ("<f4", Some((Dtype::F32, false))),
+            (">f4", Some((Dtype::F32, true))),
+            ("=f4", Some((Dtype::F32, native))),
+            ("|f4", Some((Dtype::F32, native))),
+            ("f4", Some((Dtype::F32, native))),
+            ("<f", Some((Dtype::F32, false))),
+            ("float32", Some((Dtype::F32, native))),
+            ("<f8", Some((Dtype::F64, false))),
+            (">d", Some((Dtype::F64, true))),
+            ("float64", Some((Dtype::F64, native))),
+            ("<u4", Some((Dtype::U32, false))),
+            ("uint32", Some((Dtype::U32, native))),
+            ("<f2", None),
+            ("<i4", None),
+            ("|u1", None),
+            ("<c8", None),
+            (">float32", None),
+            ("", None),
+        ] {
+            assert_eq!(dtype_of(descr), want, "{descr:?}");
+        }
+        let data: Vec<u8> = 1.5f32.to_be_bytes().repeat(2);
+        let a = parse(
+            &file(
+                "{'descr': '>f', 'fortran_order': False, 'shape': (2,), }",
+                &data,
+            ),
+            "f.npy",
+        )
+        .unwrap();
+        assert_eq!(a.data.to_f64(), [1.5, 1.5]);
+    }
+
+    /// A file cut inside its magic or version is a .npy file cut short,
+    /// not "not a .npy file"; other short files are.
+    #[test]
+    fn files_cut_inside_the_magic() {
+        for n in 1..8 {
+            let err = parse(
+                &MAGIC[..n.min(6)]
+                    .iter()
+                    .chain(&[1u8, 0][..n.saturating_sub(6)])
+                    .copied()
+                    .collect::<Vec<u8>>(),
+                "f.npy",
+            )
+            .unwrap_err();
+            assert!(
+                err.to_string().contains("file ends inside the header"),
+                "{n}: {err}"
+            );
+        }
+        for bytes in [&b""[..], b"\x93NUMPX\x01\x00", b"hello"] {
+            let err = parse(bytes, "f.npy").unwrap_err();
+            assert!(matches!(err, NpyError::BadMagic(_)), "{bytes:?}: {err}");
+        }
+        let short = file(
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 4), }",
+            &[0; 8],
+        );
+        let err = parse(&short, "f.npy").unwrap_err().to_string();
+        assert!(
+            err.contains("shape (2, 4) needs 32 bytes, found 8"),
+            "{err}"
+        );
     }
 }

@@ -344,8 +344,15 @@ impl Engine {
 /// nearest the previous row, over both angle families and all multiples of
 /// 2π (360 with `degrees`). Rows with a NaN are left as they are and do not
 /// move the reference. The angles then leave `as_euler`'s ranges, as
-/// animation data needs.
-pub fn unwrap_euler<R: Real>(angles: &mut [R], seq: EulerSeq, degrees: bool) {
+/// animation data needs. An `angles` whose length is not a multiple of 3
+/// is an [`Error::Config`], and nothing is changed.
+pub fn unwrap_euler<R: Real>(angles: &mut [R], seq: EulerSeq, degrees: bool) -> crate::Result<()> {
+    if angles.len() % 3 != 0 {
+        return Err(crate::Error::Config(format!(
+            "unwrap_euler: {} angles are not whole rows of 3",
+            angles.len()
+        )));
+    }
     let (pi, tau) = if degrees {
         (180.0, 360.0)
     } else {
@@ -384,4 +391,5 @@ pub fn unwrap_euler<R: Real>(angles: &mut [R], seq: EulerSeq, degrees: bool) {
         }
         prev = Some(best);
     }
+    Ok(())
 }

@@ -132,11 +132,12 @@ impl StatusPool {
         }
     }
 
-    /// `n` words to overwrite: the kept vector when it holds `n`, else
-    /// fresh ones.
+    /// `n` words to overwrite: the kept vector when it holds `n` and is at
+    /// most twice that (so a small job's status never holds a large job's
+    /// memory), else fresh ones.
     pub(crate) fn take(&self, n: usize) -> Vec<u32> {
         let kept = self.0.lock().ok().and_then(|mut slot| match slot.as_ref() {
-            Some(v) if v.capacity() >= n => slot.take(),
+            Some(v) if v.capacity() >= n && v.capacity() / 2 <= n => slot.take(),
             _ => None,
         });
         match kept {
@@ -369,5 +370,23 @@ mod tests {
             v[n - 1] |= NONFINITE;
             assert_eq!(Status::new(v).first_invalid(), Some(i), "{i}");
         }
+    }
+
+    /// The pool hands its vector to jobs of between half its size and its
+    /// size, and keeps the larger one: a small job never holds a large
+    /// job's words.
+    #[test]
+    fn pool_hands_out_vectors_near_the_size_asked() {
+        let pool = StatusPool(std::sync::Mutex::new(None));
+        let big = StatusPool::MIN * 4;
+        pool.put(vec![0; big]);
+        let small = pool.take(StatusPool::MIN);
+        assert!(small.capacity() < big, "{}", small.capacity());
+        let half = pool.take(big / 2);
+        assert_eq!((half.len(), half.capacity()), (big / 2, big));
+        assert!(pool.0.lock().unwrap().is_none());
+        pool.put(half);
+        pool.put(vec![0; StatusPool::MIN]);
+        assert_eq!(pool.take(big).capacity(), big);
     }
 }

@@ -135,4 +135,83 @@ fn auto_calibrates_once_and_caches() {
         "{half:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+    auto_runs_on_the_cpu_what_the_gpu_cannot_hold();
+}
+
+/// A job `Auto` sends to the GPU that the GPU cannot hold (here keyframe
+/// tables over a lowered binding limit) runs on the CPU instead, with the
+/// same results, and the engine's notice says so. Run by the test above
+/// (both set the process's cache directory).
+fn auto_runs_on_the_cpu_what_the_gpu_cannot_hold() {
+    use orient::interp::{SampleMethod, Tracks};
+    let dir = std::env::temp_dir().join(format!("orient-auto-big-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::env::set_var("ORIENT_CACHE_DIR", &dir);
+    let keys: Vec<[f32; 4]> = (0..100)
+        .map(|k| {
+            let h = k as f32 * 0.01;
+            [0.0, 0.0, h.sin(), h.cos()]
+        })
+        .collect();
+    let times: Vec<f32> = (0..100).map(|k| k as f32).collect();
+    let tracks = Tracks::equal(&times, &keys, 1).unwrap();
+    let n = 1 << 14;
+    let at: Vec<f32> = (0..n).map(|i| 99.0 * i as f32 / n as f32).collect();
+    let method = SampleMethod::Slerp;
+    let mut want = vec![[0.0f32; 4]; n];
+    Engine::new(Backend::Cpu)
+        .unwrap()
+        .sample(&tracks, method, &at, &[0, n], &mut want)
+        .unwrap()
+        .check()
+        .unwrap();
+    let limited = || {
+        Engine::with_config(
+            Backend::Auto,
+            orient::EngineConfig {
+                max_storage_buffer_range: Some(1024),
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    // The first engine calibrates sampling and caches its crossover; the
+    // cache is then edited to send jobs from 4096 samples on to the GPU,
+    // where this job's 1600-byte key table cannot fit a 1024-byte binding.
+    let mut got = vec![[0.0f32; 4]; n];
+    limited()
+        .sample(&tracks, method, &at, &[0, n], &mut got)
+        .unwrap()
+        .check()
+        .unwrap();
+    assert_eq!(got, want);
+    let file = dir.join("calibration-v2.txt");
+    let text = std::fs::read_to_string(&file).expect("calibration cached");
+    let forced: String = text
+        .lines()
+        .map(|l| {
+            if l.contains(&format!(" sample:{} f32 ", method.flags())) {
+                let (head, _) = l.rsplit_once(' ').unwrap();
+                format!("{head} 4096\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert!(forced.contains(" 4096\n"), "{text}");
+    std::fs::write(&file, forced).unwrap();
+    let engine = limited();
+    let mut got = vec![[0.0f32; 4]; n];
+    engine
+        .sample(&tracks, method, &at, &[0, n], &mut got)
+        .unwrap()
+        .check()
+        .unwrap();
+    assert_eq!(got, want);
+    let notice = engine.notice().expect("a notice");
+    assert!(
+        notice.contains("could not take a sample job") && notice.contains("the CPU ran it"),
+        "{notice}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -317,3 +317,34 @@ fn gpu_buffers_status_is_device_memory_and_reused() {
     assert_no_validation_messages(&a);
     assert_no_validation_messages(&b);
 }
+
+/// A buffer whose bytes do not fit the address space is an out-of-memory
+/// error on every backend, never a smaller buffer or a panic: (2^61 - 1)
+/// f64 is 2^64 - 8 bytes, which padding to a whole line would wrap to 0.
+#[test]
+fn buffers_too_large_for_memory_are_errors() {
+    let engines = [
+        gpu(EngineConfig::default()),
+        Engine::new(Backend::Cpu).unwrap(),
+        Engine::new(Backend::Reference).unwrap(),
+    ];
+    for engine in &engines {
+        for r in [
+            engine.alloc::<f64>((1 << 61) - 1).map(|b| b.len()),
+            engine.alloc::<f64>(1 << 61).map(|b| b.len()),
+        ] {
+            assert!(
+                matches!(r, Err(orient::Error::OutOfMemory(_))),
+                "{:?}: {r:?}",
+                engine.backend()
+            );
+        }
+        let r = engine.alloc::<f32>(usize::MAX).map(|b| b.len());
+        assert!(
+            matches!(r, Err(orient::Error::OutOfMemory(_))),
+            "{:?}: {r:?}",
+            engine.backend()
+        );
+        assert_eq!(engine.alloc::<f32>(5).unwrap().len(), 5);
+    }
+}

@@ -580,7 +580,7 @@ fn unwrap_makes_sequences_continuous() {
         .chunks(3)
         .zip(e.chunks(3).skip(1))
         .any(|(a, b)| (a[0] - b[0]).abs() > 6.0));
-    rep::unwrap_euler(&mut e, seq, false);
+    rep::unwrap_euler(&mut e, seq, false).unwrap();
     for (a, b) in e.chunks(3).zip(e.chunks(3).skip(1)) {
         assert!(
             (a[0] - b[0]).abs() < 0.21 && (a[1] - b[1]).abs() < 1e-9,
@@ -593,8 +593,15 @@ fn unwrap_makes_sequences_continuous() {
         .flat_map(|k| [0.1, 1.2 + 0.03 * k as f64, 0.2])
         .collect();
     let (mut e, _) = conv(Rep::Euler(seq), Rep::Euler(seq), &opts(), &input);
-    rep::unwrap_euler(&mut e, seq, false);
+    rep::unwrap_euler(&mut e, seq, false).unwrap();
     assert!(close(&e, &input, 1e-12), "{e:?}");
+    // A partial row is refused, and nothing is changed.
+    let mut partial = e[..4].to_vec();
+    assert!(matches!(
+        rep::unwrap_euler(&mut partial, seq, false),
+        Err(orient::Error::Config(_))
+    ));
+    assert_eq!(partial, e[..4]);
 }
 
 /// The README's table: the error-rotation angle of each conversion against

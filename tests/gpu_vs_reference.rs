@@ -314,7 +314,20 @@ fn point_kernels_with_each_set_of_broadcast_inputs() {
 fn packed_sizes<R: orient::Real>() {
     let engine = gpu(EngineConfig::default());
     let packed: Vec<Kernel> = Kernel::ALL.iter().copied().filter(|k| k.packed()).collect();
-    assert!(packed.contains(&Kernel::Rotate) && packed.contains(&Kernel::RigidQuat));
+    // The six that `orient::embed`'s docs name.
+    let mut names: Vec<&str> = packed.iter().map(|k| k.spec().name).collect();
+    names.sort_unstable();
+    assert_eq!(
+        names,
+        [
+            "compose",
+            "matrix_to_quat",
+            "quat_to_matrix",
+            "rigid_matrix",
+            "rigid_quat",
+            "rotate"
+        ]
+    );
     for kernel in packed {
         for n in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 2047, 2048, 2049] {
             let each = kernel_inputs::<R>(kernel, n, 40 + n as u64);

@@ -679,7 +679,7 @@ pub fn convert(mut args: Args) -> Result<(), Failure> {
                 let mut rows: Vec<R> = last.iter().flatten().copied().collect();
                 let skip = rows.len();
                 rows.extend_from_slice(&out);
-                orient::rep::unwrap_euler(&mut rows, seq, plan.common.degrees);
+                orient::rep::unwrap_euler(&mut rows, seq, plan.common.degrees)?;
                 out = rows.split_off(skip);
                 if let Some(r) = out
                     .chunks_exact(3)

@@ -47,9 +47,11 @@
 //! are those of the kernel table: elements packed, quaternions x,y,z,w,
 //! matrices row-major; the status buffer holds one `u32` per element.
 //! The packed kernels ([`Kernel::packed`]: `rotate`, `rigid_quat`,
-//! `rigid_matrix`, `quat_to_matrix`) bind each region rounded up to a
-//! whole 4-scalar word ([`Kernel::binding_bytes`]; e.g. 3 f32 points bind
-//! 48 bytes, 3 status words 16): the buffer must extend that far past the region's start.
+//! `rigid_matrix`, `compose`, `quat_to_matrix`, `matrix_to_quat`) bind
+//! each region rounded up to a whole 4-scalar word
+//! ([`Kernel::binding_bytes`]; e.g. 3 f32 points bind 48 bytes, 3 status
+//! words 16): the buffer must extend that far past the region's start.
+//! Sizing every buffer by `binding_bytes` holds for all kernels.
 //! Recorded dispatches run the bound variant of each kernel (descriptor
 //! sets), whatever the device offers.
 
@@ -117,8 +119,11 @@ impl Engine {
     /// # Safety
     /// `ext` must hold a live instance, a physical device of it, a live
     /// device created from that physical device, and a queue family and
-    /// index that exist on the device; all must outlive the engine, and
-    /// the queue must not be used concurrently while an orient job runs.
+    /// index that exist on the device; all must outlive the engine and
+    /// everything it made on the device (the [`HostBuffer`](crate::HostBuffer)s
+    /// from [`Engine::alloc`] and the [`Status`](crate::Status) words of
+    /// its jobs, which free their device memory when dropped), and the
+    /// queue must not be used concurrently while an orient job runs.
     pub unsafe fn from_external(ext: &ExternalDevice, config: EngineConfig) -> Result<Engine> {
         let instance = Instance::external(ext.instance.clone());
         // SAFETY: forwarded from this function's contract.

@@ -1485,7 +1485,12 @@ impl Gpu {
     /// 16-scalar line (so a packed kernel's rounded binding range stays
     /// inside it).
     pub(crate) fn alloc(&self, len: usize) -> Result<MappedBuffer> {
-        let padded = (len as u64).div_ceil(128) * 128;
+        let padded = (len as u64)
+            .checked_next_multiple_of(128)
+            .filter(|&p| p <= isize::MAX as u64)
+            .ok_or_else(|| {
+                Error::OutOfMemory(format!("a mapped buffer of {len} bytes does not fit"))
+            })?;
         let buf = self.create_mapped(padded)?;
         Ok(MappedBuffer {
             device: self.device.clone(),
