@@ -142,11 +142,13 @@ impl Engine {
                 });
             }
         }
-        let mut v = Vec::new();
-        v.try_reserve_exact(len).map_err(|_| too_large())?;
-        v.resize(len, R::default());
+        // The allocator asked once, so that a size it refuses is an error,
+        // then the zeroed vector from fresh (lazily zero) pages.
+        Vec::<R>::new()
+            .try_reserve_exact(len)
+            .map_err(|_| too_large())?;
         Ok(HostBuffer {
-            inner: Inner::Heap(v),
+            inner: Inner::Heap(vec![R::default(); len]),
         })
     }
 

@@ -107,6 +107,7 @@ impl EngineConfig {
 
 /// A Vulkan device as `orient info` reports it.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct DeviceInfo {
     /// Position in the loader's enumeration (what `ORIENT_DEVICE` takes).
     pub index: usize,
@@ -253,7 +254,8 @@ pub struct Engine {
     /// `Auto`'s cached crossovers, read from disk at its first large call.
     calibration: OnceLock<crate::calibrate::Calibration>,
     /// Held while `Auto` measures a crossover, so that the first calls of
-    /// two threads do not time each other (the second finds the first's).
+    /// two threads on this engine do not time each other (the second finds
+    /// the first's; two engines may still measure at once).
     #[cfg(feature = "gpu")]
     measuring: std::sync::Mutex<()>,
     /// Status words of dropped results, for the next call (see
@@ -381,8 +383,8 @@ impl Engine {
     }
 
     /// Why `Auto` could not use the GPU, if it tried and failed (no
-    /// device, or a job the GPU could not hold, which the CPU then ran):
-    /// the first such reason.
+    /// device, or a job whose tables the GPU's bindings could not hold,
+    /// which the CPU then ran): the first such reason.
     pub fn notice(&self) -> Option<&str> {
         self.notice.get().map(String::as_str)
     }
@@ -498,8 +500,8 @@ impl Engine {
     /// of) a fresh word per element, which for the memory-bound kernels on
     /// the CPU costs as much as the kernel itself. Without words to reuse
     /// (`Status::default()`, or device memory on a CPU call) the engine
-    /// takes those of a status it made and that was dropped, when one was
-    /// large enough (see [`Status`]), else fresh ones.
+    /// takes those of a status it made and that was dropped, when their
+    /// number is near this call's (see [`Status`]), else fresh ones.
     ///
     /// ```
     /// use orient::{Backend, Engine, Kernel, Status};
@@ -535,9 +537,11 @@ impl Engine {
             backend, kernel, flags, n, inputs, &broadcast, tables, outputs, reuse,
         );
         match result {
-            // `Auto` sent it to the GPU, which cannot hold it: the CPU can
-            // (it writes every output element again).
-            Err(e @ (Error::TableTooLarge { .. } | Error::OutOfMemory(_)))
+            // `Auto` sent it to the GPU, whose bindings cannot hold its
+            // tables (found before any dispatch): the CPU can. Running out
+            // of memory is not retried there: on lavapipe it is the same
+            // memory.
+            Err(e @ Error::TableTooLarge { .. })
                 if self.backend == Backend::Auto && backend == Backend::Gpu =>
             {
                 let _ = self.notice.set(format!(

@@ -345,9 +345,10 @@ fn header_span(prefix: &[u8], total: u64, name: &str) -> Result<(usize, usize), 
 }
 
 /// The dtype and byte order (big-endian: true) of a header's `descr`, in
-/// the spellings numpy reads for these three: a byte order (`<`, `>`, or
-/// `=` or `|` or none for this machine's) and `f4`/`f`, `f8`/`d` or `u4`,
-/// or the names `float32`, `float64` and `uint32`.
+/// these spellings of the three, all of which numpy reads too: a byte
+/// order (`<`, `>`, or `=` or `|` or none for this machine's) and
+/// `f4`/`f`, `f8`/`d` or `u4`, or the names `float32`, `float64` and
+/// `uint32`.
 fn dtype_of(descr: &str) -> Option<(Dtype, bool)> {
     let native_big = cfg!(target_endian = "big");
     let named = match descr {

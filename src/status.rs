@@ -90,10 +90,11 @@ pub fn describe(bits: u32) -> String {
 ///
 /// A status an engine made gives its words back to that engine when it is
 /// dropped: the engine keeps the largest such vector of 2^18 words or more
-/// (one vector, 4 bytes per element of the largest job since) and writes
-/// the next call's status into it, so calls that allocate a status (the
-/// typed methods, `Engine::run`) do not touch fresh pages each time: at
-/// 16 M elements that first touch cost as much as a CPU kernel.
+/// (one vector) and writes the next call's status into it when that call
+/// has between half its size and its size (a smaller call frees it), so
+/// calls that allocate a status (the typed methods, `Engine::run`) do not
+/// touch fresh pages each time: at 16 M elements that first touch cost as
+/// much as a CPU kernel.
 ///
 /// ```
 /// use orient::{status::ZERO_NORM, Status};
@@ -110,8 +111,9 @@ pub struct Status {
 
 /// An engine's spare status words: the largest vector of a dropped
 /// [`Status`] it handed out (at least [`StatusPool::MIN`] words), which its
-/// next call without words to reuse writes into instead of touching fresh
-/// pages (at 16 M elements that first touch cost as much as the kernel).
+/// next call without words to reuse writes into, when of a size near that
+/// call's, instead of touching fresh pages (at 16 M elements that first
+/// touch cost as much as the kernel).
 #[derive(Default)]
 pub(crate) struct StatusPool(std::sync::Mutex<Option<Vec<u32>>>);
 
@@ -133,11 +135,16 @@ impl StatusPool {
     }
 
     /// `n` words to overwrite: the kept vector when it holds `n` and is at
-    /// most twice that (so a small job's status never holds a large job's
-    /// memory), else fresh ones.
+    /// most twice that, else fresh ones. A kept vector more than twice `n`
+    /// is freed, so that a small job's status never holds a large job's
+    /// memory and the pool keeps the sizes now in use.
     pub(crate) fn take(&self, n: usize) -> Vec<u32> {
         let kept = self.0.lock().ok().and_then(|mut slot| match slot.as_ref() {
             Some(v) if v.capacity() >= n && v.capacity() / 2 <= n => slot.take(),
+            Some(v) if v.capacity() / 2 > n => {
+                *slot = None;
+                None
+            }
             _ => None,
         });
         match kept {
@@ -380,13 +387,19 @@ mod tests {
         let pool = StatusPool(std::sync::Mutex::new(None));
         let big = StatusPool::MIN * 4;
         pool.put(vec![0; big]);
-        let small = pool.take(StatusPool::MIN);
-        assert!(small.capacity() < big, "{}", small.capacity());
         let half = pool.take(big / 2);
         assert_eq!((half.len(), half.capacity()), (big / 2, big));
         assert!(pool.0.lock().unwrap().is_none());
         pool.put(half);
         pool.put(vec![0; StatusPool::MIN]);
         assert_eq!(pool.take(big).capacity(), big);
+        // A job of less than half the kept size gets fresh words and frees
+        // the kept ones; its own are kept next.
+        pool.put(vec![0; big]);
+        let small = pool.take(StatusPool::MIN);
+        assert!(small.capacity() < big, "{}", small.capacity());
+        assert!(pool.0.lock().unwrap().is_none());
+        pool.put(small);
+        assert_eq!(pool.take(StatusPool::MIN).capacity(), StatusPool::MIN);
     }
 }

@@ -1363,5 +1363,7 @@ fn arguments_are_read_left_to_right() {
     // `orient help CMD` is `orient CMD --help`.
     let h = ok(&["help", "rotate"]);
     assert_eq!(h.stdout, ok(&["rotate", "--help"]).stdout);
+    assert_eq!(h.stdout, ok(&["--backend", "cpu", "help", "rotate"]).stdout);
+    assert_eq!(ok(&["--quiet", "help"]).stdout, ok(&["--help"]).stdout);
     assert!(String::from_utf8_lossy(&h.stdout).contains("--quat"));
 }

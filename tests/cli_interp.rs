@@ -575,3 +575,45 @@ fn sample_shapes_methods_matrix_and_key_order() {
     let h = ok(&["sample", "--help"]);
     assert!(String::from_utf8_lossy(&h.stdout).contains("own"));
 }
+
+/// `--t -` reads the times from stdin, as a file named by `--t` would be
+/// read.
+#[test]
+fn power_reads_t_from_stdin() {
+    use std::io::Write;
+    let d = Dir::new("t-stdin");
+    save(&d.p("q.npy"), &[3, 4], quats(3, 4).as_flattened());
+    save(&d.p("t.npy"), &[3], &[0.25f64, 0.5, 2.0]);
+    ok(&[
+        "power",
+        "-i",
+        &d.p("q.npy"),
+        "--t",
+        &d.p("t.npy"),
+        "-o",
+        &d.p("file.npy"),
+    ]);
+    let mut child = bin()
+        .args([
+            "power",
+            "-i",
+            &d.p("q.npy"),
+            "--t",
+            "-",
+            "-o",
+            &d.p("stdin.npy"),
+        ])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(&std::fs::read(d.p("t.npy")).unwrap())
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(load_f64(&d.p("stdin.npy")), load_f64(&d.p("file.npy")));
+}

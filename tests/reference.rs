@@ -1102,3 +1102,31 @@ fn dropped_status_words_are_reused_and_rewritten() {
         drop(fifth);
     }
 }
+
+/// An output slice of the wrong size names the output once and its room
+/// in elements; one that is not whole elements says so.
+#[test]
+fn output_length_errors_name_the_output() {
+    let engine = orient::Engine::new(orient::Backend::Cpu).unwrap();
+    let q = [0.0f64, 0.0, 0.0, 1.0];
+    let mut two = [0.0f64; 18];
+    let e = engine
+        .run(orient::Kernel::QuatToMatrix, &[&q], &mut [&mut two])
+        .unwrap_err();
+    assert!(matches!(e, orient::Error::OutputLength { .. }), "{e}");
+    assert_eq!(
+        e.to_string(),
+        "output 0 has room for 2 elements, expected 1"
+    );
+    let mut partial = [0.0f64; 10];
+    let e = engine
+        .run(orient::Kernel::QuatToMatrix, &[&q], &mut [&mut partial])
+        .unwrap_err();
+    assert!(matches!(e, orient::Error::Config(_)), "{e}");
+    assert!(
+        e.to_string().contains(
+            "output 0 of quat_to_matrix: 10 scalars is not a whole number of 9-scalar elements"
+        ),
+        "{e}"
+    );
+}

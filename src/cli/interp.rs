@@ -53,20 +53,30 @@ Times outside a track clamp to its end keys (bit 512).
 example: orient sample --times kt.npy --keys kq.npy --at s.npy -o poses.npy --matrix
 ";
 
-/// `--t`: a number, or an (N,) / () array, streamed with the other operands.
-/// Text that is made of number characters and names no file (`0.5,0.5`)
-/// is a usage error naming `--t`.
-fn t_operand(text: &str, common: &Common) -> Result<Operand, Failure> {
-    if text.trim().parse::<f64>().is_ok() {
-        return Operand::literal("--t", text, Kind::Angle, common);
-    }
+/// `--t` as given: a usage error (before any input is read) for text made
+/// of number characters that is no number, no stream and no file
+/// (`0.5,0.5`).
+fn t_text(args: &mut Args) -> Result<String, Failure> {
+    let text = required(args, "--t")?;
     let numeric = text
         .chars()
         .all(|c| c.is_ascii_digit() || "+-.,eE _".contains(c));
-    if numeric && !std::path::Path::new(text).exists() {
+    if numeric
+        && text.trim().parse::<f64>().is_err()
+        && !npy::is_stream(&text)
+        && !std::path::Path::new(&text).exists()
+    {
         return Err(Failure::usage(format!(
             "--t expects one number or an .npy file of them, got {text:?}"
         )));
+    }
+    Ok(text)
+}
+
+/// `--t`: a number, or an (N,) / () array, streamed with the other operands.
+fn t_operand(text: &str, common: &Common) -> Result<Operand, Failure> {
+    if text.trim().parse::<f64>().is_ok() {
+        return Operand::literal("--t", text, Kind::Angle, common);
     }
     Operand::open(text, Kind::Angle, "--t", common)
 }
@@ -119,7 +129,7 @@ pub fn interpolate(mut args: Args) -> Result<(), Failure> {
     let common = Common::parse(&mut args)?;
     let a_path = required(&mut args, "-a")?;
     let b_path = required(&mut args, "-b")?;
-    let t_text = required(&mut args, "--t")?;
+    let t_text = t_text(&mut args)?;
     let method_text = args.value("--method")?;
     let ortho = match ortho_text.as_deref() {
         None | Some("svd") => Ortho::Svd,
@@ -166,7 +176,7 @@ pub fn interpolate(mut args: Args) -> Result<(), Failure> {
 pub fn power(mut args: Args) -> Result<(), Failure> {
     let common = Common::parse(&mut args)?;
     let q_path = required(&mut args, "-i")?;
-    let t_text = required(&mut args, "--t")?;
+    let t_text = t_text(&mut args)?;
     let mut inputs = vec![q_path.as_str()];
     if t_text.trim().parse::<f64>().is_err() {
         inputs.push(t_text.as_str());

@@ -46,7 +46,7 @@ commands:
                        run every kernel (or those named) on the GPU and the glam reference
                        on N random elements (default 4194304): max error and throughput
 
-`orient <command> --help` shows each command's options and an example.
+`orient <command> --help` (or `orient help <command>`) shows each command's options and an example.
 
 environment:
   ORIENT_DEVICE        device index (as `orient info` lists them) or name substring
@@ -330,10 +330,21 @@ pub fn main(argv: Vec<String>) -> i32 {
         eprint!("{USAGE}");
         return 2;
     };
-    // `orient help CMD` is `orient CMD --help`.
-    let (cmd, rest) = match (cmd.as_str(), rest.first()) {
-        ("help", Some(c)) => (c.clone(), vec!["--help".to_string()]),
-        _ => (cmd, rest),
+    // `orient help CMD` is `orient CMD --help` (options around it aside).
+    let named = (cmd == "help")
+        .then(|| {
+            Args::new(rest.clone())
+                .items
+                .into_iter()
+                .find_map(|i| match i {
+                    Item::Word(w) if !w.starts_with('-') => Some(w),
+                    _ => None,
+                })
+        })
+        .flatten();
+    let (cmd, rest) = match named {
+        Some(c) => (c, vec!["--help".to_string()]),
+        None => (cmd, rest),
     };
     let args = Args::new(rest);
     let command_help = match cmd.as_str() {
