@@ -743,30 +743,24 @@ pub(crate) fn job_shape<R: Real>(
             }
         }
     }
-    let mut lens = Vec::with_capacity(inputs.len());
-    for (k, (data, elem)) in inputs.iter().zip(spec.inputs).enumerate() {
-        if data.len() % elem.width() != 0 {
+    // `len` scalars of argument `name` as whole elements of `elem`.
+    let whole = |name: &str, len: usize, elem: Elem| {
+        if len % elem.width() != 0 {
             return Err(Error::Config(format!(
-                "{} of {}: {} scalars is not a whole number of {}-scalar elements",
-                NAMES[k],
+                "{name} of {}: {len} scalars is not a whole number of {}-scalar elements",
                 spec.name,
-                data.len(),
                 elem.width()
             )));
         }
-        lens.push(data.len() / elem.width());
+        Ok(len / elem.width())
+    };
+    let mut lens = Vec::with_capacity(inputs.len());
+    for (k, (data, &elem)) in inputs.iter().zip(spec.inputs).enumerate() {
+        lens.push(whole(NAMES[k], data.len(), elem)?);
     }
     let n = broadcast_len(&lens, &NAMES)?;
-    for (k, (&out, elem)) in out_lens.iter().zip(spec.outputs).enumerate() {
-        if out % elem.width() != 0 {
-            return Err(Error::Config(format!(
-                "{} of {}: {} scalars is not a whole number of {}-scalar elements",
-                ONAMES[k],
-                spec.name,
-                out,
-                elem.width()
-            )));
-        }
+    for (k, (&out, &elem)) in out_lens.iter().zip(spec.outputs).enumerate() {
+        whole(ONAMES[k], out, elem)?;
         if out != n * elem.width() {
             return Err(Error::OutputLength {
                 name: ONAMES[k],

@@ -863,10 +863,16 @@ pub fn shape_text(shape: &[usize]) -> String {
 /// array of `shape` and `dtype`, little-endian and C order.
 pub fn header(shape: &[usize], dtype: Dtype) -> Vec<u8> {
     let dims = shape_text(shape);
-    let mut dict = format!(
+    framed(format!(
         "{{'descr': '{}', 'fortran_order': False, 'shape': {dims}, }}",
         dtype.descr()
-    );
+    ))
+}
+
+/// The header bytes for the dictionary text `dict`: magic, version (1.0,
+/// or 2.0 when its length needs 4 bytes), length, and `dict` padded with
+/// spaces and a newline so that the data starts at a multiple of 64.
+fn framed(mut dict: String) -> Vec<u8> {
     let v1 = dict.len() + 64 <= 65535;
     let prefix = if v1 { 10 } else { 12 };
     let total = (prefix + dict.len() + 1).div_ceil(64) * 64;
@@ -926,18 +932,10 @@ pub fn write_values<T: Element>(w: &mut impl Write, data: &[T]) -> std::io::Resu
 mod tests {
     use super::*;
 
-    /// A .npy file with this header dictionary (padded with spaces and a
-    /// newline to 64 bytes, as numpy does) and `data` after it.
+    /// A .npy file with this header dictionary (framed as the writer frames
+    /// its own) and `data` after it.
     fn file(dict: &str, data: &[u8]) -> Vec<u8> {
-        let mut text = dict.to_string();
-        while (10 + text.len() + 1) % 64 != 0 {
-            text.push(' ');
-        }
-        text.push('\n');
-        let mut b = MAGIC.to_vec();
-        b.extend([1, 0]);
-        b.extend((text.len() as u16).to_le_bytes());
-        b.extend(text.as_bytes());
+        let mut b = framed(dict.to_string());
         b.extend(data);
         b
     }

@@ -1285,26 +1285,11 @@ fn arguments_are_read_left_to_right() {
         );
     }
     assert_eq!(load(&d.p("--in.npy")).data.to_f64(), want);
-    // After -o, `--scalar-first` is the output's name: the word after it
-    // is left over, and the quaternion is never read as w,x,y,z.
-    let o = orient(&[&rotate[..], &["-o", "--scalar-first", "o.npy"]].concat());
-    assert_eq!(code(&o), 2, "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("unexpected argument \"o.npy\""),
-        "{}",
-        stderr(&o)
-    );
-    // A file named `--force`: written, and replaced only with the flag.
+    // A file named `--force`: written, and replaced only with the flag
+    // (refused without it below).
     let o = orient(&[&rotate[..], &["-o", "--force"]].concat());
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert_eq!(load(&d.p("--force")).data.to_f64(), want);
-    let o = orient(&[&rotate[..], &["-o", "--force"]].concat());
-    assert_eq!(code(&o), 2, "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("pass --force to replace it"),
-        "{}",
-        stderr(&o)
-    );
     let o = orient(&[&rotate[..], &["-o=--force", "--force"]].concat());
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     // `-h` as a value is a file name, not a request for help.
@@ -1313,9 +1298,16 @@ fn arguments_are_read_left_to_right() {
     assert!(o.stdout.is_empty());
     assert_eq!(load(&d.p("-h")).data.to_f64(), want);
     // Usage errors (2) before any work, even where the work would fail
-    // on an invalid element (3): nothing is written.
+    // on an invalid element (3): nothing is written. After -o,
+    // `--scalar-first` is the output's name: the word after it is left
+    // over, and the quaternion is never read as w,x,y,z.
     let with = |extra: &[&'static str]| [&rotate[..], extra].concat();
     for (args, text) in [
+        (
+            with(&["-o", "--scalar-first", "o.npy"]),
+            "unexpected argument \"o.npy\"",
+        ),
+        (with(&["-o", "--force"]), "pass --force to replace it"),
         (
             with(&["-o", "a.npy", "-o", "b.npy"]),
             "-o is given more than once",

@@ -331,22 +331,19 @@ pub fn main(argv: Vec<String>) -> i32 {
         return 2;
     };
     // `orient help CMD` is `orient CMD --help` (options around it aside).
+    let args = Args::new(rest);
     let named = (cmd == "help")
         .then(|| {
-            Args::new(rest.clone())
-                .items
-                .into_iter()
-                .find_map(|i| match i {
-                    Item::Word(w) if !w.starts_with('-') => Some(w),
-                    _ => None,
-                })
+            args.items.iter().find_map(|i| match i {
+                Item::Word(w) if !w.starts_with('-') => Some(w.clone()),
+                _ => None,
+            })
         })
         .flatten();
-    let (cmd, rest) = match named {
-        Some(c) => (c, vec!["--help".to_string()]),
-        None => (cmd, rest),
+    let (cmd, args) = match named {
+        Some(c) => (c, Args::new(vec!["--help".to_string()])),
+        None => (cmd, args),
     };
-    let args = Args::new(rest);
     let command_help = match cmd.as_str() {
         "rotate" => help(ops::ROTATE_HELP, &args),
         "compose" => help(ops::COMPOSE_HELP, &args),
