@@ -13,7 +13,10 @@
 use crate::kernel::Table;
 use crate::status::Status;
 #[cfg(feature = "gpu")]
-use crate::{engine::job_shape, Backend};
+use crate::{
+    engine::{job_shape, ArgNames},
+    Backend,
+};
 use crate::{Engine, Error, Kernel, Real, Result, RunInfo};
 
 /// `len` scalars of `R` allocated by an [`Engine`] (see the module
@@ -177,7 +180,7 @@ impl Engine {
             if inputs.iter().all(|b| ours(b)) && outputs.iter().all(|b| ours(b)) {
                 let ins: Vec<&[R]> = inputs.iter().map(|b| b.as_slice()).collect();
                 let out_lens: Vec<usize> = outputs.iter().map(|b| b.len()).collect();
-                let (n, broadcast) = job_shape(kernel, &ins, tables, &out_lens)?;
+                let (n, broadcast) = job_shape(kernel, &ins, tables, &out_lens, ArgNames::GENERIC)?;
                 // The status words too are mapped memory the kernels write
                 // in place: the caller's from the previous call when it
                 // holds n words, else fresh (a typed error if that fails).

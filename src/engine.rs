@@ -527,8 +527,32 @@ impl Engine {
         outputs: &mut [&mut [R]],
         reuse: Status,
     ) -> Result<RunInfo> {
+        self.run_named(
+            kernel,
+            flags,
+            inputs,
+            tables,
+            outputs,
+            reuse,
+            ArgNames::GENERIC,
+        )
+    }
+
+    /// [`Engine::run_reusing`] with the arguments called `names` in its
+    /// errors (the typed methods' parameter names).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run_named<R: Real>(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        inputs: &[&[R]],
+        tables: &[Table<'_, R>],
+        outputs: &mut [&mut [R]],
+        reuse: Status,
+        names: ArgNames,
+    ) -> Result<RunInfo> {
         let out_lens: Vec<usize> = outputs.iter().map(|o| o.len()).collect();
-        let (n, broadcast) = job_shape(kernel, inputs, tables, &out_lens)?;
+        let (n, broadcast) = job_shape(kernel, inputs, tables, &out_lens, names)?;
         let backend = match self.backend {
             Backend::Auto => self.choose::<R>(kernel, flags, &broadcast, n),
             b => b,
@@ -681,13 +705,50 @@ impl Engine {
         }
     }
 
-    fn run_typed<R: Real>(
+    /// A typed method's job, its arguments named as its parameters.
+    pub(crate) fn run_typed<R: Real>(
         &self,
         kernel: Kernel,
+        flags: u32,
         inputs: &[&[R]],
         outputs: &mut [&mut [R]],
+        names: ArgNames,
     ) -> Result<Status> {
-        self.run(kernel, inputs, outputs).map(|r| r.status)
+        self.run_named(
+            kernel,
+            flags,
+            inputs,
+            &[],
+            outputs,
+            Status::default(),
+            names,
+        )
+        .map(|r| r.status)
+    }
+}
+
+/// What a job's arguments are called in its errors: a typed method's
+/// parameter names, or `input k` and `output k` for [`Engine::run`] and
+/// the other generic calls.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ArgNames {
+    pub inputs: &'static [&'static str],
+    pub outputs: &'static [&'static str],
+}
+
+impl ArgNames {
+    /// `input 0` ... and `output 0` ...
+    pub(crate) const GENERIC: ArgNames = ArgNames {
+        inputs: &["input 0", "input 1", "input 2", "input 3"],
+        outputs: &["output 0", "output 1", "output 2", "output 3"],
+    };
+
+    /// Parameter names: inputs, then outputs.
+    pub(crate) const fn new(
+        inputs: &'static [&'static str],
+        outputs: &'static [&'static str],
+    ) -> ArgNames {
+        ArgNames { inputs, outputs }
     }
 }
 
@@ -700,11 +761,14 @@ pub(crate) fn job_shape<R: Real>(
     inputs: &[&[R]],
     tables: &[Table<'_, R>],
     out_lens: &[usize],
+    names: ArgNames,
 ) -> Result<(usize, Vec<bool>)> {
-    const NAMES: [&str; 4] = ["input 0", "input 1", "input 2", "input 3"];
-    const ONAMES: [&str; 4] = ["output 0", "output 1", "output 2", "output 3"];
     let spec = kernel.spec();
-    if inputs.len() != spec.inputs.len() || out_lens.len() != spec.outputs.len() {
+    if inputs.len() != spec.inputs.len()
+        || out_lens.len() != spec.outputs.len()
+        || inputs.len() > names.inputs.len()
+        || out_lens.len() > names.outputs.len()
+    {
         return Err(Error::Config(format!(
             "kernel {} takes {} inputs and {} outputs, got {} and {}",
             spec.name,
@@ -756,14 +820,14 @@ pub(crate) fn job_shape<R: Real>(
     };
     let mut lens = Vec::with_capacity(inputs.len());
     for (k, (data, &elem)) in inputs.iter().zip(spec.inputs).enumerate() {
-        lens.push(whole(NAMES[k], data.len(), elem)?);
+        lens.push(whole(names.inputs[k], data.len(), elem)?);
     }
-    let n = broadcast_len(&lens, &NAMES)?;
+    let n = broadcast_len(&lens, names.inputs)?;
     for (k, (&out, &elem)) in out_lens.iter().zip(spec.outputs).enumerate() {
-        whole(ONAMES[k], out, elem)?;
+        whole(names.outputs[k], out, elem)?;
         if out != n * elem.width() {
             return Err(Error::OutputLength {
-                name: ONAMES[k],
+                name: names.outputs[k],
                 expected: n,
                 found: out / elem.width(),
             });
@@ -816,8 +880,10 @@ impl Engine {
     ) -> Result<Status> {
         self.run_typed(
             Kernel::Rotate,
+            0,
             &[flat(points), flat(rotations)],
             &mut [flat_mut(out)],
+            ArgNames::new(&["points", "rotations"], &["out"]),
         )
     }
 
@@ -843,8 +909,10 @@ impl Engine {
     ) -> Result<Status> {
         self.run_typed(
             Kernel::RigidQuat,
+            0,
             &[flat(points), flat(rotations), flat(translations)],
             &mut [flat_mut(out)],
+            ArgNames::new(&["points", "rotations", "translations"], &["out"]),
         )
     }
 
@@ -860,8 +928,10 @@ impl Engine {
     ) -> Result<Status> {
         self.run_typed(
             Kernel::RigidMatrix,
+            0,
             &[flat(points), flat(matrices), flat(translations)],
             &mut [flat_mut(out)],
+            ArgNames::new(&["points", "matrices", "translations"], &["out"]),
         )
     }
 
@@ -873,22 +943,40 @@ impl Engine {
         b: &[[R; 4]],
         out: &mut [[R; 4]],
     ) -> Result<Status> {
-        self.run_typed(Kernel::Compose, &[flat(a), flat(b)], &mut [flat_mut(out)])
+        self.run_typed(
+            Kernel::Compose,
+            0,
+            &[flat(a), flat(b)],
+            &mut [flat_mut(out)],
+            ArgNames::new(&["a", "b"], &["out"]),
+        )
     }
 
     /// Inverts rotations: the conjugate of each normalized quaternion.
     pub fn invert<R: Real>(&self, q: &[[R; 4]], out: &mut [[R; 4]]) -> Result<Status> {
-        self.run_typed(Kernel::Invert, &[flat(q)], &mut [flat_mut(out)])
+        self.run_typed(Kernel::Invert, 0, &[flat(q)], &mut [flat_mut(out)], Q_OUT)
     }
 
     /// Normalizes quaternions to unit length, keeping their sign.
     pub fn normalize<R: Real>(&self, q: &[[R; 4]], out: &mut [[R; 4]]) -> Result<Status> {
-        self.run_typed(Kernel::Normalize, &[flat(q)], &mut [flat_mut(out)])
+        self.run_typed(
+            Kernel::Normalize,
+            0,
+            &[flat(q)],
+            &mut [flat_mut(out)],
+            Q_OUT,
+        )
     }
 
     /// Quaternions to row-major rotation matrices.
     pub fn quat_to_matrix<R: Real>(&self, q: &[[R; 4]], out: &mut [[R; 9]]) -> Result<Status> {
-        self.run_typed(Kernel::QuatToMatrix, &[flat(q)], &mut [flat_mut(out)])
+        self.run_typed(
+            Kernel::QuatToMatrix,
+            0,
+            &[flat(q)],
+            &mut [flat_mut(out)],
+            Q_OUT,
+        )
     }
 
     /// Row-major rotation matrices to canonical quaternions (w ≥ 0; at
@@ -896,20 +984,31 @@ impl Engine {
     /// method, stable at 180°. A non-orthogonal matrix is flagged
     /// ([`NON_ORTHOGONAL`](crate::status::NON_ORTHOGONAL)), not projected.
     pub fn matrix_to_quat<R: Real>(&self, m: &[[R; 9]], out: &mut [[R; 4]]) -> Result<Status> {
-        self.run_typed(Kernel::MatrixToQuat, &[flat(m)], &mut [flat_mut(out)])
+        let names = ArgNames::new(&["m"], &["out"]);
+        self.run_typed(
+            Kernel::MatrixToQuat,
+            0,
+            &[flat(m)],
+            &mut [flat_mut(out)],
+            names,
+        )
     }
 
     /// Rotation angles in radians, in [0, π].
     pub fn magnitude<R: Real>(&self, q: &[[R; 4]], out: &mut [R]) -> Result<Status> {
-        self.run_typed(Kernel::Magnitude, &[flat(q)], &mut [out])
+        self.run_typed(Kernel::Magnitude, 0, &[flat(q)], &mut [out], Q_OUT)
     }
 
     /// Angles in radians, in [0, π], of the rotations between `a` and `b`
     /// (the magnitude of `a⁻¹ b`).
     pub fn distance<R: Real>(&self, a: &[[R; 4]], b: &[[R; 4]], out: &mut [R]) -> Result<Status> {
-        self.run_typed(Kernel::Distance, &[flat(a), flat(b)], &mut [out])
+        let names = ArgNames::new(&["a", "b"], &["out"]);
+        self.run_typed(Kernel::Distance, 0, &[flat(a), flat(b)], &mut [out], names)
     }
 }
+
+/// The names of a method's arguments `q` and `out`.
+const Q_OUT: ArgNames = ArgNames::new(&["q"], &["out"]);
 
 #[allow(dead_code)]
 fn _assert_send_sync() {

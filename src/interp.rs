@@ -47,6 +47,7 @@
 //! Shoemake's it ignores the spacing of the key times.
 
 use crate::cpu::interp::f64 as code;
+use crate::engine::ArgNames;
 use crate::kernel::Table;
 use crate::status::{Status, KEYS_NOT_INCREASING};
 use crate::{Engine, Error, Kernel, Real, Result};
@@ -376,21 +377,26 @@ impl Engine {
         method: Method,
         out: &mut [[R; 4]],
     ) -> Result<Status> {
-        let info = self.run_with(
+        self.run_typed(
             Kernel::Interpolate,
             method.flags(),
             &[flat(a), flat(b), t],
             &mut [out.as_flattened_mut()],
-        )?;
-        Ok(info.status)
+            ArgNames::new(&["a", "b", "t"], &["out"]),
+        )
     }
 
     /// The rotations raised to `t`: the angle scaled by t on the shortest
     /// branch (q canonical, so q and −q give one result), as scipy's
     /// `Rotation.__pow__` (`p (p⁻¹ q)^t` is slerp).
     pub fn power<R: Real>(&self, q: &[[R; 4]], t: &[R], out: &mut [[R; 4]]) -> Result<Status> {
-        let info = self.run(Kernel::Power, &[flat(q), t], &mut [out.as_flattened_mut()])?;
-        Ok(info.status)
+        self.run_typed(
+            Kernel::Power,
+            0,
+            &[flat(q), t],
+            &mut [out.as_flattened_mut()],
+            ArgNames::new(&["q", "t"], &["out"]),
+        )
     }
 
     /// Samples `tracks` at the times `at`: track `t` owns the samples
@@ -468,7 +474,15 @@ impl Engine {
             Table::Index(&soff),
         ];
         let mut info = self
-            .run_tables(kernel, method.flags(), &[at], &tables, &mut [out])
+            .run_named(
+                kernel,
+                method.flags(),
+                &[at],
+                &tables,
+                &mut [out],
+                Status::default(),
+                ArgNames::new(&["at"], &["out"]),
+            )
             .map_err(|e| match e {
                 Error::TableTooLarge { what, bytes, limit } => {
                     const NAMES: [&str; 4] = ["key times", "keys", "key offsets", "sample offsets"];

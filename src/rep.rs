@@ -44,6 +44,7 @@
 //! # Ok::<(), orient::Error>(())
 //! ```
 
+use crate::engine::ArgNames;
 use crate::kernel::Elem;
 use crate::status::Status;
 use crate::{Engine, Error, Kernel, Real, Result};
@@ -312,8 +313,8 @@ impl Engine {
     ) -> Result<Status> {
         let kernel = convert_kernel(from, to);
         let flags = convert_flags(from, to, opts);
-        self.run_with(kernel, flags, &[input], &mut [out])
-            .map(|r| r.status)
+        let names = ArgNames::new(&["input"], &["out"]);
+        self.run_typed(kernel, flags, &[input], &mut [out], names)
     }
 
     /// [`Engine::convert`] into a new `Vec`.

@@ -1130,3 +1130,84 @@ fn output_length_errors_name_the_output() {
         "{e}"
     );
 }
+
+/// The typed methods name their arguments by their parameters in length
+/// errors (the generic `run` says `input k` and `output k`).
+#[test]
+fn typed_methods_name_their_arguments_in_length_errors() {
+    use orient::interp::Method;
+    use orient::rep::{ConvertOptions, Rep};
+    let engine = orient::Engine::new(orient::Backend::Cpu).unwrap();
+    let p = vec![[1.0f64, 2.0, 3.0]; 10];
+    let q = vec![[0.0f64, 0.0, 0.0, 1.0]; 10];
+    let mut out3 = vec![[0.0f64; 3]; 10];
+    let mut out4 = vec![[0.0f64; 4]; 10];
+    let msg = |r: orient::Result<orient::Status>| r.unwrap_err().to_string();
+    assert_eq!(
+        msg(engine.rotate(&p, &q[..5], &mut out3)),
+        "length mismatch: rotations has 5 elements, expected 10 or 1"
+    );
+    assert_eq!(
+        msg(engine.rotate(&p, &q, &mut out3[..3])),
+        "out has room for 3 elements, expected 10"
+    );
+    assert_eq!(
+        msg(engine.rigid_quat(&p, &q, &p[..2], &mut out3)),
+        "length mismatch: translations has 2 elements, expected 10 or 1"
+    );
+    let m = vec![[1.0f64, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]; 10];
+    assert_eq!(
+        msg(engine.rigid_matrix(&p, &m[..4], &p, &mut out3)),
+        "length mismatch: matrices has 4 elements, expected 10 or 1"
+    );
+    assert_eq!(
+        msg(engine.compose(&q, &q[..7], &mut out4)),
+        "length mismatch: b has 7 elements, expected 10 or 1"
+    );
+    assert_eq!(
+        msg(engine.invert(&q, &mut out4[..9])),
+        "out has room for 9 elements, expected 10"
+    );
+    let mut angles = vec![0.0f64; 10];
+    assert_eq!(
+        msg(engine.distance(&q[..3], &q, &mut angles)),
+        "length mismatch: b has 10 elements, expected 3 or 1"
+    );
+    assert_eq!(
+        msg(engine.matrix_to_quat(&m, &mut out4[..2])),
+        "out has room for 2 elements, expected 10"
+    );
+    let t = [0.5f64; 4];
+    assert_eq!(
+        msg(engine.interpolate(&q, &q, &t, Method::Slerp, &mut out4)),
+        "length mismatch: t has 4 elements, expected 10 or 1"
+    );
+    assert_eq!(
+        msg(engine.power(&q, &t, &mut out4)),
+        "length mismatch: t has 4 elements, expected 10 or 1"
+    );
+    let flat: Vec<f64> = q.iter().flatten().copied().collect();
+    let mut out_m = vec![0.0f64; 9 * 3];
+    assert_eq!(
+        msg(engine.convert(
+            Rep::Quat,
+            Rep::Matrix,
+            &ConvertOptions::default(),
+            &flat,
+            &mut out_m
+        )),
+        "out has room for 3 elements, expected 10"
+    );
+    // The generic call keeps its positional names.
+    let e = engine
+        .run(
+            orient::Kernel::Rotate,
+            &[p.as_flattened(), q[..5].as_flattened()],
+            &mut [out3.as_flattened_mut()],
+        )
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "length mismatch: input 1 has 5 elements, expected 10 or 1"
+    );
+}
