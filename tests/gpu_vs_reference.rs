@@ -200,7 +200,7 @@ fn slices_copied_in_parts() {
 }
 
 /// Every set of a point kernel's inputs after the points broadcast, with
-/// the broadcast elements ordinary, one of them all zero (an invalid
+/// the broadcast elements random, one of them all zero (an invalid
 /// rotation) or one with a NaN: the kernels run one rotation with one
 /// translation in a loop of their own, and every other set in the general
 /// one.
@@ -214,8 +214,13 @@ fn each_set_of_broadcast_inputs<R: orient::Real>() {
             let set: Vec<usize> = (1..k).filter(|j| mask >> (j - 1) & 1 == 1).collect();
             for case in 0..3 {
                 let mut ins = each.clone();
+                // The last element: a random rotation (and translation),
+                // not the hard cases' identity, which hides a transposed
+                // matrix.
                 for &j in &set {
-                    ins[j].truncate(kernel.spec().inputs[j].width());
+                    let w = kernel.spec().inputs[j].width();
+                    let len = ins[j].len();
+                    ins[j].drain(..len - w);
                 }
                 match case {
                     1 => ins[set[0]].iter_mut().for_each(|x| *x = R::from_f64(0.0)),

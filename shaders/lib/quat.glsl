@@ -70,4 +70,9 @@ void quat_to_rows(VEC4 q, out VEC3 r0, out VEC3 r1, out VEC3 r2) {
     r2 = VEC3(xz - wy, yz + wx, REAL(1) - (xx + yy));
 }
 
+// The matrix of rows r0, r1, r2 times v.
+VEC3 rows_mul(VEC3 r0, VEC3 r1, VEC3 r2, VEC3 v) {
+    return VEC3(dot(r0, v), dot(r1, v), dot(r2, v));
+}
+
 #endif
