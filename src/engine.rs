@@ -557,9 +557,11 @@ impl Engine {
             Backend::Auto => self.choose::<R>(kernel, flags, &broadcast, n),
             b => b,
         };
-        let result = self.execute(
-            backend, kernel, flags, n, inputs, &broadcast, tables, outputs, reuse,
-        );
+        let result = self
+            .execute(
+                backend, kernel, flags, n, inputs, &broadcast, tables, outputs, reuse,
+            )
+            .map_err(|e| names.name_table(e));
         match result {
             // `Auto` sent it to the GPU, whose bindings cannot hold its
             // tables (found before any dispatch): the CPU can. Running out
@@ -734,6 +736,8 @@ impl Engine {
 pub(crate) struct ArgNames {
     pub inputs: &'static [&'static str],
     pub outputs: &'static [&'static str],
+    /// What each table holds (`keys`), where the caller names them.
+    pub tables: &'static [&'static str],
 }
 
 impl ArgNames {
@@ -741,6 +745,7 @@ impl ArgNames {
     pub(crate) const GENERIC: ArgNames = ArgNames {
         inputs: &["input 0", "input 1", "input 2", "input 3"],
         outputs: &["output 0", "output 1", "output 2", "output 3"],
+        tables: &[],
     };
 
     /// Parameter names: inputs, then outputs.
@@ -748,7 +753,36 @@ impl ArgNames {
         inputs: &'static [&'static str],
         outputs: &'static [&'static str],
     ) -> ArgNames {
-        ArgNames { inputs, outputs }
+        ArgNames {
+            inputs,
+            outputs,
+            tables: &[],
+        }
+    }
+
+    /// These names, with the tables' too.
+    pub(crate) const fn with_tables(self, tables: &'static [&'static str]) -> ArgNames {
+        ArgNames { tables, ..self }
+    }
+
+    /// `e` with a table it names by position (`table 1 of kernel sample`)
+    /// named by what it holds (`the table of keys`).
+    fn name_table(&self, e: Error) -> Error {
+        match e {
+            Error::TableTooLarge { what, bytes, limit } => {
+                let named = self
+                    .tables
+                    .iter()
+                    .enumerate()
+                    .find(|(t, _)| what.starts_with(&format!("table {t} ")));
+                Error::TableTooLarge {
+                    what: named.map_or(what, |(_, name)| format!("the table of {name}")),
+                    bytes,
+                    limit,
+                }
+            }
+            e => e,
+        }
     }
 }
 

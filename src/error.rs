@@ -66,7 +66,8 @@ pub enum Error {
     /// range or the memory budget; split the job.
     #[error("{what} is {bytes} bytes, more than the {limit} bytes the device allows for it; split the job")]
     TableTooLarge {
-        /// The table (e.g. `keys of kernel sample`).
+        /// The table: `the table of keys` from [`Engine::sample`](crate::Engine::sample)
+        /// and its kin, `table 1 of kernel sample` from the generic calls.
         what: String,
         /// Its size in bytes.
         bytes: u64,

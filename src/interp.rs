@@ -473,32 +473,20 @@ impl Engine {
             Table::Index(&tracks.offsets),
             Table::Index(&soff),
         ];
-        let mut info = self
-            .run_named(
-                kernel,
-                method.flags(),
-                &[at],
-                &tables,
-                &mut [out],
-                Status::default(),
-                ArgNames::new(&["at"], &["out"]),
-            )
-            .map_err(|e| match e {
-                Error::TableTooLarge { what, bytes, limit } => {
-                    const NAMES: [&str; 4] = ["key times", "keys", "key offsets", "sample offsets"];
-                    let name = (0..4)
-                        .find(|t| what.starts_with(&format!("table {t} ")))
-                        .map_or(what, |t| {
-                            format!("the {} of {} keys", NAMES[t], tracks.times.len())
-                        });
-                    Error::TableTooLarge {
-                        what: name,
-                        bytes,
-                        limit,
-                    }
-                }
-                e => e,
-            })?;
+        let mut info = self.run_named(
+            kernel,
+            method.flags(),
+            &[at],
+            &tables,
+            &mut [out],
+            Status::default(),
+            ArgNames::new(&["at"], &["out"]).with_tables(&[
+                "key times",
+                "keys",
+                "key offsets",
+                "sample offsets",
+            ]),
+        )?;
         // Whole tracks with non-increasing key times are invalid, on every backend.
         let w = kernel.spec().outputs[0].width();
         for &(track, _) in &tracks.bad {

@@ -210,7 +210,9 @@ fn auto_runs_on_the_cpu_what_the_gpu_cannot_hold() {
     assert_eq!(got, want);
     let notice = engine.notice().expect("a notice");
     assert!(
-        notice.contains("could not take a sample job") && notice.contains("the CPU ran it"),
+        notice.contains("could not take a sample job")
+            && notice.contains("(the table of ")
+            && notice.contains("the CPU ran it"),
         "{notice}"
     );
     let _ = std::fs::remove_dir_all(&dir);

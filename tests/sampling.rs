@@ -531,7 +531,7 @@ fn a_table_over_the_binding_limit_is_a_typed_error() {
             bytes: 8000,
             limit: 4096,
         }) => {
-            assert_eq!(what, "the key times of 2000 keys")
+            assert_eq!(what, "the table of key times")
         }
         other => panic!("{other:?}"),
     }
