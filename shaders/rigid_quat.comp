@@ -15,12 +15,12 @@ STATUS4(4)
 // This invocation's groups. main passes `one` as a constant where the
 // quaternion and the translation are both broadcast, so that case is a
 // loop of its own: q1 and t1 read and checked once (status st1), no
-// per-point quaternion or translation code, and the points rotated by
-// q1's matrix (m0-m2, made once), as in rotate.comp.
+// per-point quaternion or translation code, q1's matrix (m0-m2) made
+// once. Points rotate by their quaternion's matrix, as in rotate.comp.
 void rigid_groups(bool one, VEC4 q1, VEC3 t1, uint st1) {
     bool one_q = one || ((pc.bcast >> 1) & 1u) != 0u;
     VEC3 m0, m1, m2;
-    quat_to_rows(q1, m0, m1, m2);
+    quat_point_rows(q1, m0, m1, m2);
     FOR_EACH_GROUP(g)
         VEC3 p[4];
         LOAD_GROUP3(points, 0, g, p)
@@ -29,11 +29,15 @@ void rigid_groups(bool one, VEC4 q1, VEC3 t1, uint st1) {
         VEC3 r[4];
         uint s[4];
         [[unroll]] for (uint j = 0u; j < 4u; j++) {
-            VEC4 q = q1;
+            VEC3 a0 = m0, a1 = m1, a2 = m2;
             uint st = st1;
-            if (!one_q) st = quat_check(LOAD4(quats, element(g, j)), q);
+            if (!one_q) {
+                VEC4 q;
+                st = quat_check(LOAD4(quats, element(g, j)), q);
+                quat_point_rows(q, a0, a1, a2);
+            }
             if (nonfinite3(p[j]) || (!one && nonfinite3(t[j]))) st |= ST_NONFINITE;
-            r[j] = (st & ST_INVALID) != 0u ? nan3() : (one ? rows_mul(m0, m1, m2, p[j]) : quat_rotate(q, p[j])) + t[j];
+            r[j] = (st & ST_INVALID) != 0u ? nan3() : rows_mul(a0, a1, a2, p[j]) + t[j];
             s[j] = st;
         }
         STORE_GROUP3(result, g, r)

@@ -453,7 +453,9 @@ impl Engine {
     /// elements back to back (`width` scalars each, see
     /// [`Kernel::spec`]), and has `n` elements or 1 (broadcast); each
     /// `outputs[k]` must hold exactly `n` elements. The typed methods
-    /// ([`Engine::rotate`] and friends) are thin wrappers over this.
+    /// ([`Engine::rotate`] and friends) are thin wrappers over the same
+    /// job, which name their arguments (`rotations`, `out`) in its errors
+    /// where this says `input 1` and `output 0`.
     pub fn run<R: Real>(
         &self,
         kernel: Kernel,
@@ -798,6 +800,11 @@ pub(crate) fn job_shape<R: Real>(
     names: ArgNames,
 ) -> Result<(usize, Vec<bool>)> {
     let spec = kernel.spec();
+    debug_assert!(
+        spec.inputs.len() <= names.inputs.len() && spec.outputs.len() <= names.outputs.len(),
+        "kernel {} has more arguments than names",
+        spec.name
+    );
     if inputs.len() != spec.inputs.len()
         || out_lens.len() != spec.outputs.len()
         || inputs.len() > names.inputs.len()

@@ -200,10 +200,10 @@ fn slices_copied_in_parts() {
 }
 
 /// Every set of a point kernel's inputs after the points broadcast, with
-/// the broadcast elements random, one of them all zero (an invalid
-/// rotation) or one with a NaN: the kernels run one rotation with one
-/// translation in a loop of their own, and every other set in the general
-/// one.
+/// the broadcast elements random, the first of them all zero (an invalid
+/// rotation, or a valid zero translation) or the last with a NaN: the
+/// kernels run one rotation with one translation in a loop of their own,
+/// and every other set in the general one.
 fn each_set_of_broadcast_inputs<R: orient::Real>() {
     let engine = gpu(EngineConfig::default());
     let n = 2049;
@@ -228,9 +228,14 @@ fn each_set_of_broadcast_inputs<R: orient::Real>() {
                     _ => {}
                 }
                 let run = diff_kernel::<R>(&engine, kernel, &ins, n);
-                if case > 0 {
+                // A zero rotation or a NaN broadcast makes every element
+                // invalid (a zero translation is valid).
+                if case == 2 || (case == 1 && set[0] == 1) {
                     assert!(
-                        run.status.first_invalid().is_some(),
+                        run.status
+                            .bits()
+                            .iter()
+                            .all(|b| b & orient::status::INVALID != 0),
                         "{kernel:?} broadcast {set:?} case {case}"
                     );
                 }
@@ -243,7 +248,9 @@ fn each_set_of_broadcast_inputs<R: orient::Real>() {
 /// both signs), signed zeros and huge ones, by every hard rotation (and
 /// hard matrix) and by seeded random ones, shared by all points (with and
 /// without a shared translation): NaN in every component of a non-finite
-/// point's result, NONFINITE, and -0 kept where the reference keeps it.
+/// point's result and NONFINITE. (The sign of a zero result is not
+/// compared: by the matrix, the GPU keeps -0 through the identity where
+/// glam's mul_vec3 gives +0.)
 fn nonfinite_points_by_one_rotation<R: orient::Real>() {
     let engine = gpu(EngineConfig::default());
     let cast = cast::<R>;
@@ -304,6 +311,13 @@ fn nonfinite_points_by_one_rotation<R: orient::Real>() {
 fn gpu_nonfinite_points_by_one_rotation() {
     nonfinite_points_by_one_rotation::<f32>();
     nonfinite_points_by_one_rotation::<f64>();
+}
+
+#[test]
+fn gpu_point_kernels_by_nearly_unit_quats() {
+    let engine = gpu(EngineConfig::default());
+    point_kernels_by_nearly_unit_quats::<f32>(&engine);
+    point_kernels_by_nearly_unit_quats::<f64>(&engine);
 }
 
 #[test]

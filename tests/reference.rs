@@ -536,6 +536,13 @@ fn cpu_fast_path_status_at_the_thresholds() {
     diff_kernel(&cpu, Kernel::RigidQuat, &[flat_p, flat_q, t], n);
 }
 
+#[test]
+fn cpu_point_kernels_by_nearly_unit_quats() {
+    let cpu = Engine::new(Backend::Cpu).unwrap();
+    common::point_kernels_by_nearly_unit_quats::<f32>(&cpu);
+    common::point_kernels_by_nearly_unit_quats::<f64>(&cpu);
+}
+
 /// The fast paths give the same bits whatever the thread count, so whatever
 /// the lane blocks a thread's range starts with, for sizes around the block
 /// of 8 points.

@@ -12,13 +12,6 @@ VEC4 quat_mul(VEC4 a, VEC4 b) {
 
 VEC4 quat_conj(VEC4 q) { return VEC4(-q.xyz, q.w); }
 
-// Rotate v by the unit quaternion q: v + 2w(u x v) + 2u x (u x v), the
-// expansion of q v q* with u = q.xyz (two cross products, no matrix).
-VEC3 quat_rotate(VEC4 q, VEC3 v) {
-    VEC3 t = REAL(2) * cross(q.xyz, v);
-    return v + q.w * t + cross(q.xyz, t);
-}
-
 // Whether quat_check(q, unit) would return 0 with unit = q: |q|^2 within
 // UNIT_TOL of 1 (a non-finite or overflowing q makes the difference NaN or
 // infinite, and the comparison false). No branch: the kernels' usual case.
@@ -68,6 +61,23 @@ void quat_to_rows(VEC4 q, out VEC3 r0, out VEC3 r1, out VEC3 r2) {
     r0 = VEC3(REAL(1) - (yy + zz), xy - wz, xz + wy);
     r1 = VEC3(xy + wz, REAL(1) - (xx + zz), yz - wx);
     r2 = VEC3(xz - wy, yz + wx, REAL(1) - (xx + yy));
+}
+
+// The matrix of v -> q v q* for the point kernels, as rows: |q|^2 R(q/|q|)
+// (diagonal w^2 + x^2 - y^2 - z^2, ...), glam's `mul_vec3` (w^2 - |u|^2) v
+// + 2 (u.v) u + 2w (u x v) as a matrix. A quaternion inside the unit
+// tolerance is not normalized, and then this is what the twin computes;
+// quat_to_rows' 1 - 2(y^2 + z^2) form differs from it by (1 - |q|^2) v,
+// up to UNIT_TOL |v| (five times the f32 kernels' test tolerance).
+void quat_point_rows(VEC4 q, out VEC3 r0, out VEC3 r1, out VEC3 r2) {
+    REAL x = q.x, y = q.y, z = q.z, w = q.w;
+    REAL xx = x * x, yy = y * y, zz = z * z, ww = w * w;
+    REAL x2 = x + x, y2 = y + y, z2 = z + z;
+    REAL xy = x2 * y, xz = x2 * z, yz = y2 * z;
+    REAL wx = w * x2, wy = w * y2, wz = w * z2;
+    r0 = VEC3((ww + xx) - (yy + zz), xy - wz, xz + wy);
+    r1 = VEC3(xy + wz, (ww + yy) - (xx + zz), yz - wx);
+    r2 = VEC3(xz - wy, yz + wx, (ww + zz) - (xx + yy));
 }
 
 // The matrix of rows r0, r1, r2 times v.

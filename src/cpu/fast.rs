@@ -10,8 +10,10 @@
 //! never depends on where a thread's range starts.
 //!
 //! - `rotate` and `rigid_quat`, with one quaternion or one per point:
-//!   `t = 2 b × v`, then `v + w t + b × t` (the shaders' `quat_rotate`),
-//!   per lane. A shared quaternion runs the very same lanes, so a point's
+//!   glam's `mul_vec3`, `(w² − b·b) v + 2 (b·v) b + 2w (b × v)`, per lane
+//!   (the shaders apply the same map as a matrix, `quat_point_rows`), so
+//!   that a quaternion inside the unit tolerance, which is not normalized,
+//!   rotates as the twin's does. A shared quaternion runs the very same lanes, so a point's
 //!   result does not depend on whether the job (or a streamed chunk of
 //!   it) broadcast it.
 //! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
@@ -285,14 +287,14 @@ crate::cpu::twin! {
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
-            // t = 2 b × v, then v + w t + b × t (as quat_rotate in quat.glsl).
-            let tx = 2.0 * (by[j] * z[j] - bz[j] * y[j]);
-            let ty = 2.0 * (bz[j] * x[j] - bx[j] * z[j]);
-            let tz = 2.0 * (bx[j] * y[j] - by[j] * x[j]);
+            // glam's mul_vec3: (w² − b·b) v + 2 (b·v) b + 2w (b × v).
+            let s = w[j] * w[j] - (bx[j] * bx[j] + by[j] * by[j] + bz[j] * bz[j]);
+            let d = 2.0 * (x[j] * bx[j] + y[j] * by[j] + z[j] * bz[j]);
+            let w2 = 2.0 * w[j];
             let mut r = [
-                x[j] + w[j] * tx + (by[j] * tz - bz[j] * ty),
-                y[j] + w[j] * ty + (bz[j] * tx - bx[j] * tz),
-                z[j] + w[j] * tz + (bx[j] * ty - by[j] * tx),
+                x[j] * s + bx[j] * d + (by[j] * z[j] - y[j] * bz[j]) * w2,
+                y[j] * s + by[j] * d + (bz[j] * x[j] - z[j] * bx[j]) * w2,
+                z[j] * s + bz[j] * d + (bx[j] * y[j] - x[j] * by[j]) * w2,
             ];
             let mut pr = probe(x[j]) + probe(y[j]) + probe(z[j]);
             if ADD {

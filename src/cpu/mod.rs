@@ -1,6 +1,8 @@
 //! CPU twins of the kernels, written with glam, and the loops that run them.
 //!
-//! Each `src/cpu/<kernel>.rs` mirrors `shaders/<kernel>.comp` line for line.
+//! Each `src/cpu/<kernel>.rs` mirrors `shaders/<kernel>.comp` line for line
+//! (where the shader computes the same map in another form for speed, the
+//! twin's module says so).
 //! Its body is written once inside the `twin!` macro, which instantiates it for f32
 //! (glam `Vec3`, `Quat`, `Mat3`) and f64 (`DVec3`, `DQuat`, `DMat3`), as glam
 //! itself does for its own types. The [`Reference`](crate::Backend::Reference)

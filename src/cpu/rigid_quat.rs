@@ -1,4 +1,5 @@
-//! Twin of `shaders/rigid_quat.comp`: `R(q) p + t`.
+//! Twin of `shaders/rigid_quat.comp`: `R(q) p + t`, by glam's `mul_vec3`
+//! (the shader applies the same map as a matrix).
 crate::cpu::twin! {
     /// One element: inputs (point, quaternion, translation), output the point.
     pub fn element(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {

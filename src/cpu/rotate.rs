@@ -1,4 +1,5 @@
-//! Twin of `shaders/rotate.comp`: `q p q*` with q normalized.
+//! Twin of `shaders/rotate.comp`: `q p q*` with q normalized, by glam's
+//! `mul_vec3` (the shader applies the same map as a matrix).
 crate::cpu::twin! {
     /// One element: inputs (point, quaternion), output the rotated point.
     pub fn element(_flags: u32, i: &[&[R]], o: &mut [&mut [R]]) -> u32 {

@@ -81,6 +81,45 @@ pub fn quats_at_unit_threshold(n: usize, tol: f64) -> Vec<[f64; 4]> {
         .collect()
 }
 
+/// `rotate` and `rigid_quat` on `engine` against the twin by quaternions
+/// inside the unit tolerance, so not normalized (|q|² = 1 ± half of it,
+/// where the two usual forms of q p q* differ by (1 − |q|²) p, up to five
+/// times the f32 tolerance): one per point, and each of the first two
+/// (above and below 1) shared by all points, with and without a shared
+/// translation.
+pub fn point_kernels_by_nearly_unit_quats<R: Real>(engine: &Engine) {
+    let unit_tol = if R::IS_F64 {
+        orient::status::UNIT_TOL.1
+    } else {
+        orient::status::UNIT_TOL.0
+    };
+    let n = 2 * 257;
+    let q: Vec<R> = quats_at_unit_threshold(n, 0.5 * unit_tol)
+        .iter()
+        .flatten()
+        .map(|&c| R::from_f64(c))
+        .collect();
+    let each = kernel_inputs::<R>(Kernel::RigidQuat, n, 31);
+    let (p, t) = (&each[0], &each[2]);
+    let run = diff_kernel::<R>(engine, Kernel::Rotate, &[p.clone(), q.clone()], n);
+    assert_eq!(run.status.count(orient::status::NON_UNIT), 0);
+    diff_kernel::<R>(
+        engine,
+        Kernel::RigidQuat,
+        &[p.clone(), q.clone(), t.clone()],
+        n,
+    );
+    for one in [&q[..4], &q[4..8]] {
+        diff_kernel::<R>(engine, Kernel::Rotate, &[p.clone(), one.to_vec()], n);
+        diff_kernel::<R>(
+            engine,
+            Kernel::RigidQuat,
+            &[p.clone(), one.to_vec(), t[3..6].to_vec()],
+            n,
+        );
+    }
+}
+
 /// Hard-case row-major matrices: rotations from the valid hard quaternions,
 /// then a non-orthogonal one, a reflection, a singular one and a NaN.
 pub fn hard_matrices() -> Vec<[f64; 9]> {
