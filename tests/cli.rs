@@ -1359,3 +1359,66 @@ fn arguments_are_read_left_to_right() {
     assert_eq!(ok(&["--quiet", "help"]).stdout, ok(&["--help"]).stdout);
     assert!(String::from_utf8_lossy(&h.stdout).contains("--quat"));
 }
+
+/// Stdin read from the output's file, or stdout written to an input's
+/// file, is that file by another name: refused (exit 2) before any work,
+/// the file unchanged. So are an output ending in `/` and one inside a
+/// file, each with its own reason.
+#[test]
+fn stdin_and_stdout_redirected_to_an_input_are_refused() {
+    let d = Dir::new("redirected");
+    let p = d.p("in.npy");
+    save(&p, &[2, 3], &[1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let before = std::fs::read(&p).unwrap();
+    let args = ["rotate", "--quat", "0,0,0.6,0.8", "--backend", "cpu"];
+    let o = bin()
+        .args(args)
+        .args(["-i", "-", "-o", &p, "--force"])
+        .stdin(std::fs::File::open(&p).unwrap())
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("also an input (stdin)"),
+        "{}",
+        stderr(&o)
+    );
+    let rw = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&p)
+        .unwrap();
+    let o = bin()
+        .args(args)
+        .args(["-i", &p, "-o", "-"])
+        .stdout(rw)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is the file of input"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(&p).unwrap(), before);
+    // Stdout to another file is written as ever.
+    let other = std::fs::File::create(d.p("other.npy")).unwrap();
+    let o = bin()
+        .args(args)
+        .args(["-i", &p, "-o", "-"])
+        .stdout(other)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(load(&d.p("other.npy")).shape, [2, 3]);
+    for (out, why) in [
+        (d.p("new/"), "names a folder"),
+        (format!("{p}/x.npy"), "is not a folder"),
+        (d.p("missing/x.npy"), "does not exist"),
+    ] {
+        let o = run(&[&args[..], &["-i", &p, "-o", &out]].concat());
+        assert_eq!(code(&o), 2, "{out}: {}", stderr(&o));
+        assert!(stderr(&o).contains(why), "{out}: {}", stderr(&o));
+    }
+    assert!(!std::path::Path::new(&d.p("new")).exists());
+}

@@ -8,16 +8,20 @@
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Temporary files to delete on interrupt, and whether an output has been
-/// renamed into place (the job is then finishing, not to be undone).
+/// Temporary files to delete on interrupt, whether an output has been
+/// renamed into place (the job is then finishing, not to be undone), and
+/// the output copied to stdout or through a file, if one is, and whether
+/// its copy is done (an interrupt during it leaves it cut short).
 struct Pending {
     files: Vec<PathBuf>,
     committed: bool,
+    through: Option<(String, bool)>,
 }
 
 static PENDING: Mutex<Pending> = Mutex::new(Pending {
     files: Vec::new(),
     committed: false,
+    through: None,
 });
 
 /// Installs the handler (once, at start-up). An interrupt after the last
@@ -26,6 +30,7 @@ static PENDING: Mutex<Pending> = Mutex::new(Pending {
 /// would be wrong.
 pub fn install() {
     let _ = ctrlc::set_handler(|| {
+        let mut cut = None;
         if let Ok(pending) = PENDING.lock() {
             if pending.committed && pending.files.is_empty() {
                 return;
@@ -33,10 +38,38 @@ pub fn install() {
             for p in pending.files.iter() {
                 let _ = std::fs::remove_file(p);
             }
+            cut = pending.through.clone();
         }
-        eprintln!("orient: interrupted; no output was written");
+        match cut {
+            Some((name, false)) => {
+                eprintln!("orient: interrupted; {name} received part of the output")
+            }
+            Some((name, true)) => {
+                eprintln!(
+                    "orient: interrupted; {name} received the whole output, no other was written"
+                )
+            }
+            None => eprintln!("orient: interrupted; no output was written"),
+        }
         std::process::exit(130);
     });
+}
+
+/// Notes that the output `name` (`-`, or a file written through) is being
+/// copied there: an interrupt from now on leaves it cut short, and says so.
+pub fn writing_through(name: &str) {
+    if let Ok(mut p) = PENDING.lock() {
+        p.through = Some((name.to_string(), false));
+    }
+}
+
+/// Notes that the copy [`writing_through`] started is complete.
+pub fn written_through() {
+    if let Ok(mut p) = PENDING.lock() {
+        if let Some((_, done)) = p.through.as_mut() {
+            *done = true;
+        }
+    }
 }
 
 /// Registers a temporary file to delete on interrupt.
@@ -109,6 +142,13 @@ impl Temporary {
     /// The temporary file's path.
     pub fn path(&self) -> &Path {
         &self.0
+    }
+
+    /// Unregisters the path without removing what is there (a name found
+    /// taken: the file is not this job's).
+    pub fn let_go(self) {
+        unregister(&self.0);
+        std::mem::forget(self);
     }
 
     /// Moves the file to `target` (see [`commit`]: over an existing file

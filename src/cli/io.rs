@@ -610,24 +610,52 @@ impl Output {
                 sync: true,
             })
         };
+        // stdin, or stdout, redirected from or to an input's file: the
+        // file named by another way.
+        let regular = |p: &str| {
+            std::fs::metadata(p)
+                .ok()
+                .filter(|m| m.is_file())
+                .and(file_identity(Path::new(p)))
+        };
+        let input_identity = |i: &str| regular(if i == "-" { "/dev/stdin" } else { i });
         if path == "-" {
+            if let Some(out) = regular("/dev/stdout") {
+                if let Some(i) = inputs.iter().find(|i| input_identity(i) == Some(out)) {
+                    return Err(Failure::usage(format!(
+                        "output - (stdout) is the file of input {i}; inputs are never overwritten"
+                    )));
+                }
+            }
             return output(Dest::Stdout);
         }
         let p = Path::new(path);
-        for i in inputs.iter().filter(|i| **i != "-") {
-            if same_file(p, Path::new(i)) {
+        for i in inputs {
+            let same = if *i == "-" {
+                input_identity(i).is_some() && input_identity(i) == file_identity(p)
+            } else {
+                same_file(p, Path::new(i))
+            };
+            if same {
                 return Err(Failure::usage(format!(
-                    "output {path} is also an input; inputs are never overwritten"
+                    "output {path} is also an input{}; inputs are never overwritten",
+                    if *i == "-" { " (stdin)" } else { "" }
                 )));
             }
+        }
+        if path.ends_with('/') {
+            return Err(Failure::usage(format!(
+                "output {path} names a folder; name a file"
+            )));
         }
         let Ok(own) = std::fs::symlink_metadata(p) else {
             let dir = folder_of(p);
             if !dir.is_dir() {
-                return Err(Failure::usage(format!(
-                    "output {path}: its folder {} does not exist",
-                    dir.display()
-                )));
+                return Err(Failure::usage(if dir.exists() {
+                    format!("output {path}: {} is not a folder", dir.display())
+                } else {
+                    format!("output {path}: its folder {} does not exist", dir.display())
+                }));
             }
             return output(Dest::File {
                 target: p.to_path_buf(),
@@ -636,13 +664,9 @@ impl Output {
             });
         };
         let Ok(meta) = std::fs::metadata(p) else {
-            return Err(Failure::usage(if force {
-                format!("output {path} is a symbolic link to nothing; remove it, or name a file")
-            } else {
-                format!(
-                    "output {path} exists (a symbolic link to nothing); pass --force to replace it"
-                )
-            }));
+            return Err(Failure::usage(format!(
+                "output {path} is a symbolic link to nothing; remove it, or name a file"
+            )));
         };
         if meta.is_dir() {
             return Err(Failure::usage(format!("output {path} is a directory")));
@@ -724,7 +748,37 @@ impl Output {
     /// permissions of the file it will replace; for stdout and a file
     /// written through, in the system's temporary folder (see
     /// [`Output::finish`]).
+    ///
+    /// The file is created new (`O_EXCL`, which follows no symbolic link):
+    /// a name already taken, by a file or a link planted there, is skipped
+    /// for the next one, never opened.
     pub fn create_temporary(&self) -> Result<(Temporary, std::fs::File), Failure> {
+        for _ in 0..64 {
+            if let Some(made) = self.try_temporary()? {
+                return Ok(made);
+            }
+        }
+        Err(self.temporary_failure(std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            "64 names for its temporary file were all taken",
+        )))
+    }
+
+    /// The failure to create the temporary file: for stdout and a file
+    /// written through, it is the system's temporary folder that failed.
+    fn temporary_failure(&self, e: std::io::Error) -> Failure {
+        match &self.dest {
+            Dest::File { .. } => write_failure(&self.path, e),
+            _ => Failure::runtime(format!(
+                "cannot write {}: cannot create its temporary file in {}: {e}",
+                self.path,
+                std::env::temp_dir().display()
+            )),
+        }
+    }
+
+    /// One try of [`Output::create_temporary`]: None when the name is taken.
+    fn try_temporary(&self) -> Result<Option<(Temporary, std::fs::File)>, Failure> {
         static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let pid = std::process::id();
@@ -744,25 +798,46 @@ impl Output {
                 std::env::temp_dir().join(format!("orient-stdout-{pid}-{k}.tmp"))
             }
         };
+        // Registered before it exists, so that an interrupt during the
+        // open removes it; a name that is taken is let go unremoved.
         let tmp = Temporary::new(path);
-        let file = (|| {
-            let f = std::fs::OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(true)
-                .open(tmp.path())?;
-            if let Dest::File {
-                permissions: Some(p),
-                ..
-            } = &self.dest
-            {
-                f.set_permissions(p.clone())?;
+        let f = match std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create_new(true)
+            .open(tmp.path())
+        {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                tmp.let_go();
+                return Ok(None);
             }
-            Ok(f)
-        })()
-        .map_err(|e| write_failure(&self.path, e))?;
-        Ok((tmp, file))
+            Err(e) => return Err(self.temporary_failure(e)),
+        };
+        if let Dest::File {
+            permissions: Some(p),
+            ..
+        } = &self.dest
+        {
+            f.set_permissions(p.clone())
+                .map_err(|e| write_failure(&self.path, e))?;
+        }
+        Ok(Some((tmp, f)))
+    }
+
+    /// After a later output failed to be put in place: removes this one's
+    /// file where it was created new by this job (not with `--force`,
+    /// whose replaced file is gone), so that a failure leaves both targets
+    /// as they were.
+    pub fn undo_new(&self) {
+        if let Dest::File {
+            target,
+            replace: false,
+            ..
+        } = &self.dest
+        {
+            let _ = std::fs::remove_file(target);
+        }
     }
 
     /// Puts a finished temporary file from [`Output::create_temporary`] in
@@ -776,9 +851,12 @@ impl Output {
             } => tmp.rename_over(target, *replace, self.sync),
             Dest::Stdout | Dest::Through(_) => (|| {
                 file.rewind()?;
+                super::interrupt::writing_through(&self.path);
                 let mut out = self.open_through()?;
                 std::io::copy(file, &mut out)?;
-                out.flush()
+                out.flush()?;
+                super::interrupt::written_through();
+                Ok(())
             })(),
         };
         result.map_err(|e| write_failure(&self.path, e))
@@ -927,11 +1005,20 @@ pub fn write_with_status<T: Element>(
     let staged_status = stage_status(true)?;
     let staged = dest.stage(shape, data)?;
     stage_status(false)?;
-    if let Some(s) = staged_status {
-        s.commit()?;
-    }
+    let placed_status = match staged_status {
+        Some(s) => {
+            s.commit()?;
+            status.map(|(o, _, _)| o)
+        }
+        None => None,
+    };
     if let Some(s) = staged {
-        s.commit()?;
+        if let Err(e) = s.commit() {
+            if let Some(o) = placed_status {
+                o.undo_new();
+            }
+            return Err(e);
+        }
     }
     Ok(())
 }
@@ -1093,6 +1180,52 @@ pub(super) mod tests {
             panic!("{} is not float32", path.display());
         };
         (a.shape, values)
+    }
+
+    /// Temporary names already taken (here by symbolic links to a file
+    /// that must survive) are skipped, never opened: with the next 64
+    /// names all taken, creating one fails and the linked file is
+    /// untouched; with them gone, it succeeds.
+    #[test]
+    fn temporary_files_are_created_new() {
+        let dir = scratch_folder("tmp-new");
+        let victim = dir.join("victim.txt");
+        std::fs::write(&victim, b"precious").unwrap();
+        let out = Output::check(dir.join("o.npy").to_str().unwrap(), &[], false).unwrap();
+        let pid = std::process::id();
+        let links: Vec<_> = (0..2000)
+            .map(|k| dir.join(format!(".o.npy.orient-{pid}-{k}.tmp")))
+            .collect();
+        for l in &links {
+            std::os::unix::fs::symlink(&victim, l).unwrap();
+        }
+        let e = out.create_temporary().err().expect("every name taken");
+        assert!(e.message.contains("were all taken"), "{}", e.message);
+        assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+        assert!(links.iter().all(|l| l.is_symlink()));
+        for l in &links {
+            std::fs::remove_file(l).unwrap();
+        }
+        let (tmp, _file) = out.create_temporary().unwrap();
+        assert!(tmp.path().is_file());
+        assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+    }
+
+    /// A status file is not left behind by a job whose output cannot be
+    /// put in place (a file of its name appeared while it ran).
+    #[test]
+    fn a_status_file_goes_when_its_output_cannot_be_placed() {
+        let dir = scratch_folder("status-undo");
+        let (o, s) = (dir.join("o.npy"), dir.join("s.npy"));
+        let out = Output::check(o.to_str().unwrap(), &[], false).unwrap();
+        let st = Output::check(s.to_str().unwrap(), &[], false).unwrap();
+        std::fs::write(&o, b"appeared").unwrap();
+        let e = super::write_with_status(&out, &[1], &[1.0f32], Some((&st, &[1], &[0])))
+            .expect_err("the output's name is taken");
+        assert_eq!(e.code, 2, "{}", e.message);
+        assert_eq!(std::fs::read(&o).unwrap(), b"appeared");
+        assert!(!s.exists());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
     }
 
     /// A whole array written in parts (several, the last one short, with

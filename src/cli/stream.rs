@@ -561,8 +561,9 @@ fn commit_all(mut sink: Sink, mut status_sink: Option<Sink>) -> Result<(), Failu
     sink.prepare()?;
     match status_sink {
         Some(s) if sink.out.is_file() => {
+            let status_out = s.out.clone();
             s.commit()?;
-            sink.commit()
+            sink.commit().inspect_err(|_| status_out.undo_new())
         }
         Some(s) => {
             sink.commit()?;
@@ -705,6 +706,28 @@ mod tests {
             1,
             "a temporary was left"
         );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A new status file and a new output whose name a file took while the
+    /// job ran: the job fails (exit 2) and the status file it had put in
+    /// place is removed again, so neither target is left changed.
+    #[test]
+    fn a_status_file_goes_when_its_output_cannot_be_placed() {
+        let dir = crate::cli::io::tests::scratch_folder("stream-undo");
+        let (o, s) = (dir.join("o.npy"), dir.join("s.npy"));
+        let out = Output::check(o.to_str().unwrap(), &[], false).unwrap();
+        let st = Output::check(s.to_str().unwrap(), &[], false).unwrap();
+        let mut sink = Sink::create(&out, &[2], npy::Dtype::F32).unwrap();
+        sink.write(&[1.0f32, 2.0]).unwrap();
+        let mut st_sink = Sink::create(&st, &[2], npy::Dtype::U32).unwrap();
+        st_sink.write(&[0u32; 2]).unwrap();
+        std::fs::write(&o, b"appeared").unwrap();
+        let e = commit_all(sink, Some(st_sink)).expect_err("the name is taken");
+        assert_eq!(e.code, 2, "{}", e.message);
+        assert_eq!(std::fs::read(&o).unwrap(), b"appeared");
+        assert!(!s.exists());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
