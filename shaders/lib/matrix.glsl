@@ -80,13 +80,24 @@ const REAL DET_TINY = REAL(4.70197740328915e-38);
 // than its error bound, so its sign is right too), else det_rows, which a
 // well-conditioned rotation never needs: in the usual case no lane takes
 // the branch, and lavapipe skips it. The CPU twin is common::det_checked.
-REAL det_checked(VEC3 r0, VEC3 r1, VEC3 r2) {
+//
+// `e` is matrix_check's orthogonality error. Where it is within ORTHO_TOL
+// and the plain |det| above 1/2 (a rotation: the usual case), the bound is
+// not computed, since the test passes for sure: rows of squared length
+// within ORTHO_TOL of 1 are at most 1.00005 long, so each of |pa| + |pb|'s
+// components is at most |r1| |r2| (Cauchy-Schwarz on two of their
+// components), dot(|r0|, |pa| + |pb|) at most sqrt(3) 1.00005^3 < 1.74, and
+// the bound below 1.7e-6 in f32 (2e-15 in f64), far from 1/2 -
+// SINGULAR_TOL. The decision, and the twin's, are the same either way.
+REAL det_checked(VEC3 r0, VEC3 r1, VEC3 r2, REAL e) {
     VEC3 pa = r1.yzx * r2.zxy, pb = r1.zxy * r2.yzx;
     REAL det = dot(r0, pa - pb);
-    REAL bound = DET_ERR * dot(abs(r0), abs(pa) + abs(pb))
-        + DET_TINY * (abs(r0.x) + abs(r0.y) + abs(r0.z) + REAL(1));
     // Written so that NaN takes the accurate path.
-    if (!(abs(det) - bound > SINGULAR_TOL)) det = det_rows(r0, r1, r2);
+    if (!(e <= ORTHO_TOL && abs(det) > REAL(0.5))) {
+        REAL bound = DET_ERR * dot(abs(r0), abs(pa) + abs(pb))
+            + DET_TINY * (abs(r0.x) + abs(r0.y) + abs(r0.z) + REAL(1));
+        if (!(abs(det) - bound > SINGULAR_TOL)) det = det_rows(r0, r1, r2);
+    }
     return det;
 }
 
@@ -97,11 +108,11 @@ uint matrix_check(VEC3 r0, VEC3 r1, VEC3 r2) {
     // in the order non-finite, singular, reflection, non-orthogonal.
     // (Non-finite rows make det and e NaN or infinite, whose comparisons
     // the non-finite test then overrides.)
-    REAL det = det_checked(r0, r1, r2);
     // M M^T = I is equivalent to M^T M = I for square M; rows are at hand.
     REAL e = max(max(abs(dot(r0, r0) - REAL(1)), abs(dot(r1, r1) - REAL(1))),
                  abs(dot(r2, r2) - REAL(1)));
     e = max(e, max(max(abs(dot(r0, r1)), abs(dot(r0, r2))), abs(dot(r1, r2))));
+    REAL det = det_checked(r0, r1, r2, e);
     uint st = e > ORTHO_TOL ? ST_NON_ORTHOGONAL : 0u;
     st = det < REAL(0) ? ST_REFLECTION : st;
     st = abs(det) < SINGULAR_TOL ? ST_SINGULAR : st;
