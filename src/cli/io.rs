@@ -595,6 +595,24 @@ fn file_identity(path: &Path) -> Option<(u64, u64)> {
     }
 }
 
+/// [`file_identity`] of a regular file (None for anything else: a pipe, a
+/// terminal, `/dev/null`).
+fn regular_file_identity(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(path)
+            .ok()
+            .filter(|m| m.is_file())
+            .map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
 impl Output {
     /// Checks `path` (`-`: stdout) as an output of a job reading `inputs`:
     /// it must not be one of them (by any spelling, or a hard link), and a
@@ -612,15 +630,10 @@ impl Output {
         };
         // stdin, or stdout, redirected from or to an input's file: the
         // file named by another way.
-        let regular = |p: &str| {
-            std::fs::metadata(p)
-                .ok()
-                .filter(|m| m.is_file())
-                .and(file_identity(Path::new(p)))
-        };
-        let input_identity = |i: &str| regular(if i == "-" { "/dev/stdin" } else { i });
+        let input_identity =
+            |i: &str| regular_file_identity(Path::new(if i == "-" { "/dev/stdin" } else { i }));
         if path == "-" {
-            if let Some(out) = regular("/dev/stdout") {
+            if let Some(out) = regular_file_identity(Path::new("/dev/stdout")) {
                 if let Some(i) = inputs.iter().find(|i| input_identity(i) == Some(out)) {
                     return Err(Failure::usage(format!(
                         "output - (stdout) is the file of input {i}; inputs are never overwritten"
@@ -632,7 +645,7 @@ impl Output {
         let p = Path::new(path);
         for i in inputs {
             let same = if *i == "-" {
-                input_identity(i).is_some() && input_identity(i) == file_identity(p)
+                input_identity(i).is_some_and(|id| Some(id) == file_identity(p))
             } else {
                 same_file(p, Path::new(i))
             };

@@ -13,9 +13,9 @@
 //!   glam's `mul_vec3`, `(w² − b·b) v + 2 (b·v) b + 2w (b × v)`, per lane
 //!   (the shaders apply the same map as a matrix, `quat_point_rows`), so
 //!   that a quaternion inside the unit tolerance, which is not normalized,
-//!   rotates as the twin's does. A shared quaternion runs the very same lanes, so a point's
-//!   result does not depend on whether the job (or a streamed chunk of
-//!   it) broadcast it.
+//!   rotates as the twin's does. A shared quaternion runs the very same
+//!   lanes, so a point's result does not depend on whether the job (or a
+//!   streamed chunk of it) broadcast it.
 //! - `rigid_matrix` with one shared matrix: checked once, then `M p + t`
 //!   per point, left to right as the twin.
 //! - `sample` and `sample_matrix`, every method: the twin's span search
