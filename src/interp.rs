@@ -25,7 +25,11 @@
 //! in f32, 16 in f64, the last one scaled for the tail as Eberly does,
 //! truncation error 8.6e-9 / 1.0e-17). So it is finite
 //! and unit for identical, nearly identical, opposite-sign and near-180°
-//! pairs, and it returns a and b exactly at t = 0 and 1. `t` outside
+//! pairs, and it returns a and b exactly at t = 0 and 1 (where the weights
+//! are exactly 1 and 0). The result is not normalized again: for unit ends
+//! |q| is 1 within the rounding of the weighted sum (a few ulp, 2.6e-7 in
+//! f32 at worst over 2 M random slerps), and ends inside the unit tolerance
+//! (not normalized, status 0) give a result inside it. `t` outside
 //! [0, 1] is clamped (bit 512). Ends exactly 180° apart (a · b = 0), where
 //! both arcs are shortest, take the arc of the canonical rotation from a
 //! to b (the first nonzero of conj(a) b's vector part positive), as scipy's

@@ -150,8 +150,13 @@ void sin_ratios(REAL u, REAL v, REAL xm1, out REAL fu, out REAL fv) {
 // m to b (at 2t - 1), both exact. Its arc H = W/2 <= pi/4 has
 // cos H = |a + b|/2, and sin_ratios gives the two weights without any
 // trigonometry: no singularity at identical or antipodal ends (|a + b| >=
-// sqrt 2) and no series branch. Exactly a at t = 0 and b at t = 1 (by
-// selects, so that a slerp runs without any branch), normalized in between.
+// sqrt 2) and no series branch. Exactly a at t = 0 and b at t = 1: the
+// weights are exactly 1 and 0 there. Not normalized again: for unit a and b
+// the weights are exact to the series' 8.6e-9, so |r| is 1 within the
+// rounding of the sum (2.6e-7 in f32 over 2 M random slerps, 1.7e-7 with a
+// normalization), and an end inside the unit tolerance gives a result
+// inside it. Without the normalization and the selects that kept the ends
+// exact through it, slerp ran 1.12-1.16x (docs/performance-notes.md).
 VEC4 slerp(VEC4 a, VEC4 b, REAL t) {
     b = align(a, b);
     VEC4 s = a + b;
@@ -161,9 +166,7 @@ VEC4 slerp(VEC4 a, VEC4 b, REAL t) {
     REAL h = lower ? REAL(2) * t : REAL(2) * t - REAL(1);
     REAL fu, fh;
     sin_ratios(REAL(1) - h, h, REAL(0.5) * p - REAL(1), fu, fh);
-    VEC4 r = (lower ? a : m) * fu + (lower ? m : b) * fh;
-    r = r * (REAL(1) / length(r));
-    return t == REAL(0) ? a : (t == REAL(1) ? b : r);
+    return (lower ? a : m) * fu + (lower ? m : b) * fh;
 }
 
 VEC4 nlerp(VEC4 a, VEC4 b, REAL t) {

@@ -859,14 +859,12 @@ crate::cpu::twin! {
         let [t] = lanes::<N, 1>(io, ins[2].0, ins[2].1);
         let st = &mut st[..N];
         let mut r = [[0.0; N]; 4];
-        let mut ends = [[0.0; N]; 4];
-        let mut at_end = [false; N];
         let mut redo = [false; N];
         let mut any = false;
         for j in 0..N {
             let (ua, na2) = normalize([ra[0][j], ra[1][j], ra[2][j], ra[3][j]]);
             let (ub, nb2) = normalize([rb[0][j], rb[1][j], rb[2][j], rb[3][j]]);
-            // b into a's hemisphere, then the twin's slerp_arc.
+            // b into a's hemisphere, then the twin's slerp.
             let d = (ua[0] * ub[0] + ua[1] * ub[1]) + (ua[2] * ub[2] + ua[3] * ub[3]);
             let ub = if interp::joins_negated(ua, ub, d) { ub.map(|c| -c) } else { ub };
             // The twin's half arc: the midpoint, cos H - 1 and the weights.
@@ -881,22 +879,14 @@ crate::cpu::twin! {
             let tc = t[j].clamp(0.0, 1.0);
             let lower = tc < 0.5;
             let h = if lower { 2.0 * tc } else { 2.0 * tc - 1.0 };
+            // Exactly a at t = 0 and b at t = 1 (weights 1 and 0), not
+            // normalized again, as the twin.
             let (fu, fh) = interp::sin_ratios(1.0 - h, h, 0.5 * p - 1.0);
-            let mut n2 = 0.0;
             for k in 0..4 {
                 let m = (ua[k] + ub[k]) * inv_p;
                 let (e0, e1) = if lower { (ua[k], m) } else { (m, ub[k]) };
                 r[k][j] = e0 * fu + e1 * fh;
-                n2 += r[k][j] * r[k][j];
             }
-            let inv_len = 1.0 / n2.sqrt();
-            for row in r.iter_mut() {
-                row[j] *= inv_len;
-            }
-            for k in 0..4 {
-                ends[k][j] = if tc == 0.0 { ua[k] } else { ub[k] };
-            }
-            at_end[j] = tc == 0.0 || tc == 1.0;
             let non_unit = non_unit(na2) || non_unit(nb2);
             let out_of_range = t[j] < 0.0 || t[j] > 1.0;
             st[j] = if non_unit { NON_UNIT } else { 0 } | if out_of_range { OUT_OF_RANGE } else { 0 };
@@ -905,8 +895,6 @@ crate::cpu::twin! {
             redo[j] = undecided(na2) || undecided(nb2) || hemisphere_tie || !t[j].is_finite();
             any |= redo[j];
         }
-        // Exactly a at t = 0 and b at t = 1, as the twin.
-        let r: [[R; N]; 4] = std::array::from_fn(|k| std::array::from_fn(|j| if at_end[j] { ends[k][j] } else { r[k][j] }));
         R::store(io, o, &r);
         (any, redo)
     }

@@ -189,19 +189,18 @@ crate::cpu::twin! {
     /// at 2t or m to b at 2t − 1, whose arc H = W/2 has cos H = |a + b|/2,
     /// weighted by [`sin_ratios`]: no trigonometry, no singularity at
     /// identical or antipodal ends (see slerp in interp.glsl). Exactly a at
-    /// t = 0 and b at t = 1, normalized in between.
+    /// t = 0 and b at t = 1, where the weights are exactly 1 and 0; not
+    /// normalized again (for unit ends |r| is 1 within the rounding of the
+    /// sum, and ends inside the unit tolerance give a result inside it).
     pub fn slerp(a: V4, b: V4, t: R) -> V4 {
         let b = align(a, b);
-        if t == 0.0 { return a; }
-        if t == 1.0 { return b; }
         let s = a + b;
         let p = s.length();
         let m = s * (1.0 / p);
         let lower = t < 0.5;
         let h = if lower { 2.0 * t } else { 2.0 * t - 1.0 };
         let (fu, fh) = sin_ratios(1.0 - h, h, 0.5 * p - 1.0);
-        let r = if lower { a * fu + m * fh } else { m * fu + b * fh };
-        r * (1.0 / r.length())
+        if lower { a * fu + m * fh } else { m * fu + b * fh }
     }
 
     /// Sign-aligned normalized lerp.
