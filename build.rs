@@ -330,15 +330,54 @@ mod gpu {
             .map_err(|e| e.to_string())
     }
 
+    /// MSL with every buffer at a real slot (the description file written
+    /// by `orient shaders` says so): binding k at `[[buffer(k)]]`, the push
+    /// constants after the last binding, naga's buffer-sizes array after
+    /// them. A resource without a slot is an error, not a fake binding.
     fn translate_msl(module: &naga::Module, info: &naga::valid::ModuleInfo) -> Translated {
-        naga::back::msl::write_string(
+        use naga::back::msl;
+        let resources: msl::BindingMap = module
+            .global_variables
+            .iter()
+            .filter_map(|(_, g)| g.binding.clone())
+            .map(|b| {
+                let slot = u8::try_from(b.binding).expect("a binding number below 256");
+                (
+                    b,
+                    msl::BindTarget {
+                        buffer: Some(slot),
+                        ..Default::default()
+                    },
+                )
+            })
+            .collect();
+        // The first slot after the bindings (numbered from 0).
+        let slots = resources.keys().map(|b| b.binding + 1).max().unwrap_or(0);
+        let slots = u8::try_from(slots).expect("fewer than 255 bindings");
+        let per_entry_point_map = module
+            .entry_points
+            .iter()
+            .map(|ep| {
+                (
+                    ep.name.clone(),
+                    msl::EntryPointResources {
+                        resources: resources.clone(),
+                        immediates_buffer: Some(slots),
+                        sizes_buffer: Some(slots + 1),
+                    },
+                )
+            })
+            .collect();
+        msl::write_string(
             module,
             info,
-            &naga::back::msl::Options {
+            &msl::Options {
                 lang_version: (2, 1),
+                per_entry_point_map,
+                fake_missing_bindings: false,
                 ..Default::default()
             },
-            &naga::back::msl::PipelineOptions::default(),
+            &msl::PipelineOptions::default(),
         )
         .map(|(s, _)| s)
         .map_err(|e| e.to_string())

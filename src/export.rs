@@ -14,9 +14,13 @@
 //! options, and the index of the dispatch's first element in the whole job:
 //! 0 when one dispatch covers it, which the keyframe-sampling kernels use
 //! to place each sample in its track), which HLSL receives as a constant
-//! buffer at `b0, space1`;
-//! workgroups of `workgroup_size`, each invocation handling
-//! `elems_per_invocation` elements (8 for every kernel). The packed kernels
+//! buffer at `b0, space1`. MSL takes binding k at `[[buffer(k)]]`, the push
+//! constants in the buffer after the last binding (`msl_buffer`) and
+//! naga's array of the buffers' sizes in the one after that
+//! (`msl_sizes_buffer`). The entry point is `main`, in MSL `main_`
+//! (`entry_point`); workgroups of `workgroup_size`, each invocation
+//! handling `elems_per_invocation` elements (8, the keyframe-sampling
+//! kernels 16). The packed kernels
 //! (`"packed_words": true`) read and write their 3-vector and matrix
 //! bindings as 4-scalar words (4 points in 3 words, 4 matrices in 9) and
 //! their status as 4-word vectors, so each binding's range is rounded up
@@ -34,7 +38,7 @@
 //! assert!(skipped.is_empty());
 //! ```
 
-use crate::kernel::{Elem, Kernel};
+use crate::kernel::{Column, Elem, Kernel};
 
 /// A shader language to export to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,6 +62,15 @@ impl ShaderFormat {
             "msl" | "metal" => Some(ShaderFormat::Msl),
             "hlsl" => Some(ShaderFormat::Hlsl),
             _ => None,
+        }
+    }
+
+    /// The entry point's name in this format's files: `main`, which naga's
+    /// Metal back end renames `main_` (a C++ program's `main` is reserved).
+    pub fn entry_point(self) -> &'static str {
+        match self {
+            ShaderFormat::Msl => "main_",
+            _ => "main",
         }
     }
 
@@ -202,27 +215,38 @@ pub fn description_json(format: ShaderFormat) -> String {
             ));
             let per = r.elems_per_invocation;
             for (t, c) in spec.tables.iter().enumerate() {
+                // Named as the other bindings' elements are; an index
+                // table holds u32 offsets.
+                let (element, scalars) = match c {
+                    Column::Elem(e) => (elem_name(*e), e.width()),
+                    Column::Index => ("u32", 1),
+                };
                 bindings.push(format!(
-                    "{{\"binding\":{},\"role\":\"table\",\"element\":{},\"writable\":false}}",
+                    "{{\"binding\":{},\"role\":\"table\",\"element\":{},\"scalars\":{scalars},\"writable\":false}}",
                     status_binding + 1 + t,
-                    q(&format!("{c:?}"))
+                    q(element)
                 ));
             }
+            // MSL's slots: binding k at buffer(k), then the push
+            // constants, then naga's buffer sizes (build.rs).
+            let slots = status_binding + 1 + spec.tables.len();
             let files: Vec<String> = done
                 .iter()
                 .filter(|s| s.kernel == k)
                 .map(|s| q(&s.file_name(format)))
                 .collect();
             format!(
-                "{{\"name\":{},\"set\":0,\"bindings\":[{}],\"push_constants\":{{\"size\":{},\"fields\":[\"count\",\"bcast\",\"flags\",\"first\"],\"hlsl\":\"b0, space1\"}},\"workgroup_size\":[{},{},{}],\"elems_per_invocation\":{per},\"packed_words\":{},\"subgroups\":{},\"entry_point\":\"main\",\"files\":[{}]}}",
+                "{{\"name\":{},\"set\":0,\"bindings\":[{}],\"push_constants\":{{\"size\":{},\"fields\":[\"count\",\"bcast\",\"flags\",\"first\"],\"hlsl\":\"b0, space1\",\"msl_buffer\":{slots}}},\"msl_sizes_buffer\":{},\"workgroup_size\":[{},{},{}],\"elems_per_invocation\":{per},\"packed_words\":{},\"subgroups\":{},\"entry_point\":{},\"files\":[{}]}}",
                 q(spec.name),
                 bindings.join(","),
                 r.push_constant_size,
+                slots + 1,
                 r.workgroup_size[0],
                 r.workgroup_size[1],
                 r.workgroup_size[2],
                 k.packed(),
                 k.uses_subgroups(),
+                q(format.entry_point()),
                 files.join(",")
             )
         })

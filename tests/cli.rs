@@ -672,6 +672,10 @@ fn info_and_demo() {
         );
     }
     assert_eq!(code(&run(&["demo", "--n", "many"])), 2);
+    // A job too large for memory is exit 4 and says so (no abort).
+    let o = run(&["demo", "--n", "2^62", "--kernels", "rotate"]);
+    assert_eq!(code(&o), 4, "{}", stderr(&o));
+    assert!(stderr(&o).contains("out of memory"), "{}", stderr(&o));
 }
 
 /// `orient bench --json`: one result per op, size and backend, with
@@ -751,6 +755,21 @@ fn bench_json_and_plot() {
         "no temporary left"
     );
     assert_eq!(code(&run(&["bench", "--ops", "nope"])), 2);
+    // A rate over no elements means nothing (and the plot's axis is
+    // logarithmic): refused before any work.
+    let o = run(&["bench", "--ops", "magnitude", "--n", "0,10"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("at least 1"), "{}", stderr(&o));
+    for bad in [&["--reps", "0"][..], &["--plot", "-"]] {
+        let o = run(&[&["bench", "--ops", "magnitude", "--n", "10"][..], bad].concat());
+        assert_eq!(code(&o), 2, "{bad:?}: {}", stderr(&o));
+    }
+    let o = ok(&["bench", "--help"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("--reps") && text.contains("rigid_quat_one"),
+        "{text}"
+    );
     assert_eq!(
         code(&run(&[
             "bench",

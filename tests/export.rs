@@ -76,8 +76,44 @@ fn msl_skips_f64_with_a_reason_and_hlsl_has_all() {
         unique.dedup();
         assert_eq!(unique.len(), semantics.len(), "{name}: {inputs}");
     }
+    // MSL: every binding at buffer(k), the push constants at the slot
+    // after them, no fake bindings, and the entry point kernels.json names.
     let json = description_json(ShaderFormat::Msl);
+    for s in &msl {
+        let orient::export::ShaderCode::Text(text) = s.code else {
+            panic!("MSL is text")
+        };
+        let name = s.file_name(ShaderFormat::Msl);
+        let spec = s.kernel.spec();
+        let slots = spec.inputs.len() + spec.outputs.len() + 1 + spec.tables.len();
+        assert!(!text.contains("fake"), "{name}: fake bindings");
+        let entry = ShaderFormat::Msl.entry_point();
+        assert!(
+            text.contains(&format!("kernel void {entry}(")),
+            "{name}: no entry point {entry}"
+        );
+        for k in 0..=slots {
+            assert!(
+                text.contains(&format!("[[buffer({k})]]")),
+                "{name}: nothing at buffer({k})"
+            );
+        }
+        let desc = format!("\"name\":\"{}\"", spec.name);
+        let rest = &json[json.find(&desc).unwrap()..];
+        let rest = &rest[..rest.find("\"files\"").unwrap()];
+        assert!(
+            rest.contains(&format!(
+                "\"msl_buffer\":{slots}}},\"msl_sizes_buffer\":{}",
+                slots + 1
+            )) && rest.contains("\"entry_point\":\"main_\""),
+            "{name}: {rest:.400}"
+        );
+    }
     assert!(json.contains("\"not_exported\":[{"));
+    // Table bindings are described as the others are.
+    assert!(json.contains("\"role\":\"table\",\"element\":\"quat_xyzw\",\"scalars\":4"));
+    assert!(json.contains("\"role\":\"table\",\"element\":\"u32\",\"scalars\":1"));
+    assert!(!json.contains("Elem("), "{json:.400}");
     // Users of the exported shaders size their dispatch from this.
     for k in Kernel::ALL.iter().chain(Kernel::WITH_TABLES) {
         let name = format!("{{\"name\":\"{}\"", k.spec().name);
@@ -137,4 +173,52 @@ fn cli_writes_every_shader_and_the_description() {
     );
     assert!(run(&["--force"]).status.success());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `-o` that cannot hold the files, and a file name in the way, are exit 2
+/// before anything is written: no shader is left behind.
+#[test]
+fn cli_refuses_before_writing_any_shader() {
+    let base = std::env::temp_dir().join(format!("orient-export-refused-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    std::fs::create_dir_all(&base).unwrap();
+    let run = |dir: &std::path::Path, extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_orient"))
+            .args(["shaders", "--format", "wgsl", "-o"])
+            .arg(dir)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let entries = |dir: &std::path::Path| std::fs::read_dir(dir).unwrap().count();
+    let refused = |o: &std::process::Output, says: &str| {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(says), "expected {says:?} in: {err}");
+    };
+    #[cfg(unix)]
+    {
+        // kernels.json a link to nothing, in a folder otherwise empty.
+        let d1 = base.join("d1");
+        std::fs::create_dir(&d1).unwrap();
+        std::os::unix::fs::symlink(base.join("nothere"), d1.join("kernels.json")).unwrap();
+        refused(&run(&d1, &[]), "symbolic link to nothing");
+        assert_eq!(entries(&d1), 1, "nothing written beside the link");
+        // -o itself a link to nothing.
+        let dl = base.join("dl");
+        std::os::unix::fs::symlink(base.join("nowhere"), &dl).unwrap();
+        refused(&run(&dl, &[]), "symbolic link to nothing");
+    }
+    // kernels.json a folder, even with --force.
+    let d2 = base.join("d2");
+    std::fs::create_dir_all(d2.join("kernels.json")).unwrap();
+    refused(&run(&d2, &["--force"]), "is a directory");
+    assert_eq!(entries(&d2), 1, "nothing written beside the folder");
+    // A folder to make inside a file.
+    std::fs::write(base.join("f"), b"x").unwrap();
+    refused(&run(&base.join("f").join("sub"), &[]), "is not a folder");
+    // stdout.
+    refused(&run(std::path::Path::new("-"), &[]), "not stdout");
+    assert!(!std::path::Path::new("-").exists());
+    let _ = std::fs::remove_dir_all(&base);
 }

@@ -276,8 +276,8 @@ impl<R: Real> Job<R> {
         let outs = spec
             .outputs
             .iter()
-            .map(|e| vec![R::default(); n * e.width()])
-            .collect();
+            .map(|e| super::io::zeroed(n.saturating_mul(e.width()), "the job's outputs"))
+            .collect::<Result<_, _>>()?;
         Ok(Job {
             kernel,
             flags: op.flags.map_or(0, |f| f.0),
@@ -457,8 +457,56 @@ pub fn bytes_per_element<R: Real>(op: Op) -> usize {
     scalars * std::mem::size_of::<R>() + 4
 }
 
+/// `orient bench --help`: the options and every op's name.
+pub fn help() -> String {
+    let names: Vec<String> = Op::all().into_iter().map(Op::name).collect();
+    let mut ops = String::new();
+    let mut line = String::from(" ");
+    for name in names {
+        if line.len() + name.len() > 76 {
+            ops.push_str(&line);
+            ops.push('\n');
+            line = String::from(" ");
+        }
+        line.push(' ');
+        line.push_str(&name);
+    }
+    ops.push_str(&line);
+    format!(
+        "\
+orient bench: this machine's memory ceiling (copy, triad; all threads), then every
+op's throughput per size and backend (gpu-kernel, gpu-e2e, gpu-slice, cpu,
+reference, auto) as medians, with bytes/s and the fraction of the triad ceiling;
+the latency of one call for N = 1 ... 1024, and pipeline and first-dispatch times
+
+usage: orient bench [--ops LIST] [--n LIST] [--dtype f32|f64] [--reps K] [--json]
+                    [--plot FILE.svg] [--quiet]
+  --ops LIST     ops to measure, comma-separated (default: all of them)
+  --n LIST       sizes, comma-separated counts of at least 1 (1000, 1e6, 2^24;
+                 default 1000,100000,1000000,16777216)
+  --dtype        f32 (default) or f64
+  --reps K       timed runs per op, size and backend (default 7)
+  --json         one JSON object on stdout instead of the table
+  --plot FILE    throughput against N per backend, with the ceiling (SVG); it
+                 replaces an earlier plot without --force (it is regenerated)
+  --quiet        no progress lines on stderr
+example: orient bench --ops rotate_one,slerp --n 1e6,2^24 --plot bench.svg
+
+ops:
+{ops}
+"
+    )
+}
+
+/// `--n`'s sizes: counts of at least 1 (a rate over no elements, and the
+/// plot's logarithmic axis at 0, mean nothing).
 fn parse_list(s: &str) -> Result<Vec<usize>, Failure> {
-    s.split(',').map(|x| super::count("--n", x)).collect()
+    s.split(',')
+        .map(|x| match super::count("--n", x)? {
+            0 => Err(Failure::usage("--n: sizes must be at least 1 (got 0)")),
+            n => Ok(n),
+        })
+        .collect()
 }
 
 pub fn run(mut args: Args) -> Result<(), Failure> {
@@ -471,7 +519,11 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
                 all.iter()
                     .copied()
                     .find(|op| op.name() == name.trim())
-                    .ok_or_else(|| Failure::usage(format!("--ops: no op named {name:?}")))
+                    .ok_or_else(|| {
+                        Failure::usage(format!(
+                            "--ops: no op named {name:?} (`orient bench --help` lists them)"
+                        ))
+                    })
             })
             .collect::<Result<_, _>>()?,
     };
@@ -483,6 +535,11 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     // The plot replaces an earlier one (it is regenerated, not data);
     // checked now, written at the end through a temporary file.
     let plot = match args.value("--plot")? {
+        Some(p) if p == "-" || p == "/dev/stdout" => {
+            return Err(Failure::usage(
+                "--plot -: stdout holds the table (or the JSON); name a file for the plot",
+            ))
+        }
         Some(p) => Some(super::io::Output::check(&p, &[], true)?),
         None => None,
     };
@@ -498,9 +555,14 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     };
     let reps = match args.value("--reps")? {
         None => 7,
-        Some(r) => r
-            .parse()
-            .map_err(|_| Failure::usage("--reps expects a count"))?,
+        Some(r) => match r.parse::<usize>() {
+            Ok(r) if r >= 1 => r,
+            _ => {
+                return Err(Failure::usage(format!(
+                    "--reps expects a count of at least 1, got {r:?}"
+                )))
+            }
+        },
     };
     args.finish()?;
     if f64 {
@@ -529,7 +591,8 @@ fn bench<R: Real>(
     let cpu = Engine::new(Backend::Cpu)?;
     let t = Instant::now();
     let gpu = Engine::new(Backend::Gpu);
-    let engine_create = t.elapsed();
+    // None without a GPU: nothing was created to time.
+    let engine_create = gpu.is_ok().then(|| t.elapsed());
     let auto = Engine::new(Backend::Auto)?;
     let gpu = match gpu {
         Ok(g) => Some(g),
@@ -684,7 +747,8 @@ struct Report<'a> {
     ceil: &'a Ceiling,
     points: &'a [Point],
     latency: &'a [Latency<'a>],
-    engine_create: Duration,
+    /// The GPU engine's creation time (None without a GPU).
+    engine_create: Option<Duration>,
     compile: &'a [Compile<'a>],
     dtype: &'a str,
 }
@@ -735,7 +799,7 @@ fn print_table(r: &Report<'_>) {
     for (n, b, t) in latency {
         println!("  n={n:<5} {b:<10} {:>9.1} µs", t.as_secs_f64() * 1e6);
     }
-    if !compile.is_empty() {
+    if let (false, Some(engine_create)) = (compile.is_empty(), engine_create) {
         println!(
             "GPU engine creation: {:.1} ms",
             engine_create.as_secs_f64() * 1e3
@@ -857,7 +921,7 @@ fn print_json(r: &Report<'_>) {
         ceil.threads,
         results.join(","),
         lat.join(","),
-        json::number(engine_create.as_secs_f64()),
+        engine_create.map_or("null".to_string(), |d| json::number(d.as_secs_f64())),
         comp.join(",")
     );
 }

@@ -17,7 +17,7 @@ pub fn inputs<R: Real>(
     rng: &mut Rng,
     reference: &Engine,
 ) -> Result<Vec<R>, Failure> {
-    let mut v = Vec::with_capacity(n * elem.width());
+    let mut v = super::io::reserved(n.saturating_mul(elem.width()), "the inputs")?;
     match elem {
         Elem::Real | Elem::Vec3 => {
             for _ in 0..n * elem.width() {
@@ -64,12 +64,14 @@ fn row<R: Real>(
         .map(|&e| inputs::<R>(e, n, &mut rng, reference))
         .collect::<Result<_, _>>()?;
     let in_refs: Vec<&[R]> = ins.iter().map(|v| v.as_slice()).collect();
-    let mut gpu_out: Vec<Vec<R>> = spec
-        .outputs
-        .iter()
-        .map(|e| vec![R::default(); n * e.width()])
-        .collect();
-    let mut ref_out = gpu_out.clone();
+    let outputs = || -> Result<Vec<Vec<R>>, Failure> {
+        spec.outputs
+            .iter()
+            .map(|e| super::io::zeroed(n.saturating_mul(e.width()), "the outputs"))
+            .collect()
+    };
+    let mut gpu_out = outputs()?;
+    let mut ref_out = outputs()?;
     // Warm up: the first dispatch compiles the kernel (lavapipe JIT).
     {
         let mut outs: Vec<&mut [R]> = gpu_out.iter_mut().map(|v| v.as_mut_slice()).collect();

@@ -989,6 +989,15 @@ pub fn write_failure(name: &str, e: std::io::Error) -> Failure {
 /// `len` default values for a buffer the job holds whole, or the
 /// out-of-memory failure (exit 4) naming `what` when they do not fit.
 pub fn zeroed<T: Clone + Default>(len: usize, what: &str) -> Result<Vec<T>, Failure> {
+    let mut v = reserved(len, what)?;
+    v.resize(len, T::default());
+    Ok(v)
+}
+
+/// An empty vector with room for `len` elements, or the out-of-memory
+/// failure (exit 4) naming `what` where they do not fit (a length that
+/// saturated at `usize::MAX` never does).
+pub fn reserved<T>(len: usize, what: &str) -> Result<Vec<T>, Failure> {
     let mut v = Vec::new();
     v.try_reserve_exact(len).map_err(|_| {
         Failure::runtime(format!(
@@ -996,7 +1005,6 @@ pub fn zeroed<T: Clone + Default>(len: usize, what: &str) -> Result<Vec<T>, Fail
             len.saturating_mul(std::mem::size_of::<T>())
         ))
     })?;
-    v.resize(len, T::default());
     Ok(v)
 }
 

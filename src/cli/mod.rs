@@ -352,7 +352,8 @@ pub fn main(argv: Vec<String>) -> i32 {
         "convert" => help(ops::CONVERT_HELP, &args),
         #[cfg(feature = "gpu")]
         "shaders" => args.wants_help().then(|| shaders::HELP.to_string()),
-        "info" | "demo" | "bench" => args.wants_help().then(|| USAGE.to_string()),
+        "bench" => args.wants_help().then(bench::help),
+        "info" | "demo" => args.wants_help().then(|| USAGE.to_string()),
         "interpolate" | "power" | "sample" if args.wants_help() => interp::help(&cmd),
         "magnitude" => help(ops::MAGNITUDE_HELP, &args),
         "distance" => help(ops::DISTANCE_HELP, &args),

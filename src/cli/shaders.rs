@@ -28,31 +28,25 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
     let quiet = args.flag("--quiet");
     args.finish()?;
     let dir = std::path::PathBuf::from(dir);
-    if dir.exists() && !dir.is_dir() {
-        return Err(Failure::usage(format!(
-            "-o {}: not a folder (shaders writes one file per kernel into a folder)",
-            dir.display()
-        )));
-    }
+    check_folder(&dir)?;
     let (shaders, skipped) = export(format);
     let mut files: Vec<(String, Vec<u8>)> = shaders
         .iter()
         .map(|s| (s.file_name(format), s.bytes()))
         .collect();
     files.push(("kernels.json".into(), description_json(format).into_bytes()));
-    if !force {
-        if let Some((name, _)) = files.iter().find(|(n, _)| dir.join(n).exists()) {
-            return Err(Failure::usage(format!(
-                "{} exists; pass --force to replace it",
-                dir.join(name).display()
-            )));
-        }
+    if !dir.is_dir() {
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| Failure::runtime(format!("cannot create {}: {e}", dir.display())))?;
     }
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| Failure::runtime(format!("cannot create {}: {e}", dir.display())))?;
-    for (name, bytes) in &files {
-        let target = dir.join(name);
-        super::io::Output::check(&target.to_string_lossy(), &[], true)?.write_bytes(bytes)?;
+    // Every file is checked before any is written: a name in the way fails
+    // the command with nothing written (a folder just made holds none).
+    let outputs = files
+        .iter()
+        .map(|(name, _)| super::io::Output::check(&dir.join(name).to_string_lossy(), &[], force))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (output, (_, bytes)) in outputs.iter().zip(&files) {
+        output.write_bytes(bytes)?;
     }
     if !quiet {
         eprintln!(
@@ -70,4 +64,41 @@ pub fn run(mut args: Args) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// Refuses (exit 2, before any work) an `-o` that cannot be the folder of
+/// the files: stdout, an existing non-folder, a symbolic link to nothing,
+/// and a folder to make inside a file.
+fn check_folder(dir: &std::path::Path) -> Result<(), Failure> {
+    let shown = dir.display();
+    if dir.as_os_str() == "-" {
+        return Err(Failure::usage(
+            "-o -: shaders writes a folder of files, not stdout; name a folder",
+        ));
+    }
+    if std::fs::symlink_metadata(dir).is_ok() {
+        return match std::fs::metadata(dir) {
+            Err(_) => Err(Failure::usage(format!(
+                "-o {shown} is a symbolic link to nothing; remove it, or name a folder"
+            ))),
+            Ok(m) if !m.is_dir() => Err(Failure::usage(format!(
+                "-o {shown}: not a folder (shaders writes one file per kernel into a folder)"
+            ))),
+            Ok(_) => Ok(()),
+        };
+    }
+    // A folder to make: the nearest part of its path that exists must be
+    // a folder.
+    match dir
+        .ancestors()
+        .skip(1)
+        .filter(|a| !a.as_os_str().is_empty())
+        .find(|a| std::fs::symlink_metadata(a).is_ok())
+    {
+        Some(a) if !a.is_dir() => Err(Failure::usage(format!(
+            "-o {shown}: {} is not a folder",
+            a.display()
+        ))),
+        _ => Ok(()),
+    }
 }
