@@ -339,7 +339,7 @@ mod gpu {
         let resources: msl::BindingMap = module
             .global_variables
             .iter()
-            .filter_map(|(_, g)| g.binding.clone())
+            .filter_map(|(_, g)| g.binding)
             .map(|b| {
                 let slot = u8::try_from(b.binding).expect("a binding number below 256");
                 (
