@@ -19,7 +19,11 @@
 //! lines went wrong by 30x, from being extrapolated across the sizes
 //! people run. This costs 0.3 to 1.2 s per kernel (and option word) on
 //! lavapipe, once, and about as much again when the crossover needs its
-//! check. The sampling kernels are measured on tracks of 32
+//! check; a size stops repeating after two timed rounds once it has taken
+//! 150 ms, so a slow kernel (squad sampling on the CPU) costs about as much.
+//! A measurement whose runs fail (an allocation over a budget) is not
+//! cached: `Auto` uses the CPU for that kernel in that engine and says so
+//! in [`Engine::notice`](crate::Engine::notice). The sampling kernels are measured on tracks of 32
 //! evenly spaced keys with 1600 samples each at random times (their cost
 //! depends on the tables; this is `orient bench`'s shape).
 //!
@@ -30,11 +34,17 @@
 //! one per point) and precision, keyed by the orient version, a hash of
 //! the shaders and CPU loops it was built from (so a changed build
 //! recalibrates) and the device-selecting environment (`ORIENT_DEVICE`,
-//! `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`).
-//! Delete the file to recalibrate.
+//! `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`). A relative `XDG_CACHE_HOME`
+//! is ignored. Only a regular file of at most 1 MiB is read, and a line
+//! that is not valid UTF-8 or not of the form `KEY NAME f32|f64 COUNT` is
+//! dropped, not the whole file. A new entry is written into the file as
+//! it is then (entries other processes added meanwhile are kept) through
+//! a new temporary file renamed over it; where the cache cannot be
+//! written, [`Engine::notice`](crate::Engine::notice) says so (every
+//! process then measures again). Delete the file to recalibrate.
 
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -54,6 +64,10 @@ const METHOD: &str = "three-sizes-interleaved-checked";
 /// The job sizes the calibration measures.
 const SIZES: [usize; 3] = [1 << 16, 1 << 18, 1 << 20];
 
+/// The time after which one size's measurement stops repeating (after at
+/// least two timed rounds), so that a slow kernel's first run stays bounded.
+const SIZE_BUDGET: Duration = Duration::from_millis(150);
+
 /// The size a crossover beyond [`SIZES`] is checked at.
 const CHECK_SIZE: usize = 1 << 22;
 
@@ -64,6 +78,9 @@ pub(crate) struct Calibration {
     key: String,
 }
 
+/// The cache folder: `$ORIENT_CACHE_DIR` as given, else an absolute
+/// `$XDG_CACHE_HOME` (a relative one is ignored, as the XDG specification
+/// says), else `$HOME/.cache`, with `orient` appended to either.
 fn cache_dir() -> Option<PathBuf> {
     let env = |k: &str| {
         std::env::var_os(k)
@@ -71,8 +88,83 @@ fn cache_dir() -> Option<PathBuf> {
             .map(PathBuf::from)
     };
     env("ORIENT_CACHE_DIR")
-        .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("orient")))
+        .or_else(|| {
+            env("XDG_CACHE_HOME")
+                .filter(|d| d.is_absolute())
+                .map(|d| d.join("orient"))
+        })
         .or_else(|| env("HOME").map(|h| h.join(".cache").join("orient")))
+}
+
+/// The most the cache file is read (it holds a few hundred bytes a
+/// build); a larger file is treated as empty.
+const MAX_CACHE_BYTES: u64 = 1 << 20;
+
+/// The cache file's well-formed lines (`KEY NAME f32|f64 COUNT`): only a
+/// regular file of at most [`MAX_CACHE_BYTES`] is read (not a pipe, which
+/// would block, nor a device), and a line that is not valid UTF-8 or not
+/// of that form is skipped, not the whole file.
+fn cache_lines(path: &Path) -> Vec<(String, String, bool, u64)> {
+    use std::io::Read;
+    let regular = std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() <= MAX_CACHE_BYTES);
+    let mut bytes = Vec::new();
+    let read = regular
+        && std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_CACHE_BYTES).read_to_end(&mut bytes))
+            .is_ok();
+    if !read {
+        return Vec::new();
+    }
+    bytes
+        .split(|&b| b == b'\n')
+        .filter_map(|line| {
+            let line = std::str::from_utf8(line).ok()?;
+            let f: Vec<&str> = line.split_whitespace().collect();
+            let [key, name, prec, n] = f[..] else {
+                return None;
+            };
+            let f64 = match prec {
+                "f32" => false,
+                "f64" => true,
+                _ => return None,
+            };
+            Some((key.to_string(), name.to_string(), f64, n.parse().ok()?))
+        })
+        .collect()
+}
+
+/// Writes `text` to a new temporary file beside `path` (created new, so
+/// no link planted at its name is followed; a taken name is skipped) and
+/// renames it over `path`.
+fn replace_file(path: &Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let mut last = None;
+    for _ in 0..64 {
+        let k = NEXT.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".{FILE}.{}-{k}.tmp", std::process::id()));
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp);
+        match file {
+            Ok(mut f) => {
+                let written = f
+                    .write_all(text.as_bytes())
+                    .and_then(|()| std::fs::rename(&tmp, path));
+                if written.is_err() {
+                    let _ = std::fs::remove_file(&tmp);
+                }
+                return written;
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| std::io::Error::other("no free temporary name")))
 }
 
 /// FNV-1a: a stable hash for the cache key.
@@ -100,16 +192,9 @@ impl Calibration {
         );
         let path = cache_dir().map(|d| d.join(FILE));
         let mut map = HashMap::new();
-        if let Some(text) = path.as_ref().and_then(|p| std::fs::read_to_string(p).ok()) {
-            for line in text.lines() {
-                let f: Vec<&str> = line.split_whitespace().collect();
-                if let [k, name, prec, n] = f[..] {
-                    if k == key {
-                        if let Ok(n) = n.parse::<u64>() {
-                            map.insert((name.to_string(), prec == "f64"), n);
-                        }
-                    }
-                }
+        for (k, name, f64, n) in path.as_deref().map(cache_lines).unwrap_or_default() {
+            if k == key {
+                map.insert((name, f64), n);
             }
         }
         Calibration {
@@ -133,35 +218,57 @@ impl Calibration {
             .copied()
     }
 
-    /// Remembers a crossover and rewrites the cache file (atomically; a
-    /// cache that cannot be written only costs a re-measurement later).
-    pub(crate) fn store(&self, kernel: Kernel, flags: u32, broadcast: &[bool], f64: bool, n: u64) {
-        let Ok(mut map) = self.map.lock() else { return };
-        map.insert((entry_name(kernel, flags, broadcast), f64), n);
-        let Some(path) = &self.path else { return };
-        let mut lines: Vec<String> = std::fs::read_to_string(path)
-            .unwrap_or_default()
-            .lines()
-            .filter(|l| !l.starts_with(&self.key))
-            .map(str::to_string)
+    /// Remembers a crossover for this engine only (a measurement that
+    /// failed is not written to the cache).
+    pub(crate) fn remember(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        broadcast: &[bool],
+        f64: bool,
+        n: u64,
+    ) {
+        if let Ok(mut map) = self.map.lock() {
+            map.insert((entry_name(kernel, flags, broadcast), f64), n);
+        }
+    }
+
+    /// Remembers a crossover and writes it to the cache file: the file as
+    /// it is now (another process may have added entries since this one
+    /// read it) with this entry replaced, through a new temporary file
+    /// renamed over it. Where the cache cannot be written, the reason
+    /// (the crossover is still remembered; other processes measure again).
+    pub(crate) fn store(
+        &self,
+        kernel: Kernel,
+        flags: u32,
+        broadcast: &[bool],
+        f64: bool,
+        n: u64,
+    ) -> Result<(), String> {
+        self.remember(kernel, flags, broadcast, f64, n);
+        let Some(path) = &self.path else {
+            return Err(
+                "no calibration cache (none of ORIENT_CACHE_DIR, XDG_CACHE_HOME, HOME is set); Auto measures again in every process"
+                    .into(),
+            );
+        };
+        let name = entry_name(kernel, flags, broadcast);
+        let prec = |f64: bool| if f64 { "f64" } else { "f32" };
+        let mut lines: Vec<String> = cache_lines(path)
+            .into_iter()
+            .filter(|(k, nm, is64, _)| !(*k == self.key && *nm == name && *is64 == f64))
+            .map(|(k, nm, is64, c)| format!("{k} {nm} {} {c}", prec(is64)))
             .collect();
-        for ((name, is64), n) in map.iter() {
-            lines.push(format!(
-                "{} {name} {} {n}",
-                self.key,
-                if *is64 { "f64" } else { "f32" }
-            ));
-        }
+        lines.push(format!("{} {name} {} {n}", self.key, prec(f64)));
         lines.sort();
-        let Some(dir) = path.parent() else { return };
-        if std::fs::create_dir_all(dir).is_err() {
-            return;
-        }
-        let tmp = dir.join(format!(".{FILE}.{}.tmp", std::process::id()));
-        if std::fs::write(&tmp, lines.join("\n") + "\n").is_ok() {
-            let _ = std::fs::rename(&tmp, path);
-        }
-        let _ = std::fs::remove_file(&tmp);
+        lines.dedup();
+        replace_file(path, &(lines.join("\n") + "\n")).map_err(|e| {
+            format!(
+                "the calibration cache {} cannot be written ({e}); Auto measures again in every process",
+                path.display()
+            )
+        })
     }
 }
 
@@ -255,7 +362,13 @@ fn times_at<R: Real>(
         .map(|e| vec![R::default(); n * e.width()])
         .collect();
     let mut best = [Duration::MAX; 2];
+    let started = Instant::now();
     for rep in 0..6 {
+        // A slow kernel (squad on the CPU) stops after two timed rounds
+        // once this size has taken its share of the time.
+        if rep > 2 && started.elapsed() > SIZE_BUDGET {
+            break;
+        }
         for (b, backend) in [Backend::Cpu, Backend::Gpu].into_iter().enumerate() {
             let mut o: Vec<&mut [R]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
             let t = Instant::now();
@@ -282,13 +395,14 @@ fn times_at<R: Real>(
 
 /// Measures the element count from which the GPU is faster (u64::MAX:
 /// never), with the inputs `broadcast` marks as one shared element. See
-/// the module documentation.
+/// the module documentation. None when a run failed (an allocation over
+/// a budget, say): that says nothing about which backend is faster.
 pub(crate) fn measure<R: Real>(
     engine: &Engine,
     kernel: Kernel,
     flags: u32,
     broadcast: &[bool],
-) -> u64 {
+) -> Option<u64> {
     let spec = kernel.spec();
     let at = |n: usize| -> Option<(f64, f64)> {
         // A sampling kernel's one input is its tracks' sample times.
@@ -309,21 +423,19 @@ pub(crate) fn measure<R: Real>(
     };
     let (mut sizes, mut cpu, mut gpu) = (SIZES.to_vec(), Vec::new(), Vec::new());
     for &n in &SIZES {
-        let Some((c, g)) = at(n) else { return u64::MAX };
+        let (c, g) = at(n)?;
         cpu.push(c);
         gpu.push(g);
     }
     let cross = crossover(&sizes, &cpu, &gpu);
     if cross == u64::MAX || cross <= SIZES[SIZES.len() - 1] as u64 {
-        return cross;
+        return Some(cross);
     }
-    let Some((c, g)) = at(CHECK_SIZE) else {
-        return u64::MAX;
-    };
+    let (c, g) = at(CHECK_SIZE)?;
     sizes.push(CHECK_SIZE);
     cpu.push(c);
     gpu.push(g);
-    crossover(&sizes, &cpu, &gpu)
+    Some(crossover(&sizes, &cpu, &gpu))
 }
 
 /// The crossover from times measured at `sizes` (increasing) on the CPU
@@ -422,5 +534,98 @@ mod tests {
         let gpu4 = [&gpu[..], &[at(5e-3, 2e-9)]].concat();
         let n = crossover(&sizes, &cpu4, &gpu4);
         assert!((SIZES[2] as u64..=CHECK_SIZE as u64).contains(&n), "{n}");
+    }
+
+    /// A scratch folder of this test.
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("orient-cal-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn calibration(path: PathBuf) -> Calibration {
+        Calibration {
+            map: Mutex::new(HashMap::new()),
+            path: Some(path),
+            key: "k1".into(),
+        }
+    }
+
+    #[test]
+    fn a_bad_line_is_dropped_not_the_file() {
+        let d = scratch("lines");
+        let p = d.join(FILE);
+        std::fs::write(
+            &p,
+            b"k1 rotate f32 100\n\xff\xfe junk\nk1 compose f16 0\nk1 slerp f64 -5\nk1 a b c d\nk2 rotate f64 7\n",
+        )
+        .unwrap();
+        let lines = cache_lines(&p);
+        assert_eq!(
+            lines,
+            vec![
+                ("k1".into(), "rotate".into(), false, 100),
+                ("k2".into(), "rotate".into(), true, 7)
+            ]
+        );
+        // Storing keeps the good lines and drops the bad ones.
+        let c = calibration(p.clone());
+        c.store(Kernel::Compose, 0, &[false, false], false, 5)
+            .unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(
+            text,
+            "k1 compose f32 5\nk1 rotate f32 100\nk2 rotate f64 7\n"
+        );
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// Another process's entry, written after this one read the cache,
+    /// survives this one's store.
+    #[test]
+    fn a_store_keeps_what_others_wrote_meanwhile() {
+        let d = scratch("merge");
+        let p = d.join(FILE);
+        let c = calibration(p.clone());
+        std::fs::write(&p, "k1 rotate f64 9\n").unwrap();
+        c.store(Kernel::Rotate, 0, &[false, false], false, 3)
+            .unwrap();
+        c.store(Kernel::Rotate, 0, &[false, false], false, 4)
+            .unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(text, "k1 rotate f32 4\nk1 rotate f64 9\n");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// A pipe or a device at the cache's name is not read (a pipe would
+    /// block), and links planted at temporary names are not followed.
+    #[cfg(unix)]
+    #[test]
+    fn only_a_regular_file_is_read_and_temporaries_are_new() {
+        let d = scratch("special");
+        let fifo = d.join("fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            assert!(cache_lines(&fifo).is_empty());
+        }
+        let zero = d.join("zero");
+        std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+        assert!(cache_lines(&zero).is_empty());
+        let victim = d.join("victim");
+        std::fs::write(&victim, "precious").unwrap();
+        for k in 0..8 {
+            let tmp = d.join(format!(".{FILE}.{}-{k}.tmp", std::process::id()));
+            std::os::unix::fs::symlink(&victim, tmp).unwrap();
+        }
+        let p = d.join(FILE);
+        replace_file(&p, "k1 rotate f32 1\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "k1 rotate f32 1\n");
+        assert!(!std::fs::symlink_metadata(&p)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        let _ = std::fs::remove_dir_all(&d);
     }
 }

@@ -384,7 +384,9 @@ impl Engine {
 
     /// Why `Auto` could not use the GPU, if it tried and failed (no
     /// device, or a job whose tables the GPU's bindings could not hold,
-    /// which the CPU then ran): the first such reason.
+    /// which the CPU then ran), or could not cache or finish its
+    /// calibration (see [`calibrate`](crate::calibrate)): the first such
+    /// reason.
     pub fn notice(&self) -> Option<&str> {
         self.notice.get().map(String::as_str)
     }
@@ -690,9 +692,32 @@ impl Engine {
                     match calibration.threshold(kernel, flags, broadcast, R::IS_F64) {
                         Some(t) => t,
                         None => {
-                            let t = crate::calibrate::measure::<R>(self, kernel, flags, broadcast);
-                            calibration.store(kernel, flags, broadcast, R::IS_F64, t);
-                            t
+                            match crate::calibrate::measure::<R>(self, kernel, flags, broadcast) {
+                                Some(t) => {
+                                    if let Err(why) =
+                                        calibration.store(kernel, flags, broadcast, R::IS_F64, t)
+                                    {
+                                        let _ = self.notice.set(why);
+                                    }
+                                    t
+                                }
+                                None => {
+                                    // Not cached: a run that failed while
+                                    // measuring says nothing of the speeds.
+                                    let _ = self.notice.set(format!(
+                                    "the calibration of {} failed; Auto uses the CPU for it in this process",
+                                    kernel.spec().name
+                                ));
+                                    calibration.remember(
+                                        kernel,
+                                        flags,
+                                        broadcast,
+                                        R::IS_F64,
+                                        u64::MAX,
+                                    );
+                                    u64::MAX
+                                }
+                            }
                         }
                     }
                 }
