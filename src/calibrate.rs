@@ -33,8 +33,10 @@
 //! set of broadcast inputs (rotating by one quaternion costs less than by
 //! one per point) and precision, keyed by the orient version, a hash of
 //! the shaders and CPU loops it was built from (so a changed build
-//! recalibrates) and the device-selecting environment (`ORIENT_DEVICE`,
-//! `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`). A relative `XDG_CACHE_HOME`
+//! recalibrates), the device-selecting environment (`ORIENT_DEVICE`,
+//! `VK_DRIVER_FILES`, `VK_ICD_FILENAMES`) and the engine's settings that
+//! change its speed (`EngineConfig::device`, `descriptor_bindings`,
+//! `claim_work`, and their variables). A relative `XDG_CACHE_HOME`
 //! is ignored. Only a regular file of at most 1 MiB is read, and a line
 //! that is not valid UTF-8 or not of the form `KEY NAME f32|f64 COUNT` is
 //! dropped, not the whole file. A new entry is written into the file as
@@ -176,18 +178,23 @@ fn fnv(s: &str) -> u64 {
 
 impl Calibration {
     /// Reads the cache (a missing or unreadable file is an empty cache).
-    pub(crate) fn load() -> Calibration {
+    /// `settings` are the engine's settings that change its speed (the
+    /// device chosen, how buffers are bound and work is shared), part of
+    /// the key beside the environment that does.
+    pub(crate) fn load(settings: &str) -> Calibration {
         let var = |k: &str| std::env::var(k).unwrap_or_default();
         let key = format!(
             "{:016x}",
             fnv(&format!(
-                "{}|{}|{}|{}|{}|{}",
+                "{}|{}|{}|{}|{}|{}|{}|{}|{settings}",
                 METHOD,
                 env!("CARGO_PKG_VERSION"),
                 env!("ORIENT_CODE_HASH"),
                 var("ORIENT_DEVICE"),
                 var("VK_DRIVER_FILES"),
-                var("VK_ICD_FILENAMES")
+                var("VK_ICD_FILENAMES"),
+                var("ORIENT_DESCRIPTOR_BINDINGS"),
+                var("ORIENT_CLAIM_WORK")
             ))
         );
         let path = cache_dir().map(|d| d.join(FILE));

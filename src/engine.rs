@@ -679,9 +679,13 @@ impl Engine {
             if n < crate::calibrate::MIN_GPU_N {
                 return Backend::Cpu;
             }
-            let calibration = self
-                .calibration
-                .get_or_init(crate::calibrate::Calibration::load);
+            let calibration = self.calibration.get_or_init(|| {
+                let c = &self.config;
+                crate::calibrate::Calibration::load(&format!(
+                    "{:?}|{}|{:?}",
+                    c.device, c.descriptor_bindings, c.claim_work
+                ))
+            });
             let threshold = match calibration.threshold(kernel, flags, broadcast, R::IS_F64) {
                 Some(t) => t,
                 None => {

@@ -175,11 +175,28 @@ fn auto_runs_on_the_cpu_what_the_gpu_cannot_hold() {
         )
         .unwrap()
     };
-    // The first engine calibrates sampling and caches its crossover; the
-    // cache is then edited to send jobs from 4096 samples on to the GPU,
-    // where this job's 1600-byte key table cannot fit a 1024-byte binding.
+    // A limited engine's calibration of sampling fails (its tables do not
+    // fit): the CPU runs the job, nothing is cached, and the notice says so.
+    let engine = limited();
     let mut got = vec![[0.0f32; 4]; n];
-    limited()
+    engine
+        .sample(&tracks, method, &at, &[0, n], &mut got)
+        .unwrap()
+        .check()
+        .unwrap();
+    assert_eq!(got, want);
+    let notice = engine.notice().expect("a notice");
+    assert!(notice.contains("calibration of sample failed"), "{notice}");
+    let cached = std::fs::read_to_string(dir.join("calibration-v2.txt")).unwrap_or_default();
+    assert!(!cached.contains(" sample:"), "{cached}");
+    // A first engine (without the limit: a limited one's calibration
+    // fails, and a failed one is not cached) calibrates sampling and
+    // caches its crossover; the cache is then edited to send jobs from
+    // 4096 samples on to the GPU, where this job's 1600-byte key table
+    // cannot fit a 1024-byte binding.
+    let mut got = vec![[0.0f32; 4]; n];
+    Engine::new(Backend::Auto)
+        .unwrap()
         .sample(&tracks, method, &at, &[0, n], &mut got)
         .unwrap()
         .check()
