@@ -672,6 +672,15 @@ fn info_and_demo() {
         );
     }
     assert_eq!(code(&run(&["demo", "--n", "many"])), 2);
+    // Each has its own help page.
+    for (cmd, says) in [("demo", "--kernels"), ("info", "\"chosen\"")] {
+        let o = ok(&[cmd, "--help"]);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.starts_with(&format!("orient {cmd}:")) && text.contains(says),
+            "{text}"
+        );
+    }
     // A job too large for memory is exit 4 and says so (no abort).
     let o = run(&["demo", "--n", "2^62", "--kernels", "rotate"]);
     assert_eq!(code(&o), 4, "{}", stderr(&o));

@@ -121,6 +121,26 @@ fn row<R: Real>(
     Ok(())
 }
 
+/// `orient demo --help`, with every kernel's name.
+pub fn help() -> String {
+    let names: Vec<&str> = Kernel::ALL.iter().map(|k| k.spec().name).collect();
+    format!(
+        "\
+orient demo: every kernel (or those named) on the GPU (the CPU backend where
+there is none) and on the glam reference, on N seeded random elements: the
+largest difference and the throughputs (medians of 3 after a warm-up)
+
+usage: orient demo [--n N] [--kernels K,...]
+  --n N          elements per kernel (default 4194304; 1000, 1e6, 2^22)
+  --kernels K    kernel names, comma-separated (default: every kernel)
+example: orient demo --n 1e6 --kernels rotate,interpolate
+
+kernels: {}
+",
+        names.join(", ")
+    )
+}
+
 pub fn run(mut args: Args) -> Result<(), Failure> {
     let n = match args.value("--n")? {
         None => 4_194_304,

@@ -29,6 +29,16 @@ fn device_json(d: &DeviceInfo) -> String {
     )
 }
 
+pub const HELP: &str = "\
+orient info: the Vulkan devices, their limits and features, and the one a GPU
+engine chooses (ORIENT_DEVICE: an index in this list or a name substring)
+
+usage: orient info [--json]
+  --json         one JSON object: {\"version\", \"devices\":[...], \"chosen\": the
+                 chosen device's index or null, \"error\": why none, or null}
+example: orient info
+";
+
 pub fn run(mut args: Args) -> Result<(), Failure> {
     let as_json = args.flag("--json");
     args.finish()?;

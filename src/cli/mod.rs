@@ -353,7 +353,8 @@ pub fn main(argv: Vec<String>) -> i32 {
         #[cfg(feature = "gpu")]
         "shaders" => args.wants_help().then(|| shaders::HELP.to_string()),
         "bench" => args.wants_help().then(bench::help),
-        "info" | "demo" => args.wants_help().then(|| USAGE.to_string()),
+        "info" => args.wants_help().then(|| info::HELP.to_string()),
+        "demo" => args.wants_help().then(demo::help),
         "interpolate" | "power" | "sample" if args.wants_help() => interp::help(&cmd),
         "magnitude" => help(ops::MAGNITUDE_HELP, &args),
         "distance" => help(ops::DISTANCE_HELP, &args),
