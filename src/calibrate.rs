@@ -225,16 +225,34 @@ impl Calibration {
             .copied()
     }
 
-    /// Remembers a crossover for this engine only (a measurement that
-    /// failed is not written to the cache).
-    pub(crate) fn remember(
+    /// Measures `kernel`'s crossover on `engine` (see [`measure`]),
+    /// remembers it and caches it; with it, what `Auto`'s notice should
+    /// say: that the cache cannot be written, or that the measurement
+    /// failed (then the CPU is used for it in this engine, and nothing is
+    /// cached: a failed run says nothing of the speeds).
+    pub(crate) fn measure_and_store<R: Real>(
         &self,
+        engine: &Engine,
         kernel: Kernel,
         flags: u32,
         broadcast: &[bool],
-        f64: bool,
-        n: u64,
-    ) {
+    ) -> (u64, Option<String>) {
+        match measure::<R>(engine, kernel, flags, broadcast) {
+            Some(t) => (t, self.store(kernel, flags, broadcast, R::IS_F64, t).err()),
+            None => {
+                self.remember(kernel, flags, broadcast, R::IS_F64, u64::MAX);
+                let why = format!(
+                    "the calibration of {} failed; Auto uses the CPU for it in this process",
+                    kernel.spec().name
+                );
+                (u64::MAX, Some(why))
+            }
+        }
+    }
+
+    /// Remembers a crossover for this engine only (a measurement that
+    /// failed is not written to the cache).
+    fn remember(&self, kernel: Kernel, flags: u32, broadcast: &[bool], f64: bool, n: u64) {
         if let Ok(mut map) = self.map.lock() {
             map.insert((entry_name(kernel, flags, broadcast), f64), n);
         }
@@ -245,7 +263,7 @@ impl Calibration {
     /// read it) with this entry replaced, through a new temporary file
     /// renamed over it. Where the cache cannot be written, the reason
     /// (the crossover is still remembered; other processes measure again).
-    pub(crate) fn store(
+    fn store(
         &self,
         kernel: Kernel,
         flags: u32,
@@ -404,7 +422,7 @@ fn times_at<R: Real>(
 /// never), with the inputs `broadcast` marks as one shared element. See
 /// the module documentation. None when a run failed (an allocation over
 /// a budget, say): that says nothing about which backend is faster.
-pub(crate) fn measure<R: Real>(
+fn measure<R: Real>(
     engine: &Engine,
     kernel: Kernel,
     flags: u32,

@@ -696,32 +696,12 @@ impl Engine {
                     match calibration.threshold(kernel, flags, broadcast, R::IS_F64) {
                         Some(t) => t,
                         None => {
-                            match crate::calibrate::measure::<R>(self, kernel, flags, broadcast) {
-                                Some(t) => {
-                                    if let Err(why) =
-                                        calibration.store(kernel, flags, broadcast, R::IS_F64, t)
-                                    {
-                                        let _ = self.notice.set(why);
-                                    }
-                                    t
-                                }
-                                None => {
-                                    // Not cached: a run that failed while
-                                    // measuring says nothing of the speeds.
-                                    let _ = self.notice.set(format!(
-                                    "the calibration of {} failed; Auto uses the CPU for it in this process",
-                                    kernel.spec().name
-                                ));
-                                    calibration.remember(
-                                        kernel,
-                                        flags,
-                                        broadcast,
-                                        R::IS_F64,
-                                        u64::MAX,
-                                    );
-                                    u64::MAX
-                                }
+                            let (t, why) =
+                                calibration.measure_and_store::<R>(self, kernel, flags, broadcast);
+                            if let Some(why) = why {
+                                let _ = self.notice.set(why);
                             }
+                            t
                         }
                     }
                 }

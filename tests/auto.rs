@@ -175,16 +175,20 @@ fn auto_runs_on_the_cpu_what_the_gpu_cannot_hold() {
         )
         .unwrap()
     };
+    // The job on `engine` gives the CPU backend's results.
+    let sample_on = |engine: &Engine| {
+        let mut got = vec![[0.0f32; 4]; n];
+        engine
+            .sample(&tracks, method, &at, &[0, n], &mut got)
+            .unwrap()
+            .check()
+            .unwrap();
+        assert_eq!(got, want);
+    };
     // A limited engine's calibration of sampling fails (its tables do not
     // fit): the CPU runs the job, nothing is cached, and the notice says so.
     let engine = limited();
-    let mut got = vec![[0.0f32; 4]; n];
-    engine
-        .sample(&tracks, method, &at, &[0, n], &mut got)
-        .unwrap()
-        .check()
-        .unwrap();
-    assert_eq!(got, want);
+    sample_on(&engine);
     let notice = engine.notice().expect("a notice");
     assert!(notice.contains("calibration of sample failed"), "{notice}");
     let cached = std::fs::read_to_string(dir.join("calibration-v2.txt")).unwrap_or_default();
@@ -194,14 +198,7 @@ fn auto_runs_on_the_cpu_what_the_gpu_cannot_hold() {
     // caches its crossover; the cache is then edited to send jobs from
     // 4096 samples on to the GPU, where this job's 1600-byte key table
     // cannot fit a 1024-byte binding.
-    let mut got = vec![[0.0f32; 4]; n];
-    Engine::new(Backend::Auto)
-        .unwrap()
-        .sample(&tracks, method, &at, &[0, n], &mut got)
-        .unwrap()
-        .check()
-        .unwrap();
-    assert_eq!(got, want);
+    sample_on(&Engine::new(Backend::Auto).unwrap());
     let file = dir.join("calibration-v2.txt");
     let text = std::fs::read_to_string(&file).expect("calibration cached");
     let forced: String = text
@@ -218,13 +215,7 @@ fn auto_runs_on_the_cpu_what_the_gpu_cannot_hold() {
     assert!(forced.contains(" 4096\n"), "{text}");
     std::fs::write(&file, forced).unwrap();
     let engine = limited();
-    let mut got = vec![[0.0f32; 4]; n];
-    engine
-        .sample(&tracks, method, &at, &[0, n], &mut got)
-        .unwrap()
-        .check()
-        .unwrap();
-    assert_eq!(got, want);
+    sample_on(&engine);
     let notice = engine.notice().expect("a notice");
     assert!(
         notice.contains("could not take a sample job")

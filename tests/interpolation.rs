@@ -72,6 +72,19 @@ fn hard_pairs() -> Vec<([f64; 4], [f64; 4])> {
     ]
 }
 
+/// The reference, the CPU backend and (with the `gpu` feature) the GPU,
+/// with the validation layer on.
+fn every_backend() -> Vec<Engine> {
+    #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
+    let mut engines = vec![
+        common::reference(),
+        Engine::new(orient::Backend::Cpu).unwrap(),
+    ];
+    #[cfg(feature = "gpu")]
+    engines.push(common::gpu(Default::default()));
+    engines
+}
+
 fn interp(engine: &Engine, a: [f64; 4], b: [f64; 4], t: f64, m: Method) -> ([f64; 4], u32) {
     let mut out = [[0.0f64; 4]];
     let st = engine.interpolate(&[a], &[b], &[t], m, &mut out).unwrap();
@@ -400,14 +413,7 @@ fn half_turns_give_one_result_for_both_signs() {
     let id = [0.0, 0.0, 0.0, 1.0];
     let want = axis_angle([1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2);
     let neg = |q: [f64; 4]| q.map(|c| -c);
-    #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
-    let mut engines = vec![
-        common::reference(),
-        Engine::new(orient::Backend::Cpu).unwrap(),
-    ];
-    #[cfg(feature = "gpu")]
-    engines.push(common::gpu(Default::default()));
-    for engine in &engines {
+    for engine in &every_backend() {
         let mut out = [[0.0; 4]; 4];
         engine
             .power(
@@ -507,14 +513,7 @@ fn f32_slerp_is_unit_to_rounding_and_exact_at_the_ends() {
             _ => rng.random_range(0.0..1.0),
         })
         .collect();
-    #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
-    let mut engines = vec![
-        common::reference(),
-        Engine::new(orient::Backend::Cpu).unwrap(),
-    ];
-    #[cfg(feature = "gpu")]
-    engines.push(common::gpu(Default::default()));
-    for engine in &engines {
+    for engine in &every_backend() {
         let mut out = vec![[0.0f32; 4]; n];
         let st = engine
             .interpolate(&a, &b, &t, Method::Slerp, &mut out)

@@ -460,18 +460,7 @@ pub fn bytes_per_element<R: Real>(op: Op) -> usize {
 /// `orient bench --help`: the options and every op's name.
 pub fn help() -> String {
     let names: Vec<String> = Op::all().into_iter().map(Op::name).collect();
-    let mut ops = String::new();
-    let mut line = String::from(" ");
-    for name in names {
-        if line.len() + name.len() > 76 {
-            ops.push_str(&line);
-            ops.push('\n');
-            line = String::from(" ");
-        }
-        line.push(' ');
-        line.push_str(&name);
-    }
-    ops.push_str(&line);
+    let ops = super::name_list(&names);
     format!(
         "\
 orient bench: this machine's memory ceiling (copy, triad; all threads), then every

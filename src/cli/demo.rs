@@ -135,9 +135,10 @@ usage: orient demo [--n N] [--kernels K,...]
   --kernels K    kernel names, comma-separated (default: every kernel)
 example: orient demo --n 1e6 --kernels rotate,interpolate
 
-kernels: {}
+kernels:
+{}
 ",
-        names.join(", ")
+        super::name_list(&names)
     )
 }
 

@@ -136,6 +136,24 @@ impl From<orient::npy::NpyError> for Failure {
     }
 }
 
+/// `names` as a help page lists them: indented, comma-separated, in lines
+/// of at most 78 characters.
+pub fn name_list<S: AsRef<str>>(names: &[S]) -> String {
+    let (mut out, mut width) = (String::from(" "), 1);
+    for (k, name) in names.iter().enumerate() {
+        let sep = if k + 1 < names.len() { "," } else { "" };
+        let item = format!("{}{sep}", name.as_ref());
+        if width > 1 && width + 1 + item.len() > 78 {
+            out.push_str("\n ");
+            width = 1;
+        }
+        out.push(' ');
+        out.push_str(&item);
+        width += 1 + item.len();
+    }
+    out
+}
+
 /// A count given to `flag`: digits (`_` allowed between them), `1eK` or
 /// `2^K`, as `random --n`, `demo --n` and `bench --n` take it.
 pub fn count(flag: &str, text: &str) -> Result<usize, Failure> {
